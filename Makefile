@@ -1,0 +1,55 @@
+# Pipeline: derive -> codegen -> (check-generated) -> sim -> figures; bench, mcu, fuzz, test.
+# Every target creates the virtual environment itself when it is missing.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed-$(shell cat requirements.txt | md5sum | cut -c1-12)
+export PYTHONPATH := $(CURDIR)
+export PYTHONHASHSEED := 0
+
+.PHONY: all venv sysdeps derive codegen check-generated sim figures bench mcu fuzz test clean
+
+all: derive codegen sim figures
+
+venv: $(STAMP)
+$(STAMP): requirements.txt
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --disable-pip-version-check -r requirements.txt
+	@rm -f $(VENV)/.installed-*; touch $@
+
+# Debian packages for the cross build, the emulator, clang/libFuzzer and cppcheck.
+sysdeps:
+	@bash tools/sysdeps.sh
+
+derive: venv
+	$(PY) -m derive
+
+codegen: venv
+	$(PY) -m codegen --out generated_c
+
+check-generated: venv
+	$(PY) -m codegen --check generated_c
+
+sim: venv
+	$(PY) -m harness sim
+
+figures: venv
+	$(PY) -m harness figures
+
+mcu: venv sysdeps
+	$(PY) -m codegen.mcu
+
+bench: venv sysdeps
+	$(PY) -m bench
+
+fuzz: venv sysdeps
+	$(PY) -m bench.fuzz
+
+test: venv sysdeps
+	$(MAKE) --no-print-directory check-generated
+	$(MAKE) --no-print-directory mcu
+	$(PY) -m pytest
+
+clean:
+	rm -rf build

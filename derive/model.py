@@ -1,0 +1,159 @@
+"""The one model object that flows through the pipeline: ``derive`` builds it,
+``codegen`` reads only it (and the harness sees only the generated header).
+
+A :class:`WMRModel` holds the symbolic functions to generate, each a
+:class:`FunctionSpec` of named inputs (lists of SymPy symbols with units) and named
+outputs (lists of SymPy expressions in those symbols), with the paper's equation
+numbers for the generated-C comments.
+"""
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from . import sec2_model, sec3_normal_form as nf, sec4_tracking as trk
+from . import symbols as S
+
+
+@dataclass(frozen=True)
+class Port:
+    """A named vector input or output of a generated function."""
+
+    name: str
+    entries: tuple            # SymPy symbols (inputs) or expressions (outputs)
+    names: tuple              # one C-friendly name per entry
+    units: tuple              # one unit string per entry
+    doc: str
+
+    @property
+    def size(self):
+        return len(self.entries)
+
+
+@dataclass(frozen=True)
+class FunctionSpec:
+    """A function for codegen: ``outputs = f(inputs)``."""
+
+    name: str
+    inputs: tuple
+    outputs: tuple
+    equations: str
+    doc: str
+    singular_denominator: str | None = None   # name of the diagnostic entry to guard
+
+
+@dataclass(frozen=True)
+class WMRModel:
+    """All generated functions, in a fixed order, plus the symbol tables."""
+
+    functions: tuple
+    state: tuple = S.STATE
+    params: tuple = S.PARAMS
+    gains: tuple = S.GAINS
+    reference: tuple = S.REF
+    notes: dict = field(default_factory=dict)
+
+    def function(self, name) -> FunctionSpec:
+        for fn in self.functions:
+            if fn.name == name:
+                return fn
+        raise KeyError(name)
+
+
+def _in_state():
+    return Port("x", S.STATE, S.STATE_NAMES, S.STATE_UNITS,
+                "state x = (x0, y0, theta, omega_r, omega_l), eq. (13)")
+
+
+def _in_params():
+    return Port("p", S.PARAMS, S.PARAM_NAMES, S.PARAM_UNITS,
+                "physical parameters (r, L, m, I, d), Table 1; L is half the track")
+
+
+def _in_gains():
+    return Port("k", S.GAINS, S.GAIN_NAMES, ("-",) * 5,
+                "gains (k1, k2, k3, k4, k5), Table 2")
+
+
+def _in_ref():
+    return Port("ref", S.REF, S.REF_NAMES, S.REF_UNITS,
+                "reference jet (x_r, x_r', x_r'', y_r, y_r', y_r'', theta_r, theta_r', "
+                "theta_r'', theta_r''')")
+
+
+def _controller_spec(variant):
+    c = trk.controller(variant)
+    tau = Port("tau", tuple(c["tau"]), ("tau_r", "tau_l"), ("N*m", "N*m"),
+               "wheel torques tau = beta^-1 (u - alpha), eq. (23)")
+    diag = Port("diag", tuple(c[k] for k in trk.DIAGNOSTICS), trk.DIAGNOSTICS,
+                ("rad/s", "rad", "rad/s", "m", "m/s", "m", "-"),
+                "diagnostics: D = xi2r - k1 xi1e (denominator of (43)/(62)), xi1e (32), "
+                "z1 (37), z2 (49), z3 (53), eta_e (32), V = V2 + V5 (40), (73)")
+    eqs = ("eq. (23), (27), (32), (35), (39), (43), (50), (54); closed forms (57), (58)"
+           if variant == "paper" else
+           "eq. (23), (27), (32), (35), (39), (43), (50), (54) with exact total derivatives")
+    doc = {"paper": "Backstepping controller with the virtual-control derivatives as printed "
+                    "below eq. (58) (tracking; posture stabilization (69) with a zero reference).",
+           "exact": "Backstepping controller with exact total time derivatives of phi1, phi2, "
+                    "phi3 along the closed loop and the reference (tracking and posture)."}[variant]
+    return FunctionSpec(f"ctrl_{variant}", (_in_state(), _in_ref(), _in_params(), _in_gains()),
+                        (tau, diag), eqs, doc, singular_denominator="D")
+
+
+@functools.lru_cache(maxsize=None)
+def build_model() -> WMRModel:
+    """Build the pipeline's model object from the derivation."""
+    xdot = sec2_model.xdot()
+    plant = FunctionSpec(
+        "plant", (_in_state(), Port("tau", S.TAU, ("tau_r", "tau_l"), ("N*m", "N*m"),
+                                    "wheel torques"), _in_params()),
+        (Port("xdot", tuple(xdot), tuple(n + "_dot" for n in S.STATE_NAMES),
+              ("m/s", "m/s", "rad/s", "rad/s^2", "rad/s^2"), "xdot = f(x) + g(x) tau, eq. (13)"),),
+        "eq. (8), (12), (13)", "Plant of the WMR: kinematics (8) cascaded with dynamics (12).")
+    T = nf.diffeomorphism()
+    Tmap = FunctionSpec(
+        "T", (_in_state(), _in_params()),
+        (Port("z", tuple(T), S.NORMAL_NAMES, ("m", "rad", "rad/s", "m", "m/s"),
+              "normal coordinates z = (eta, xi1, xi2, xi3, xi4), eq. (27)"),),
+        "eq. (27)", "Diffeomorphism z = T(x).")
+    zsyms = Port("z", S.NORMAL, S.NORMAL_NAMES, ("m", "rad", "rad/s", "m", "m/s"),
+                 "normal coordinates (eta, xi1, xi2, xi3, xi4)")
+    Tinv = FunctionSpec(
+        "Tinv", (zsyms, _in_params()),
+        (Port("x", tuple(nf.inverse_T()), S.STATE_NAMES, S.STATE_UNITS,
+              "state x = T^-1(z), eq. (28) (global form, no 1/cos)"),),
+        "eq. (28)", "Inverse diffeomorphism x = T^-1(z).")
+    vw = sec2_model.body_velocities()
+    body = FunctionSpec(
+        "body_vel", (_in_state(), _in_params()),
+        (Port("vw", tuple(vw), ("v", "omega"), ("m/s", "rad/s"),
+              "linear and angular velocity, eq. (7)"),),
+        "eq. (7)", "Body velocities (v, omega) from the wheel speeds (Figs. 4, 6, 8, 10).")
+    fns = (_controller_spec("paper"), _controller_spec("exact"), plant, Tmap, Tinv, body,
+           *_reference_specs())
+    return WMRModel(functions=fns, notes={
+        "sigma": sec2_model.SIGMA,
+        "reference_feasibility_residual": str(trk.reference_feasibility_residual()),
+    })
+
+
+__all__ = ["Port", "FunctionSpec", "WMRModel", "build_model"]
+
+
+def _reference_specs():
+    from . import sec6_simulation as sim
+    specs = []
+    for shape in sim.SHAPES:
+        eq = {"circle": "(74)", "lemniscate": "(75)"}[shape]
+        specs.append(FunctionSpec(
+            f"ref_{shape}",
+            (Port("t", (sim.t,), ("t",), ("s",), "time"),
+             Port("rp", sim.REF_PARAMS, sim.REF_PARAM_NAMES, sim.REF_PARAM_UNITS,
+                  "reference parameters (A, w, theta_r0, theta_r_rate)")),
+            (Port("ref", sim.reference_jet(shape), S.REF_NAMES, S.REF_UNITS,
+                  "reference jet in the order of the controller's ref input"),),
+            f"eq. {eq}; heading theta_r0 + theta_r_rate t (Table 2)",
+            f"Reference jet of the {shape} trajectory of Sec. 6."))
+    return tuple(specs)

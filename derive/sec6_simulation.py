@@ -1,0 +1,38 @@
+"""Section 6: the reference trajectories of the simulations, eqs. (74)-(75).
+
+Each reference is a SymPy expression of time ``t``; the jet of
+:data:`derive.symbols.REF` (position to the 2nd, heading to the 3rd derivative) is
+obtained by differentiation, so the harness never types a derivative by hand.
+
+Notes
+-----
+Circle (74): :math:`x_r = A\\cos(wt)`, :math:`y_r = A\\sin(wt)`, A = 1, w = 0.05.
+Lemniscate (75): :math:`x_r = A\\sin(wt)`, :math:`y_r = A\\sin(2wt)`, A = 1, w = 0.04.
+Heading: :math:`\\theta_r(t) = \\theta_{r0} + \\dot\\theta_r t` with
+:math:`\\dot\\theta_r` = 5 rad/s from Table 2 (tracking).  The paper states only the rate;
+this heading is not tangent to either path, so the reference violates the reference
+model (31) (see :func:`derive.sec4_tracking.reference_feasibility_residual`).
+"""
+from __future__ import annotations
+
+import sympy as sp
+
+t = sp.Symbol("t", real=True)
+A, w, th0, thd = sp.symbols("A w theta_r0 theta_r_rate", real=True)
+REF_PARAMS = (A, w, th0, thd)
+REF_PARAM_NAMES = ("A", "w", "theta_r0", "theta_r_rate")
+REF_PARAM_UNITS = ("m", "rad/s", "rad", "rad/s")
+
+SHAPES = {
+    "circle": (A * sp.cos(w * t), A * sp.sin(w * t)),          # (74)
+    "lemniscate": (A * sp.sin(w * t), A * sp.sin(2 * w * t)),  # (75)
+}
+
+
+def reference_jet(shape):
+    """The 10-entry reference jet of ``shape`` as expressions of t and REF_PARAMS."""
+    xs, ys = SHAPES[shape]
+    th = th0 + thd * t
+    jet = [xs, sp.diff(xs, t), sp.diff(xs, t, 2), ys, sp.diff(ys, t), sp.diff(ys, t, 2),
+           th, sp.diff(th, t), sp.diff(th, t, 2), sp.diff(th, t, 3)]
+    return tuple(sp.simplify(e) for e in jet)
