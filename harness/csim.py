@@ -1,0 +1,126 @@
+"""Build and run the C closed-loop simulator ``harness/c/wmr_sim.c``.
+
+The simulator links the generated controller and plant of ``generated_c/`` (override
+with the environment variable ``WMR_GENERATED_C``); the binary lives in
+``build/harness/`` and is rebuilt when any source changes (content hash in its name).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import pathlib
+import shutil
+import subprocess
+
+import numpy as np
+
+from .scenarios import Scenario, check
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+SIM_SOURCE = ROOT / "harness" / "c" / "wmr_sim.c"
+BUILD = ROOT / "build" / "harness"
+CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra")
+
+
+class BuildError(RuntimeError):
+    """The generated C is missing or the simulator does not compile."""
+
+
+class SimulationError(RuntimeError):
+    """The simulator refused the scenario or failed."""
+
+
+def generated_dir():
+    """Directory of the generated C (``WMR_GENERATED_C`` or ``generated_c/``)."""
+    return pathlib.Path(os.environ.get("WMR_GENERATED_C", ROOT / "generated_c")).resolve()
+
+
+def build(cc=None):
+    """Compile the simulator against the generated C; return the binary's path.
+
+    Parameters
+    ----------
+    cc : str, optional
+        C compiler (default ``$CC`` or ``cc``).
+    """
+    gdir = generated_dir()
+    header = gdir / "wmr.h"
+    if not header.is_file():
+        raise BuildError(f"{header} not found: run `make codegen` first (the harness links the "
+                         f"generated controller and plant)")
+    sources = sorted(p for p in gdir.glob("*.c"))
+    if not sources:
+        raise BuildError(f"no generated C sources in {gdir}")
+    cc = cc or os.environ.get("CC", "cc")
+    h = hashlib.sha256()
+    for p in [SIM_SOURCE, header, *sorted(gdir.glob("*.h")), *sources]:
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
+    h.update(" ".join((cc, *CFLAGS)).encode())
+    BUILD.mkdir(parents=True, exist_ok=True)
+    exe = BUILD / f"wmr_sim-{h.hexdigest()[:12]}"
+    if exe.is_file():
+        return exe
+    tmp = exe.with_suffix(f".tmp{os.getpid()}")
+    cmd = [cc, *CFLAGS, f"-I{gdir}", *map(str, sources), str(SIM_SOURCE), "-lm", "-o", str(tmp)]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    if res.returncode != 0:
+        raise BuildError("compiling the simulator failed:\n" + " ".join(cmd) + "\n" + res.stderr)
+    os.replace(tmp, exe)
+    link = BUILD / "wmr_sim"
+    try:
+        if link.is_symlink() or link.exists():
+            link.unlink()
+        shutil.copy2(exe, link)
+    except OSError:
+        pass
+    return exe
+
+
+def write_scenario_file(sc: Scenario, path, csv_path):
+    """Write the ``key=value`` file the C simulator reads."""
+    path = pathlib.Path(path)
+    path.write_text("\n".join(sc.to_lines(csv_path)) + "\n")
+    return path
+
+
+def run(sc: Scenario, out_csv, force=False, exe=None, validate=True):
+    """Validate ``sc`` (unless ``validate=False``), run it in C, return the meta dict.
+
+    Parameters
+    ----------
+    sc : Scenario
+    out_csv : path-like
+        CSV to write; the scenario file and ``<csv>.meta.json`` go next to it.
+    force : bool
+        Run even if :func:`harness.scenarios.problems` finds problems (marks the run).
+
+    Returns
+    -------
+    dict
+        The simulator's meta data (``diverged``, ``worst_status``, ``forced``, ...) plus
+        ``csv`` and ``scenario_file``.
+    """
+    if validate:
+        sc = check(sc, force=force)
+    exe = exe or build()
+    out_csv = pathlib.Path(out_csv)
+    out_csv.parent.mkdir(parents=True, exist_ok=True)
+    scn = write_scenario_file(sc, out_csv.with_suffix(".scn"), out_csv.name)
+    res = subprocess.run([str(exe), scn.name], capture_output=True, text=True, cwd=out_csv.parent)
+    if res.returncode not in (0, 3):
+        raise SimulationError(f"wmr_sim failed ({res.returncode}) on {scn}:\n{res.stderr}")
+    meta = json.loads(pathlib.Path(str(out_csv) + ".meta.json").read_text())
+    meta["csv"] = str(out_csv)
+    meta["scenario_file"] = str(scn)
+    return meta
+
+
+def load_csv(path):
+    """The simulator's CSV as a dict of column name -> numpy array."""
+    path = pathlib.Path(path)
+    with open(path) as fh:
+        header = fh.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {name: data[:, i] for i, name in enumerate(header)}

@@ -1,0 +1,215 @@
+"""An independent Python implementation of the closed loop, for cross-checking the C.
+
+It uses the CasADi functions of the model (:func:`codegen.sx.casadi_functions`, the same
+derivation the C is generated from, evaluated by CasADi's own virtual machine), the same
+RK4 step, zero-order hold, noise generator (splitmix64 + Box-Muller) and status
+semantics as ``harness/c/wmr_sim.c``, re-implemented here line by line, so that the two
+agree to rounding when both are right.  The baselines (Kanayama, Aicardi + inner loop)
+are re-implemented here too.
+"""
+from __future__ import annotations
+
+import functools
+import math
+import re
+
+import numpy as np
+
+from .scenarios import Scenario
+
+MASK = (1 << 64) - 1
+STATUS_OK, STATUS_NONFINITE_INPUT, STATUS_SINGULAR, STATUS_NONFINITE_OUTPUT, STATUS_BAD_PARAM = range(5)
+
+
+@functools.lru_cache(maxsize=None)
+def functions():
+    """The model's CasADi functions (built once per process)."""
+    from codegen.sx import casadi_functions
+    from derive.model import build_model
+    return casadi_functions(build_model())
+
+
+def d_min():
+    """WMR_D_MIN as the generated header defines it (1e-6 if it cannot be read)."""
+    from .csim import generated_dir
+    try:
+        text = (generated_dir() / "wmr.h").read_text()
+    except OSError:
+        return 1e-6
+    m = re.search(r"#\s*define\s+WMR_D_MIN\s+\(?\s*([0-9.eE+-]+)", text)
+    return float(m.group(1)) if m else 1e-6
+
+
+class Rng:
+    """splitmix64 + Box-Muller, bit-identical to the C simulator's generator."""
+
+    def __init__(self, seed):
+        self.s = seed & MASK
+        self.spare = None
+
+    def _next(self):
+        self.s = (self.s + 0x9E3779B97F4A7C15) & MASK
+        z = self.s
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & MASK
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & MASK
+        return z ^ (z >> 31)
+
+    def uniform(self):
+        return (float(self._next() >> 11) + 1.0) * (1.0 / 9007199254740992.0)
+
+    def gauss(self):
+        if self.spare is not None:
+            v, self.spare = self.spare, None
+            return v
+        u1, u2 = self.uniform(), self.uniform()
+        rad = math.sqrt(-2.0 * math.log(u1))
+        pi = 3.14159265358979323846
+        self.spare = rad * math.sin(2.0 * pi * u2)
+        return rad * math.cos(2.0 * pi * u2)
+
+
+def _wrap(a):
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+class _Loop:
+    def __init__(self, sc: Scenario):
+        self.sc = sc
+        self.F = functions()
+        self.p = np.array(sc.p, float)
+        self.k = np.array(sc.k, float)
+        self.rp = np.array(sc.rp, float)
+        self.dmin = d_min()
+
+    def plant(self, x, tau):
+        return np.array(self.F["plant"](x, tau, self.p)).ravel()
+
+    def ref(self, t):
+        if self.sc.reference == "posture":
+            return np.zeros(10)
+        return np.array(self.F["ref_" + self.sc.reference](t, self.rp)).ravel()
+
+    def backstepping(self, xm, ref):
+        if not (np.all(np.isfinite(xm)) and np.all(np.isfinite(ref))):
+            return np.zeros(2), np.zeros(7), STATUS_NONFINITE_INPUT
+        tau, diag = self.F["ctrl_" + self.sc.controller](xm, ref, self.p, self.k)
+        tau, diag = np.array(tau).ravel(), np.array(diag).ravel()
+        if not (abs(diag[0]) >= self.dmin):   # |D| < WMR_D_MIN or D not finite
+            return np.zeros(2), diag, STATUS_SINGULAR
+        if not np.all(np.isfinite(tau)):
+            return np.zeros(2), diag, STATUS_NONFINITE_OUTPUT
+        return tau, diag, STATUS_OK
+
+    def inner(self, xm, v, w):
+        F, p = self.F, self.p
+        cr = np.array(F["body_vel"]([0, 0, 0, 1, 0], p)).ravel()
+        cl = np.array(F["body_vel"]([0, 0, 0, 0, 1], p)).ravel()
+        det = cr[0] * cl[1] - cl[0] * cr[1]
+        od = ((cl[1] * v - cl[0] * w) / det, (-cr[1] * v + cr[0] * w) / det)
+        acc = [self.sc.inner_kw * (od[i] - xm[3 + i]) for i in range(2)]
+        f0 = self.plant(xm, [0.0, 0.0])
+        G = np.zeros((2, 2))
+        for j in range(2):
+            fj = self.plant(xm, [1.0 if j == 0 else 0.0, 1.0 if j == 1 else 0.0])
+            G[:, j] = fj[3:5] - f0[3:5]
+        det = G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
+        r0, r1 = acc[0] - f0[3], acc[1] - f0[4]
+        tau = np.array([(G[1, 1] * r0 - G[0, 1] * r1) / det, (-G[1, 0] * r0 + G[0, 0] * r1) / det])
+        if not np.all(np.isfinite(tau)):
+            return np.zeros(2), STATUS_NONFINITE_OUTPUT
+        return tau, STATUS_OK
+
+    def kanayama(self, xm, ref):
+        g = self.sc.baseline_gains
+        xr, dxr, ddxr, yr, dyr, ddyr = ref[:6]
+        vr = math.hypot(dxr, dyr)
+        if not vr > 1e-9:
+            return np.zeros(2), 0.0, STATUS_SINGULAR
+        thr = math.atan2(dyr, dxr)
+        wr = (dxr * ddyr - dyr * ddxr) / (vr * vr)
+        c, s = math.cos(xm[2]), math.sin(xm[2])
+        ex = c * (xr - xm[0]) + s * (yr - xm[1])
+        ey = -s * (xr - xm[0]) + c * (yr - xm[1])
+        eth = _wrap(thr - xm[2])
+        v = vr * math.cos(eth) + g["kanayama_kx"] * ex
+        w = wr + vr * (g["kanayama_ky"] * ey + g["kanayama_kth"] * math.sin(eth))
+        tau, st = self.inner(xm, v, w)
+        return tau, thr, st
+
+    def aicardi(self, xm):
+        g = self.sc.baseline_gains
+        e = math.hypot(xm[0], xm[1])
+        tha = math.atan2(-xm[1], -xm[0]) if e > 0 else 0.0
+        al = _wrap(tha - xm[2])
+        sinc = math.sin(al) / al if abs(al) > 1e-8 else 1.0 - al * al / 6.0
+        v = g["aicardi_gamma"] * math.cos(al) * e
+        w = g["aicardi_k"] * al + g["aicardi_gamma"] * math.cos(al) * sinc * (al + g["aicardi_h"] * tha)
+        return self.inner(xm, v, w)
+
+    def rk4(self, x, tau, h):
+        k1 = self.plant(x, tau)
+        k2 = self.plant(x + 0.5 * h * k1, tau)
+        k3 = self.plant(x + 0.5 * h * k2, tau)
+        k4 = self.plant(x + h * k3, tau)
+        return x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def simulate(sc: Scenario):
+    """Run ``sc`` (double precision) in Python.
+
+    Returns
+    -------
+    dict of numpy arrays
+        ``t``, ``x`` (rows x 5), ``tau`` (rows x 2), ``status``, at the same rows as the C
+        simulator's CSV (every ``out_every`` control samples and the last sample).
+    """
+    if sc.precision != "double":
+        raise ValueError("the Python simulation is double only")
+    lp = _Loop(sc)
+    nsub = int(math.floor(sc.dt_ctrl / sc.dt + 0.5))
+    nsteps = int(math.floor(sc.t_end / sc.dt + 0.5))
+    sigma = [math.sqrt(pw / sc.noise_dt) if pw > 0 else 0.0 for pw in sc.noise_power]
+    rngs = [Rng(sc.seed * 2 + j) for j in range(2)]
+    noise = [0.0, 0.0]
+    noise_idx = -1
+    x = np.array(sc.x0, float)
+    tau = np.zeros(2)
+    rows_t, rows_x, rows_tau, rows_st = [], [], [], []
+    ctrl_idx = 0
+    i = 0
+    while True:
+        t = i * sc.dt
+        if i % nsub == 0:
+            if sigma[0] > 0 or sigma[1] > 0:
+                idx = int(math.floor(t / sc.noise_dt + 1e-9))
+                if idx != noise_idx:
+                    noise_idx = idx
+                    noise = [sigma[j] * rngs[j].gauss() for j in range(2)]
+            xm = x.copy()
+            xm[3] += noise[0]
+            xm[4] += noise[1]
+            ref = lp.ref(t)
+            if sc.controller in ("paper", "exact"):
+                tau, _, st = lp.backstepping(xm, ref)
+            elif sc.controller == "kanayama":
+                tau, _, st = lp.kanayama(xm, ref)
+            else:
+                tau, st = lp.aicardi(xm)
+            if sc.tau_max > 0:
+                tau = np.clip(tau, -sc.tau_max, sc.tau_max)
+            if ctrl_idx % sc.out_every == 0 or i == nsteps:
+                rows_t.append(t)
+                rows_x.append(x.copy())
+                rows_tau.append(np.array(tau, float))
+                rows_st.append(st)
+            ctrl_idx += 1
+        if i >= nsteps:
+            break
+        xn = lp.rk4(x, np.asarray(tau, float), sc.dt)
+        if not np.all(np.isfinite(xn)) or abs(xn[0]) > sc.bound_pos or abs(xn[1]) > sc.bound_pos \
+                or abs(xn[3]) > sc.bound_omega or abs(xn[4]) > sc.bound_omega:
+            break
+        x = xn
+        i += 1
+    return {"t": np.array(rows_t), "x": np.array(rows_x), "tau": np.array(rows_tau),
+            "status": np.array(rows_st)}

@@ -1,0 +1,374 @@
+"""Scenarios of Sec. 6 of the paper, their validation, and the simulator's scenario files.
+
+Every number of Tables 1 and 2 and of eqs. (74)-(75) is read from :mod:`derive.params`
+and ``derive/tables.toml``; only the choices the paper leaves open are set here, each
+with its reason:
+
+Choices (all settable per run)
+------------------------------
+Horizons
+    Tracking runs last one full period of the reference, ``2 pi / w`` (circle 125.7 s,
+    lemniscate 157.1 s); posture runs last :data:`POSTURE_HORIZON` = 30 s.
+Integration
+    Fixed-step RK4 with ``dt`` = 1 ms; controller period ``dt_ctrl`` = 1 ms, zero-order
+    hold on the torques; no torque saturation (``tau_max`` = 0) unless asked for.
+Heading reference
+    ``theta_r(t) = theta_r0 + thetadot_r t`` with ``thetadot_r`` = 5 rad/s (Table 2) and
+    ``theta_r0`` = 0 (``tables.toml [references]``, the paper does not state it).
+Noise
+    The paper gives a "signal power" P per wheel.  The usual band-limited white-noise
+    reading (Simulink's block) draws a new zero-mean Gaussian sample every ``noise_dt``
+    and holds it, with variance ``P / noise_dt``; ``noise_dt`` defaults to the controller
+    period (1 ms), so P = 0.01 gives a standard deviation of 3.16 rad/s.  Fixed seed
+    :data:`NOISE_SEED`; one PRNG stream per wheel (splitmix64 + Box-Muller, in the C).
+Divergence
+    A run stops (and is marked diverged) at the first non-finite state, ``|x0|`` or
+    ``|y0|`` beyond ``bound_pos`` = 100 m, or a wheel speed beyond ``bound_omega`` =
+    1e4 rad/s.
+
+Baselines
+---------
+``kanayama`` (tracking) -- Kanayama, Kimura, Miyazaki, Noguchi, ICRA 1990: gains
+(Kx, Ky, Ktheta) = (10 1/s, 64 1/m^2, 16 1/m), their simulation values (10 1/s,
+6.4e-3 1/cm^2, 0.16 1/cm) in SI units.  It tracks the path (74)/(75) with its *tangent*
+heading (a feasible reference), not the 5 rad/s spin, so its theta error is measured
+against the tangent heading.
+``aicardi`` (posture) -- Aicardi, Casalino, Bicchi, Balestrino, IEEE RAM 1995: gains
+(gamma, k, h) = (3, 6, 1), the values of the paper's simulations as reproduced in the
+later literature (we could not consult the original text here).
+Both drive the wheels through an inverse-dynamics wheel-speed loop of bandwidth
+``inner_kw`` = 50 1/s (see ``harness/c/wmr_sim.c``).
+"""
+from __future__ import annotations
+
+import math
+import pathlib
+from dataclasses import dataclass, field, replace
+
+from derive import params as P
+
+SCENARIOS = ("circle", "lemniscate", "forward_parking", "parallel_parking")
+CONTROLLERS = ("paper", "exact", "kanayama", "aicardi")
+BASELINE = {"circle": "kanayama", "lemniscate": "kanayama",
+            "forward_parking": "aicardi", "parallel_parking": "aicardi"}
+PRECISIONS = ("double", "float")
+
+POSTURE_HORIZON = 30.0          # s
+DT = 1e-3                       # s, RK4 step
+DT_CTRL = 1e-3                  # s, controller period
+OUT_EVERY = 10                  # control samples per CSV row (10 ms)
+NOISE_SEED = 20240607
+BOUND_POS = 100.0               # m
+BOUND_OMEGA = 1e4               # rad/s
+INNER_KW = 50.0                 # 1/s, bandwidth of the baselines' wheel-speed loop
+
+#: Kanayama et al. (1990), Sec. 5 simulation gains in SI units (Kx 1/s, Ky 1/m^2, Ktheta 1/m).
+KANAYAMA_GAINS = {"kanayama_kx": 10.0, "kanayama_ky": 64.0, "kanayama_kth": 16.0}
+#: Aicardi et al. (1995) gains (gamma, k, h).
+AICARDI_GAINS = {"aicardi_gamma": 3.0, "aicardi_k": 6.0, "aicardi_h": 1.0}
+
+#: Noise "signal power" of Sec. 6 per scenario, (right, left) wheel.
+NOISE_POWER = {"circle": (0.0, 0.0), "lemniscate": (0.01, 0.05),
+               "forward_parking": (0.0, 0.0), "parallel_parking": (0.015, 0.001)}
+
+
+class InvalidScenario(ValueError):
+    """A scenario (file or command line) that must not run without ``--force``."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One closed-loop run: plant, controller, reference, numerics and output.
+
+    Attributes
+    ----------
+    name : str
+        Scenario name (one of :data:`SCENARIOS` or a user name).
+    controller : str
+        ``paper``, ``exact``, ``kanayama`` or ``aicardi``.
+    reference : str
+        ``circle``, ``lemniscate`` or ``posture``.
+    x0 : tuple of float
+        Initial state (x0, y0, theta, omega_r, omega_l).
+    p : tuple of float
+        Physical parameters (r, L, m, I, d), L the half track.
+    k : tuple of float
+        Gains k1..k5 (used by paper/exact).
+    rp : tuple of float
+        Reference parameters (A, w, theta_r0, theta_r_rate); unused for posture.
+    """
+
+    name: str
+    controller: str
+    reference: str
+    x0: tuple
+    p: tuple
+    k: tuple
+    rp: tuple = (0.0, 0.0, 0.0, 0.0)
+    precision: str = "double"
+    t_end: float = 10.0
+    dt: float = DT
+    dt_ctrl: float = DT_CTRL
+    tau_max: float = 0.0
+    noise_power: tuple = (0.0, 0.0)
+    noise_dt: float = DT_CTRL
+    seed: int = NOISE_SEED
+    out_every: int = OUT_EVERY
+    bound_pos: float = BOUND_POS
+    bound_omega: float = BOUND_OMEGA
+    baseline_gains: dict = field(default_factory=dict)
+    inner_kw: float = INNER_KW
+    forced: bool = False
+
+    @property
+    def task(self):
+        return "posture" if self.reference == "posture" else "tracking"
+
+    def with_(self, **kw):
+        """A copy with some fields replaced."""
+        return replace(self, **kw)
+
+    def to_lines(self, out):
+        """The ``key=value`` lines of the C simulator's scenario file."""
+        def vec(v):
+            return ",".join(repr(float(a)) for a in v)
+        lines = [f"# scenario {self.name}", f"controller={self.controller}",
+                 f"precision={self.precision}", f"reference={self.reference}",
+                 f"x0={vec(self.x0)}", f"p={vec(self.p)}", f"k={vec(self.k)}",
+                 f"rp={vec(self.rp)}", f"dt={self.dt!r}", f"dt_ctrl={self.dt_ctrl!r}",
+                 f"t_end={self.t_end!r}", f"tau_max={self.tau_max!r}",
+                 f"noise_power_r={float(self.noise_power[0])!r}",
+                 f"noise_power_l={float(self.noise_power[1])!r}",
+                 f"noise_dt={self.noise_dt!r}", f"seed={int(self.seed)}",
+                 f"out_every={int(self.out_every)}", f"bound_pos={self.bound_pos!r}",
+                 f"bound_omega={self.bound_omega!r}", f"inner_kw={self.inner_kw!r}",
+                 f"forced={int(bool(self.forced))}"]
+        lines += [f"{k}={float(v)!r}" for k, v in sorted(self.baseline_gains.items())]
+        lines.append(f"out={out}")
+        return lines
+
+
+def _posture_start(entry):
+    return (float(entry["x"]), float(entry["y"]), math.radians(float(entry["theta_deg"])), 0.0, 0.0)
+
+
+def reference_params(shape):
+    """(A, w, theta_r0, theta_r_rate) of eq. (74)/(75) and Table 2, from tables.toml."""
+    ref = P.load_tables()["references"][shape]
+    rate = P.table2_extra("tracking")["theta_r_d"]["value"]
+    return (float(ref["A"]), float(ref["w"]), float(ref["theta_r0"]), float(rate))
+
+
+def scenario(name, controller, precision="double", **overrides):
+    """The standard scenario ``name`` of Sec. 6 for ``controller``.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`SCENARIOS`.
+    controller : str
+        ``paper``, ``exact`` or the scenario's baseline (``kanayama`` / ``aicardi``).
+    precision : {"double", "float"}
+    **overrides
+        Any :class:`Scenario` field.
+
+    Returns
+    -------
+    Scenario
+    """
+    if name not in SCENARIOS:
+        raise InvalidScenario(f"unknown scenario {name!r}; expected one of {', '.join(SCENARIOS)}")
+    if controller not in ("paper", "exact", BASELINE[name]):
+        raise InvalidScenario(f"controller {controller!r} does not apply to {name}; expected "
+                              f"paper, exact or {BASELINE[name]}")
+    p = P.table1().as_tuple()
+    if name in ("circle", "lemniscate"):
+        k = P.table2("tracking").as_tuple()
+        extra = P.table2_extra("tracking")
+        x0 = _posture_start(extra["initial_posture"])
+        rp = reference_params(name)
+        t_end = 2.0 * math.pi / rp[1]
+        reference = name
+        bg = dict(KANAYAMA_GAINS) if controller == "kanayama" else {}
+    else:
+        k = P.table2("posture").as_tuple()
+        x0 = _posture_start(P.table2_extra("posture")[name])
+        rp = (0.0, 0.0, 0.0, 0.0)
+        t_end = POSTURE_HORIZON
+        reference = "posture"
+        bg = dict(AICARDI_GAINS) if controller == "aicardi" else {}
+    sc = Scenario(name=name, controller=controller, reference=reference, x0=x0, p=p, k=k,
+                  rp=rp, precision=precision, t_end=t_end, noise_power=NOISE_POWER[name],
+                  baseline_gains=bg)
+    return sc.with_(**overrides) if overrides else sc
+
+
+def problems(sc: Scenario):
+    """Every reason ``sc`` is invalid, as readable strings (empty: valid).
+
+    Checks the numerics (steps, horizon, noise), the names, the physical parameters, and
+    for the backstepping controllers the conditions of the paper: C1 of Theorem 3,
+    ``(k1+k2)^2 - 4(1+k1 k2) > 0`` (:meth:`derive.params.Gains.theorem3_c1`), which makes
+    the eigenvalues of the heading loop (70) real so that ``xi1e`` does not overshoot; for
+    tracking C1 of Prop. 5, ``|theta_r'(0)| > k1 |theta(0) - theta_r(0)|`` (48); for posture
+    ``theta(0) != 0`` (Theorem 3, C2: D = -k1 theta is the denominator of (62)).
+    """
+    out = []
+
+    def finite(v):
+        return isinstance(v, (int, float)) and math.isfinite(v)
+
+    if sc.controller not in CONTROLLERS:
+        out.append(f"unknown controller {sc.controller!r} (expected {', '.join(CONTROLLERS)})")
+    if sc.reference not in ("circle", "lemniscate", "posture"):
+        out.append(f"unknown reference {sc.reference!r} (expected circle, lemniscate, posture)")
+    if sc.precision not in PRECISIONS:
+        out.append(f"unknown precision {sc.precision!r} (expected double, float)")
+    for key in ("dt", "dt_ctrl", "t_end", "noise_dt"):
+        v = getattr(sc, key)
+        if not finite(v) or v <= 0:
+            out.append(f"{key}={v!r} must be a finite number > 0")
+    if not out:
+        ratio = sc.dt_ctrl / sc.dt
+        if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
+            out.append(f"dt_ctrl={sc.dt_ctrl} must be an integer multiple of dt={sc.dt}")
+        if sc.t_end / sc.dt > 1e9:
+            out.append("t_end/dt exceeds 1e9 steps")
+    if not finite(sc.tau_max) or sc.tau_max < 0:
+        out.append(f"tau_max={sc.tau_max!r} must be >= 0 (0 = no saturation)")
+    if len(sc.noise_power) != 2 or not all(finite(v) and v >= 0 for v in sc.noise_power):
+        out.append(f"noise powers {sc.noise_power!r} must be two finite numbers >= 0")
+    if not (isinstance(sc.out_every, int) and sc.out_every >= 1):
+        out.append(f"out_every={sc.out_every!r} must be a positive integer")
+    if len(sc.x0) != 5 or not all(finite(v) for v in sc.x0):
+        out.append(f"x0={sc.x0!r} must be 5 finite numbers")
+    try:
+        P.Physical(*sc.p)
+    except (P.InvalidParameter, TypeError) as exc:
+        out.append(f"physical parameters: {exc}")
+    if sc.controller in ("paper", "exact"):
+        try:
+            gains = P.Gains(*sc.k)
+        except (P.InvalidParameter, TypeError) as exc:
+            out.append(f"gains: {exc}")
+            gains = None
+        if gains is not None and gains.theorem3_c1() <= 0:
+            out.append(f"gains violate condition C1 of Theorem 3: (k1+k2)^2 - 4(1+k1 k2) = "
+                       f"{gains.theorem3_c1():.6g} <= 0")
+        if gains is not None and len(sc.x0) == 5 and all(finite(v) for v in sc.x0):
+            if sc.reference == "posture":
+                if sc.x0[2] == 0.0:
+                    out.append("posture start with theta(0) = 0: D = -k1 theta(0) = 0, the "
+                               "control (62) is singular (Theorem 3, C2)")
+            elif len(sc.rp) == 4 and all(finite(v) for v in sc.rp):
+                lhs = abs(sc.rp[3])
+                rhs = gains.k1 * abs(sc.x0[2] - sc.rp[2])
+                if not lhs > rhs:
+                    out.append(f"tracking start violates condition C1 of Prop. 5 (48): "
+                               f"|theta_r'(0)| = {lhs:.6g} <= k1 |theta(0) - theta_r(0)| = {rhs:.6g}")
+    if sc.controller == "kanayama" and sc.reference == "posture":
+        out.append("kanayama is a tracking controller; it needs a circle or lemniscate reference")
+    if sc.controller == "aicardi" and sc.reference != "posture":
+        out.append("aicardi is a posture regulator; it needs the posture reference")
+    if sc.controller in ("kanayama", "aicardi") and sc.precision != "double":
+        out.append("the baselines run in double only")
+    if sc.reference != "posture" and (len(sc.rp) != 4 or not all(finite(v) for v in sc.rp)):
+        out.append(f"rp={sc.rp!r} must be 4 finite numbers")
+    return out
+
+
+def check(sc: Scenario, force=False):
+    """Raise :class:`InvalidScenario` listing all problems, unless ``force``.
+
+    Returns
+    -------
+    Scenario
+        ``sc``, with ``forced=True`` when problems were overridden (the run is marked).
+    """
+    errs = problems(sc)
+    if errs and not force:
+        raise InvalidScenario(f"invalid scenario {sc.name!r}:\n  - " + "\n  - ".join(errs)
+                              + "\n(use --force to run it anyway; the run is then marked forced)")
+    return sc.with_(forced=True) if errs else sc
+
+
+_VEC_KEYS = {"x0": 5, "p": 5, "k": 5, "rp": 4}
+_FLOAT_KEYS = ("dt", "dt_ctrl", "t_end", "tau_max", "noise_dt", "bound_pos", "bound_omega",
+               "inner_kw")
+_INT_KEYS = ("seed", "out_every")
+_STR_KEYS = ("controller", "reference", "precision", "name")
+
+
+def parse_assignments(lines, base: Scenario | None = None, where="<command line>"):
+    """Apply ``key=value`` lines (scenario-file syntax) to ``base``.
+
+    Accepts the keys of :meth:`Scenario.to_lines` plus ``scenario=<name>`` (start from a
+    standard scenario), ``theta0_deg`` and ``noise_power_r/l``.  Raises
+    :class:`InvalidScenario` on unknown keys or malformed values.
+    """
+    kv = []
+    for n, raw in enumerate(lines, 1):
+        s = raw.strip()
+        if not s or s.startswith("#"):
+            continue
+        if "=" not in s:
+            raise InvalidScenario(f"{where}:{n}: expected key=value, got {s!r}")
+        k, v = (a.strip() for a in s.split("=", 1))
+        kv.append((k, v, n))
+    sc = base
+    ctrl = next((v for k, v, _ in kv if k == "controller"), None)
+    for k, v, n in kv:
+        if k == "scenario":
+            sc = scenario(v, ctrl or (sc.controller if sc else "exact"))
+    if sc is None:
+        raise InvalidScenario(f"{where}: no base scenario; give scenario=<{'|'.join(SCENARIOS)}>")
+    upd = {}
+    bg = dict(sc.baseline_gains)
+    noise = list(sc.noise_power)
+    for k, v, n in kv:
+        try:
+            if k == "scenario" or k == "out":
+                continue
+            if k in _VEC_KEYS:
+                vals = tuple(float(a) for a in v.split(","))
+                if len(vals) != _VEC_KEYS[k]:
+                    raise ValueError(f"needs {_VEC_KEYS[k]} numbers")
+                upd[k] = vals
+            elif k in _FLOAT_KEYS:
+                upd[k] = float(v)
+            elif k in _INT_KEYS:
+                f = float(v)
+                if f != int(f):
+                    raise ValueError("must be an integer")
+                upd[k] = int(f)
+            elif k in _STR_KEYS:
+                upd[k] = v
+            elif k == "forced":
+                upd[k] = bool(int(v))
+            elif k == "theta0_deg":
+                x0 = list(upd.get("x0", sc.x0))
+                x0[2] = math.radians(float(v))
+                upd["x0"] = tuple(x0)
+            elif k == "noise_power_r":
+                noise[0] = float(v)
+            elif k == "noise_power_l":
+                noise[1] = float(v)
+            elif k.startswith("kanayama_") or k.startswith("aicardi_"):
+                bg[k] = float(v)
+            else:
+                raise InvalidScenario(f"{where}:{n}: unknown key {k!r}")
+        except ValueError as exc:
+            raise InvalidScenario(f"{where}:{n}: bad value for {k}: {v!r} ({exc})") from None
+    upd["noise_power"] = tuple(noise)
+    upd["baseline_gains"] = bg
+    return sc.with_(**upd)
+
+
+def read_scenario_file(path):
+    """A :class:`Scenario` from a ``key=value`` file (see :func:`parse_assignments`)."""
+    path = pathlib.Path(path)
+    try:
+        lines = path.read_text().splitlines()
+    except OSError as exc:
+        raise InvalidScenario(f"cannot read scenario file {path}: {exc}") from None
+    return parse_assignments(lines, where=str(path))
