@@ -1,0 +1,348 @@
+"""``python -m codegen.mcu``: the float build on an (emulated) Cortex-M4F.
+
+Steps (all outputs under ``build/mcu/`` or ``--out``):
+
+1. cross-compile every ``generated_c/*_f.c`` with ``arm-none-eabi-gcc`` for a Cortex-M4F
+   (``-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2``, plus
+   ``-Wdouble-promotion -Werror``), with ``-fstack-usage -fcallgraph-info=su``;
+2. check that no float object references a double-precision helper or libm function
+   (``__aeabi_d*``, ``__aeabi_f2d``, ``__muldf3``, ``sin``, ``cos``, ...) or the heap;
+3. make golden vectors on the host: random valid inputs of :mod:`codegen.sampling`, rounded
+   to float, with the expected outputs from the CasADi (double) evaluation of the derived
+   model, plus status-code vectors (NaN, Inf, singular D, bad parameter) whose expected
+   outputs come from the host build of the same C; write them as ``golden.c``;
+4. link the test program (``codegen/c/mcu/``) and run it on ``qemu-system-arm -machine
+   mps2-an386`` with semihosting; it checks every vector within :data:`FLOAT_TOL` and
+   prints the measured stack high-water mark of each function;
+5. write ``size.json``: per function text/data/bss bytes of its object, the worst-case
+   stack of its own code from ``-fstack-usage``/call graph, the measured stack (including
+   the libm callees), and the budget verdict for the controller.
+
+Exit status is non-zero on any compile error, forbidden symbol, golden mismatch or budget
+violation.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+from . import clib, sampling
+from .registry import GenerateContext
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+MCU_SRC = pathlib.Path(__file__).with_name("c") / "mcu"
+ARCH = ("-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard")
+CFLAGS = ARCH + ("-O2", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic",
+                 "-Wdouble-promotion", "-ffunction-sections", "-fdata-sections")
+#: Norm-wise relative tolerance of the float build against the double evaluation at the
+#: float-rounded inputs, on the domain of :mod:`codegen.sampling` (|D| >= 0.05):
+#: max_i |y_f,i - y_i| <= FLOAT_TOL * max_i |y_i| for every output port.
+FLOAT_TOL = 1e-4
+#: Budget of the controller (exact variant, float build).
+BUDGET = {"function": "ctrl_exact", "text": 8192, "stack": 512}
+#: Symbols a float object must not reference (double-precision helpers and libm calls).
+FORBIDDEN = re.compile(r"^(__aeabi_d\w*|__aeabi_f2d|__aeabi_[il]2d|__\w+df\d?|"
+                       r"sin|cos|tan|sqrt|fabs|exp|log|pow|atan2|floor|ceil|fmin|fmax|"
+                       r"malloc|calloc|realloc|free|_sbrk|sbrk)$")
+N_GOLDEN = {"ctrl_paper": 40, "ctrl_exact": 40}
+N_GOLDEN_DEFAULT = 16
+SEED = 20240
+
+
+def _run(cmd, **kw):
+    return subprocess.run([str(c) for c in cmd], check=True, capture_output=True, text=True,
+                          **kw)
+
+
+def cross_compile(src, obj):
+    """Compile one C file for the Cortex-M4F; ``.su`` and ``.ci`` files land next to ``obj``."""
+    _run(["arm-none-eabi-gcc", *CFLAGS, "-fstack-usage", "-fcallgraph-info=su",
+          "-I", ROOT / "generated_c", "-I", MCU_SRC, "-c", src, "-o", obj])
+
+
+def undefined_symbols(obj):
+    """Undefined symbols of an ARM object (``arm-none-eabi-nm -u``)."""
+    out = _run(["arm-none-eabi-nm", "-u", obj]).stdout
+    return sorted({line.split()[-1] for line in out.splitlines() if line.strip()})
+
+
+def sizes(obj):
+    """``(text, data, bss)`` of an object from ``arm-none-eabi-size`` (Berkeley format)."""
+    line = _run(["arm-none-eabi-size", obj]).stdout.splitlines()[1].split()
+    return int(line[0]), int(line[1]), int(line[2])
+
+
+def static_stack(ci_path, entry):
+    """Worst-case stack of ``entry`` over the call graph of one object (``-fcallgraph-info``).
+
+    Returns
+    -------
+    bytes : int
+        Own stack plus the deepest path through callees defined in the object.
+    external : list of str
+        Callees outside the object (libm), whose stack is not included.
+    """
+    text = pathlib.Path(ci_path).read_text()
+    own, ext, edges = {}, set(), {}
+    for mt in re.finditer(r'node: \{ title: "([^"]+)" label: "([^"]*)"( shape : ellipse)?', text):
+        name, label, ellipse = mt.groups()
+        su = re.search(r"(\d+) bytes \((static|dynamic|dynamic,bounded)\)", label)
+        if ellipse or su is None:
+            ext.add(name)
+        else:
+            if su.group(2) == "dynamic":
+                raise RuntimeError(f"{name}: dynamic (unbounded) stack usage")
+            own[name] = int(su.group(1))
+    for mt in re.finditer(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"', text):
+        edges.setdefault(mt.group(1), set()).add(mt.group(2))
+    used_ext = set()
+
+    def depth(fn, seen):
+        if fn in ext or fn not in own:
+            used_ext.add(fn)
+            return 0
+        if fn in seen:
+            raise RuntimeError(f"recursion through {fn}")
+        return own[fn] + max([depth(c, seen | {fn}) for c in edges.get(fn, ())] or [0])
+    return depth(entry, frozenset()), sorted(used_ext)
+
+
+# ---------------------------------------------------------------------------- goldens
+def _c_float(v):
+    v = float(np.float32(v))
+    if np.isnan(v):
+        return "NAN"
+    if np.isinf(v):
+        return "INFINITY" if v > 0 else "-INFINITY"
+    return f"{v:.9g}f" if ("." in f"{v:.9g}" or "e" in f"{v:.9g}") else f"{v:.9g}.0f"
+
+
+def _status_rows(spec, base):
+    """Inputs exercising the status codes: NaN, +Inf, -Inf, bad parameter, singular D."""
+    rows = []
+    flat = [a[0].copy() for a in base]
+    for val in (np.nan, np.inf, -np.inf):
+        for j in range(len(flat)):
+            r = [a.copy() for a in flat]
+            r[j][-1] = val
+            rows.append(r)
+    for j, port in enumerate(spec.inputs):
+        if port.name in ("p", "k"):
+            r = [a.copy() for a in flat]
+            r[j][0] = 0.0
+            rows.append(r)
+    if spec.singular_denominator is not None:
+        names = {p.name: p for p in spec.inputs}
+        r = [a.copy() for a in flat]
+        ix = list(names).index("x")
+        ir = list(names).index("ref")
+        r[ir][names["ref"].names.index("theta_r")] = r[ix][names["x"].names.index("theta")]
+        r[ir][names["ref"].names.index("theta_r_d")] = 0.0   # D = 0 - k1 * 0 = 0 exactly
+        rows.append(r)
+    return [np.array([row[j] for row in rows]) for j in range(len(spec.inputs))]
+
+
+def golden_vectors(model, host_lib):
+    """Golden inputs, expected statuses and outputs per function (float-rounded inputs).
+
+    Returns
+    -------
+    dict name -> (inputs list, status ndarray, outputs list)
+    """
+    ctx = GenerateContext(model)
+    out = {}
+    for i, cf in enumerate(ctx.functions):
+        spec = cf.spec
+        n = N_GOLDEN.get(spec.name, N_GOLDEN_DEFAULT)
+        ins = sampling.sample_inputs(spec, n, SEED + i)
+        ins = [a.astype(np.float32).astype(np.float64) for a in ins]
+        want = sampling.casadi_eval(cf.fun, ins)
+        bad = _status_rows(spec, ins)
+        bad = [a.astype(np.float32).astype(np.float64) for a in bad]
+        st_bad, out_bad = host_lib.call(spec.name, bad, "float")
+        st_ok, _ = host_lib.call(spec.name, ins, "float")
+        if (st_ok != 0).any() or (st_bad == 0).any():
+            raise RuntimeError(f"{spec.name}: unexpected host status {st_ok} {st_bad}")
+        out[spec.name] = ([np.vstack([a, b]) for a, b in zip(ins, bad)],
+                          np.concatenate([st_ok, st_bad]),
+                          [np.vstack([a, b]) for a, b in zip(want, out_bad)])
+    return out
+
+
+def golden_source(model, vectors):
+    """``golden.c``: the vectors as ``static const`` tables and one runner per function."""
+    lines = ["/* Golden vectors for the MCU test; made on the host by codegen.mcu from the",
+             " * CasADi evaluation of the derived model.  Generated, do not edit. */",
+             "#include <math.h>", "#include <stdint.h>", "", '#include "wmr.h"',
+             '#include "mcu.h"', "", f"#define TOL {FLOAT_TOL!r}f", "",
+             "/* norm-wise relative check: max|got - want| <= TOL * max|want| */",
+             "static int close_enough(const float *got, const float *want, int n)",
+             "{", "  float err = 0.0f, scale = 0.0f;", "  int i;",
+             "  for (i = 0; i < n; ++i) {",
+             "    float e = fabsf(got[i] - want[i]);", "    float s = fabsf(want[i]);",
+             "    if (!(e <= err)) { err = e; }", "    if (s > scale) { scale = s; }", "  }",
+             "  return err <= TOL * scale;", "}", "",
+             "static void report(const char *name, int row, unsigned used)", "{",
+             "  mcu_puts(name);", "  mcu_puts(\" row \");",
+             "  mcu_put_uint((unsigned)row);", "  mcu_puts(\" mismatch (stack \");",
+             "  mcu_put_uint(used);", "  mcu_puts(\")\\n\");", "}", ""]
+    runners = []
+    for spec in model.functions:
+        ins, st, outs = vectors[spec.name]
+        n = len(st)
+        nin = sum(p.size for p in spec.inputs)
+        nout = sum(p.size for p in spec.outputs)
+        name = spec.name
+        flat_in = np.hstack(ins)
+        flat_out = np.hstack(outs)
+        lines.append(f"static const float g_{name}_in[{n}][{nin}] = {{")
+        lines += ["  {" + ", ".join(_c_float(v) for v in row) + "}," for row in flat_in]
+        lines.append("};")
+        lines.append(f"static const float g_{name}_out[{n}][{nout}] = {{")
+        lines += ["  {" + ", ".join(_c_float(v) for v in row) + "}," for row in flat_out]
+        lines.append("};")
+        lines.append(f"static const signed char g_{name}_st[{n}] = {{"
+                     + ", ".join(str(int(s)) for s in st) + "};")
+        offs_in = np.cumsum([0] + [p.size for p in spec.inputs])
+        offs_out = np.cumsum([0] + [p.size for p in spec.outputs])
+        args = [f"&g_{name}_in[i][{o}]" for o in offs_in[:-1]]
+        args += [f"o{j}" for j in range(len(spec.outputs))]
+        checks = " && ".join(f"close_enough(o{j}, &g_{name}_out[i][{offs_out[j]}], {p.size})"
+                             for j, p in enumerate(spec.outputs))
+        lines += [f"static int run_{name}(unsigned *stack)", "{", "  int i, fails = 0;"]
+        lines += [f"  float o{j}[{p.size}];" for j, p in enumerate(spec.outputs)]
+        lines += [f"  for (i = 0; i < {n}; ++i) {{",
+                  "    uintptr_t sp = mcu_sp();", "    unsigned used;", "    int st;",
+                  "    (void)mcu_stack_paint();",
+                  f"    st = wmr_{name}_f({', '.join(args)});",
+                  "    used = mcu_stack_used(sp);",
+                  "    if (used > *stack) { *stack = used; }",
+                  f"    if (st != g_{name}_st[i] || !({checks})) {{",
+                  f"      report(\"{name}\", i, used);", "      ++fails;", "    }", "  }",
+                  "  return fails;", "}", ""]
+        runners.append(name)
+    lines += ["int wmr_golden_run(void);", "int wmr_golden_run(void)", "{", "  int fails = 0;",
+              "  unsigned stack;"]
+    for name in runners:
+        lines += ["  stack = 0;", f"  fails += run_{name}(&stack);",
+                  f"  mcu_puts(\"stack {name} \");", "  mcu_put_uint(stack);",
+                  "  mcu_puts(\"\\n\");"]
+    lines += ["  return fails;", "}", ""]
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------- driver
+def run_qemu(elf, timeout=120):
+    """Run ``elf`` on qemu mps2-an386 with semihosting; returns (exit status, stdout)."""
+    cmd = ["qemu-system-arm", "-machine", "mps2-an386", "-cpu", "cortex-m4", "-nographic",
+           "-monitor", "none", "-serial", "none", "-semihosting-config",
+           "enable=on,target=native", "-kernel", str(elf)]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    return p.returncode, p.stdout + p.stderr
+
+
+def build(outdir, corrupt_golden=False):
+    """Cross-compile, make goldens, link, run on QEMU, write ``size.json``.
+
+    Parameters
+    ----------
+    outdir : path-like
+    corrupt_golden : bool
+        Perturb one expected controller output (for the test that a mismatch fails).
+
+    Returns
+    -------
+    int
+        Exit status (0 = everything passed and within budget).
+    """
+    from derive.model import build_model
+    model = build_model()
+    outdir = pathlib.Path(outdir)
+    if outdir.exists():
+        shutil.rmtree(outdir)
+    (outdir / "obj").mkdir(parents=True)
+    problems = []
+    report = {"target": "cortex-m4f (" + " ".join(ARCH) + " -O2)", "float_tol": FLOAT_TOL,
+              "budget": BUDGET, "functions": {}}
+    objs = []
+    for spec in model.functions:
+        src = ROOT / "generated_c" / f"wmr_{spec.name}_f.c"
+        obj = outdir / "obj" / f"wmr_{spec.name}_f.o"
+        cross_compile(src, obj)
+        objs.append(obj)
+        bad = [s for s in undefined_symbols(obj) if FORBIDDEN.match(s)]
+        if bad:
+            problems.append(f"{obj.name} references {bad}")
+        text, data, bss = sizes(obj)
+        stack, ext = static_stack(obj.with_suffix(".ci"), f"wmr_{spec.name}_f")
+        report["functions"][spec.name] = {
+            "text": text, "data": data, "bss": bss, "stack_static": stack,
+            "stack_static_excludes": ext, "undefined": undefined_symbols(obj)}
+    with tempfile.TemporaryDirectory() as tmp:
+        host = clib.WMRLib(clib.build_shared(tmp), model.functions)
+        vectors = golden_vectors(model, host)
+    if corrupt_golden:
+        ins, st, outs = vectors["ctrl_exact"]
+        outs[0][0, 0] = outs[0][0, 0] * 1.01 + 1.0
+    (outdir / "golden.c").write_text(golden_source(model, vectors))
+    for name in ("main.c", "startup.c"):
+        obj = outdir / "obj" / name.replace(".c", ".o")
+        flags = [f for f in CFLAGS if f != "-pedantic"]
+        _run(["arm-none-eabi-gcc", *flags, "-I", ROOT / "generated_c", "-I", MCU_SRC, "-c",
+              MCU_SRC / name, "-o", obj])
+        objs.append(obj)
+    gobj = outdir / "obj" / "golden.o"
+    _run(["arm-none-eabi-gcc", *CFLAGS, "-I", ROOT / "generated_c", "-I", MCU_SRC, "-c",
+          outdir / "golden.c", "-o", gobj])
+    objs.append(gobj)
+    elf = outdir / "wmr_mcu.elf"
+    _run(["arm-none-eabi-gcc", *ARCH, "-O2", "-nostartfiles", "-T", MCU_SRC / "link.ld",
+          "-Wl,--gc-sections", "--specs=nano.specs", "--specs=nosys.specs",
+          f"-Wl,-Map={outdir / 'wmr_mcu.map'}", "-o", elf, *objs, "-lm"])
+    elf_syms = _run(["arm-none-eabi-nm", elf]).stdout.split()
+    report["elf_double_helpers"] = sorted({s for s in elf_syms if FORBIDDEN.match(s)})
+    rc, out = run_qemu(elf)
+    (outdir / "qemu.log").write_text(out)
+    report["qemu_exit"] = rc
+    for mt in re.finditer(r"^stack (\w+) (\d+)$", out, re.M):
+        report["functions"][mt.group(1)]["stack_measured"] = int(mt.group(2))
+    if rc != 0 or "mcu: PASS" not in out:
+        problems.append(f"qemu run failed (exit {rc}); see {outdir / 'qemu.log'}")
+    ctrl = report["functions"][BUDGET["function"]]
+    within = (ctrl["text"] <= BUDGET["text"] and ctrl["data"] == 0 and ctrl["bss"] == 0
+              and ctrl["stack_static"] <= BUDGET["stack"]
+              and ctrl.get("stack_measured", 0) <= BUDGET["stack"]
+              and not any(FORBIDDEN.match(s) for s in ctrl["undefined"]))
+    report["budget_ok"] = within
+    if not within:
+        problems.append(f"budget exceeded for {BUDGET['function']}: {ctrl}")
+    (outdir / "size.json").write_text(json.dumps(report, indent=2, sort_keys=True) + "\n")
+    print(out.strip())
+    for name, r in report["functions"].items():
+        print(f"mcu: {name:15s} text {r['text']:5d} data {r['data']} bss {r['bss']} "
+              f"stack {r['stack_static']} (own code) / {r.get('stack_measured', '?')} "
+              "(measured, with libm)")
+    for p in problems:
+        print("mcu: ERROR " + p, file=sys.stderr)
+    return 1 if problems else 0
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m codegen.mcu", description=__doc__)
+    ap.add_argument("--out", default=str(ROOT / "build" / "mcu"))
+    ap.add_argument("--corrupt-golden", action="store_true",
+                    help="perturb one golden value (to check that a mismatch fails)")
+    args = ap.parse_args(argv)
+    return build(args.out, args.corrupt_golden)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,126 @@
+"""Random valid inputs for the generated functions and the error metric of the round trips.
+
+Used by the tests (SymPy vs CasADi vs C) and by :mod:`codegen.mcu` (golden vectors), so
+both draw from the same documented domain.
+
+Domain (uniform unless noted; every entry is drawn by its port and entry name):
+
+* state: x0, y0 in [-2, 2] m; theta in [-pi, pi]; omega_r, omega_l in [-10, 10] rad/s;
+* reference jet: x_r, y_r in [-2, 2] m, their derivatives in [-1, 1]; theta_r in [-pi, pi],
+  theta_r' in [-5, 5] rad/s, theta_r'', theta_r''' in [-1, 1];
+* parameters: r in [0.02, 0.1] m, L in [0.1, 0.3] m, m in [1, 10] kg, I in [0.5, 5] kg m^2,
+  d in [0, 0.1] m;
+* gains: k1..k5 log-uniform in [0.5, 60] (Table 2 spans 2.5 .. 60);
+* torques in [-5, 5] N m; normal coordinates eta, xi3 in [-2, 2], xi1 in [-pi, pi],
+  xi2 in [-5, 5], xi4 in [-2, 2];
+* reference generators: t in [0, 200] s, A in [0.5, 2] m, w in [0.01, 0.2] rad/s,
+  theta_r0 in [-pi, pi], theta_r_rate in [-5, 5] rad/s.
+
+For a function with a singular denominator (the controllers) points with
+``|D| < d_floor`` are redrawn; :data:`D_FLOOR` is the default floor.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: Default lower bound of |D| for "valid" controller samples [rad/s].
+D_FLOOR = 0.05
+
+_RANGES = {
+    ("x", "x0"): (-2, 2), ("x", "y0"): (-2, 2), ("x", "theta"): (-math.pi, math.pi),
+    ("x", "omega_r"): (-10, 10), ("x", "omega_l"): (-10, 10),
+    ("ref", "x_r"): (-2, 2), ("ref", "x_r_d"): (-1, 1), ("ref", "x_r_dd"): (-1, 1),
+    ("ref", "y_r"): (-2, 2), ("ref", "y_r_d"): (-1, 1), ("ref", "y_r_dd"): (-1, 1),
+    ("ref", "theta_r"): (-math.pi, math.pi), ("ref", "theta_r_d"): (-5, 5),
+    ("ref", "theta_r_dd"): (-1, 1), ("ref", "theta_r_ddd"): (-1, 1),
+    ("p", "r"): (0.02, 0.1), ("p", "L"): (0.1, 0.3), ("p", "m"): (1, 10),
+    ("p", "I"): (0.5, 5), ("p", "d"): (0, 0.1),
+    ("tau", "tau_r"): (-5, 5), ("tau", "tau_l"): (-5, 5),
+    ("z", "eta"): (-2, 2), ("z", "xi1"): (-math.pi, math.pi), ("z", "xi2"): (-5, 5),
+    ("z", "xi3"): (-2, 2), ("z", "xi4"): (-2, 2),
+    ("t", "t"): (0, 200),
+    ("rp", "A"): (0.5, 2), ("rp", "w"): (0.01, 0.2), ("rp", "theta_r0"): (-math.pi, math.pi),
+    ("rp", "theta_r_rate"): (-5, 5),
+}
+_LOG_RANGES = {("k", f"k{i}"): (0.5, 60) for i in range(1, 6)}
+
+
+def _draw(rng, port, n):
+    cols = []
+    for name in port.names:
+        key = (port.name, name)
+        if key in _LOG_RANGES:
+            lo, hi = _LOG_RANGES[key]
+            cols.append(np.exp(rng.uniform(math.log(lo), math.log(hi), n)))
+        elif key in _RANGES:
+            lo, hi = _RANGES[key]
+            cols.append(rng.uniform(lo, hi, n))
+        else:
+            raise KeyError(f"no sampling range for {key}")
+    return np.column_stack(cols)
+
+
+def denominator(spec, inputs):
+    """D = theta_r' - k1 (theta - theta_r) for each row of the controller's inputs.
+
+    Evaluated from the model's own expression (the ``singular_denominator`` output), via
+    CasADi, so nothing is retyped here.
+    """
+    from .registry import cfunction
+    cf = cfunction(spec)
+    fm = cf.den.map(inputs[0].shape[0])
+    return np.asarray(fm(*[a.T for a in inputs])).ravel()
+
+
+def sample_inputs(spec, n, seed, d_floor=D_FLOOR):
+    """``n`` random valid input rows for ``spec``, one ``(n, size)`` array per input port.
+
+    Parameters
+    ----------
+    spec : derive.model.FunctionSpec
+    n : int
+    seed : int
+        Seed of :func:`numpy.random.default_rng` (deterministic).
+    d_floor : float
+        For guarded functions, the lower bound of ``|D|`` (rows below are redrawn).
+    """
+    rng = np.random.default_rng(seed)
+    ins = [_draw(rng, p, n) for p in spec.inputs]
+    if spec.singular_denominator is None:
+        return ins
+    for _ in range(100):
+        bad = np.abs(denominator(spec, ins)) < d_floor
+        if not bad.any():
+            return ins
+        fresh = [_draw(rng, p, int(bad.sum())) for p in spec.inputs]
+        for a, b in zip(ins, fresh):
+            a[bad] = b
+    raise RuntimeError("could not draw points away from the singular denominator")
+
+
+def rel_error(got, want):
+    """Norm-wise relative error per row: max_i |got_i - want_i| / max(max_i |want_i|, 1e-300).
+
+    Parameters
+    ----------
+    got, want : ndarray, shape (n, size)
+
+    Returns
+    -------
+    ndarray, shape (n,)
+    """
+    got = np.asarray(got, dtype=float)
+    want = np.asarray(want, dtype=float)
+    scale = np.maximum(np.max(np.abs(want), axis=1), 1e-300)
+    return np.max(np.abs(got - want), axis=1) / scale
+
+
+def casadi_eval(fun, inputs):
+    """Evaluate a :class:`casadi.Function` on rows; returns one ``(n, size)`` array per output."""
+    n = inputs[0].shape[0]
+    out = fun.map(n)(*[a.T for a in inputs])
+    if not isinstance(out, (list, tuple)):
+        out = [out]
+    return [np.asarray(o).T for o in out]
