@@ -1,0 +1,205 @@
+"""Round trips of the generated C (host shared library through ctypes) against CasADi and
+SymPy, and the status codes of the entry points."""
+import math
+
+import numpy as np
+import pytest
+
+from codegen import clib, sampling
+from codegen.mcu import FLOAT_TOL
+from codegen.registry import cfunction
+
+from _codegen_common import N_POINTS, REL_DOUBLE, model, spec_names, sympy_eval
+
+WMR_OK, E_NONFINITE_IN, E_SINGULAR, E_NONFINITE_OUT, E_BAD_PARAM = 0, 1, 2, 3, 4
+D_MIN = 1e-6
+CTRLS = ("ctrl_paper", "ctrl_exact")
+PRECISIONS = ("double", "float")
+
+
+@pytest.fixture(scope="module")
+def lib(tmp_path_factory):
+    path = clib.build_shared(tmp_path_factory.mktemp("lib"))
+    return clib.WMRLib(path, model().functions)
+
+
+def _one(spec, seed=3):
+    return [a[:1].copy() for a in sampling.sample_inputs(spec, 1, seed)]
+
+
+def _port(spec, name):
+    return [p.name for p in spec.inputs].index(name)
+
+
+@pytest.mark.parametrize("name", spec_names())
+def test_double_round_trip(lib, name):
+    spec = model().function(name)
+    ins = sampling.sample_inputs(spec, N_POINTS, seed=21)
+    status, got = lib.call(name, ins)
+    assert (status == WMR_OK).all()
+    ref_ca = sampling.casadi_eval(cfunction(spec).fun, ins)
+    ref_sp = sympy_eval(name, ins)
+    for port, g, c, s in zip(spec.outputs, got, ref_ca, ref_sp):
+        assert sampling.rel_error(g, c).max() <= REL_DOUBLE, (name, port.name)
+        assert sampling.rel_error(g, s).max() <= REL_DOUBLE, (name, port.name)
+
+
+@pytest.mark.parametrize("name", spec_names())
+def test_float_build_within_tolerance(lib, name):
+    """Float C vs the double evaluation at the float-rounded inputs: norm-wise FLOAT_TOL."""
+    spec = model().function(name)
+    ins = sampling.sample_inputs(spec, N_POINTS, seed=22)
+    ins = [a.astype(np.float32).astype(np.float64) for a in ins]
+    status, got = lib.call(name, ins, "float")
+    assert (status == WMR_OK).all()
+    want = sampling.casadi_eval(cfunction(spec).fun, ins)
+    for port, g, w in zip(spec.outputs, got, want):
+        err = sampling.rel_error(g, w).max()
+        print(f"{name}.{port.name}: max float error {err:.3g}")
+        assert err <= FLOAT_TOL, (name, port.name, err)
+        assert err > 0, "the float build should differ from double somewhere"
+
+
+def _zero_outputs_expected(spec, outs, den=0.0):
+    for j, (port, o) in enumerate(zip(spec.outputs, outs)):
+        want = np.zeros(port.size)
+        if spec.singular_denominator and j == 1:
+            want[port.names.index(spec.singular_denominator)] = den
+        np.testing.assert_array_equal(o[0], want)
+
+
+@pytest.mark.parametrize("real", PRECISIONS)
+@pytest.mark.parametrize("name", spec_names())
+def test_nonfinite_inputs_give_status_and_zero_output(lib, name, real):
+    spec = model().function(name)
+    base = _one(spec)
+    for j, port in enumerate(spec.inputs):
+        for i in range(port.size):
+            for bad in (math.nan, math.inf, -math.inf):
+                ins = [a.copy() for a in base]
+                ins[j][0, i] = bad
+                status, outs = lib.call(name, ins, real)
+                assert status[0] == E_NONFINITE_IN, (port.names[i], bad)
+                _zero_outputs_expected(spec, outs)
+
+
+@pytest.mark.parametrize("real", PRECISIONS)
+@pytest.mark.parametrize("name", [n for n in spec_names()
+                                  if any(p.name in ("p", "k") for p in
+                                         model().function(n).inputs)])
+def test_bad_parameters(lib, name, real):
+    spec = model().function(name)
+    base = _one(spec)
+    for j, port in enumerate(spec.inputs):
+        if port.name not in ("p", "k"):
+            continue
+        for i, entry in enumerate(port.names):
+            for val, ok in ((0.0, entry == "d"), (-1e-3, False), (-5.0, False)):
+                ins = [a.copy() for a in base]
+                ins[j][0, i] = val
+                status, outs = lib.call(name, ins, real)
+                if ok:
+                    assert status[0] == WMR_OK, (entry, val)
+                else:
+                    assert status[0] == E_BAD_PARAM, (entry, val)
+                    _zero_outputs_expected(spec, outs)
+
+
+def _with_denominator(spec, base, D):
+    """Inputs with theta = theta_r so that D = theta_r' exactly."""
+    ins = [a.copy() for a in base]
+    ix, ir = _port(spec, "x"), _port(spec, "ref")
+    ref = spec.inputs[ir]
+    ins[ir][0, ref.names.index("theta_r")] = ins[ix][0, spec.inputs[ix].names.index("theta")]
+    ins[ir][0, ref.names.index("theta_r_d")] = D
+    return ins
+
+
+@pytest.mark.parametrize("real", PRECISIONS)
+@pytest.mark.parametrize("name", CTRLS)
+def test_singular_denominator(lib, name, real):
+    spec = model().function(name)
+    base = _one(spec)
+    iD = spec.outputs[1].names.index("D")
+    for D in (0.0, 0.5 * D_MIN, -0.5 * D_MIN, 0.99 * D_MIN):
+        status, outs = lib.call(name, _with_denominator(spec, base, D), real)
+        assert status[0] == E_SINGULAR, D
+        want_D = float(np.float32(D)) if real == "float" else D
+        _zero_outputs_expected(spec, outs, den=want_D)
+        assert outs[1][0, iD] == want_D
+    # just above the threshold the controller evaluates (finite or overflow-flagged)
+    for D in (2 * D_MIN, -2 * D_MIN, 0.5, -3.0):
+        status, outs = lib.call(name, _with_denominator(spec, base, D), real)
+        assert status[0] in (WMR_OK, E_NONFINITE_OUT), D
+        if status[0] == WMR_OK:
+            assert np.isfinite(outs[0]).all() and np.isfinite(outs[1]).all()
+
+
+@pytest.mark.parametrize("name", CTRLS)
+def test_valid_points_near_the_threshold_match_casadi(lib, name):
+    """Small but admissible |D| (1e-5 .. 1e-2): still the double model, to 1e-12."""
+    spec = model().function(name)
+    cf = cfunction(spec)
+    ins = sampling.sample_inputs(spec, 200, seed=8)
+    rng = np.random.default_rng(9)
+    for r in range(200):
+        row = _with_denominator(spec, [a[r:r + 1] for a in ins],
+                                float(rng.choice([-1, 1]) * 10 ** rng.uniform(-5, -2)))
+        for a, b in zip(ins, row):
+            a[r] = b[0]
+    status, got = lib.call(name, ins)
+    ok = status == WMR_OK
+    assert ok.sum() > 150
+    assert set(status[~ok]) <= {E_NONFINITE_OUT}
+    want = sampling.casadi_eval(cf.fun, [a[ok] for a in ins])
+    for g, w in zip(got, want):
+        assert sampling.rel_error(g[ok], w).max() <= REL_DOUBLE
+
+
+@pytest.mark.parametrize("real", PRECISIONS)
+@pytest.mark.parametrize("name", spec_names())
+def test_overflow_gives_nonfinite_output(lib, name, real):
+    spec = model().function(name)
+    huge = 1e300 if real == "double" else 1e30
+    base = _one(spec)
+    pattern = np.array([1.0, -0.7, 0.3, 0.9, -0.2, 0.6, -0.4, 0.8, -0.1, 0.5])
+    ins = [a.copy() for a in base]
+    for j, port in enumerate(spec.inputs):
+        if port.name == "t":      # time enters through sin/cos only
+            continue
+        v = huge * pattern[:port.size]
+        ins[j][0, :] = np.abs(v) if port.name in ("p", "k") else v
+    if spec.singular_denominator:
+        ins = _with_denominator(spec, ins, 1.0)
+    status, outs = lib.call(name, ins, real)
+    assert status[0] in (E_NONFINITE_OUT,), status
+    _zero_outputs_expected(spec, outs, den=1.0 if spec.singular_denominator else 0.0)
+
+
+def test_d_min_is_overridable(tmp_path):
+    path = clib.build_shared(tmp_path, extra=("-DWMR_D_MIN=0.5",))
+    lib2 = clib.WMRLib(path, model().functions)
+    spec = model().function("ctrl_exact")
+    ins = _with_denominator(spec, _one(spec), 0.3)
+    for real in PRECISIONS:
+        assert lib2.call("ctrl_exact", ins, real)[0][0] == E_SINGULAR
+    ins = _with_denominator(spec, _one(spec), 0.7)
+    for real in PRECISIONS:
+        assert lib2.call("ctrl_exact", ins, real)[0][0] == WMR_OK
+
+
+def test_outputs_may_alias_inputs(lib):
+    """Outputs are written from temporaries at the end, so xdot may overwrite x."""
+    import ctypes
+    spec = model().function("plant")
+    x, tau, p = _one(spec)
+    _, want = lib.call("plant", [x, tau, p])
+    buf = np.ascontiguousarray(x[0].copy())
+    fn = lib.lib.wmr_plant
+    dp = ctypes.POINTER(ctypes.c_double)
+    fn.argtypes = [dp] * 4
+    t, pp = np.ascontiguousarray(tau[0]), np.ascontiguousarray(p[0])
+    st = fn(buf.ctypes.data_as(dp), t.ctypes.data_as(dp), pp.ctypes.data_as(dp),
+            buf.ctypes.data_as(dp))
+    assert st == WMR_OK
+    np.testing.assert_array_equal(buf, want[0][0])
