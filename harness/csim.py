@@ -20,7 +20,7 @@ from .scenarios import Scenario, check
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 SIM_SOURCE = ROOT / "harness" / "c" / "wmr_sim.c"
 BUILD = ROOT / "build" / "harness"
-CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra")
+CFLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra")
 
 
 class BuildError(RuntimeError):

@@ -1,0 +1,120 @@
+"""``make sim``: every scenario x controller of Sec. 6 in C, metrics to build/sim/summary.json.
+
+Runs, for each scenario of :data:`harness.scenarios.SCENARIOS`: ``paper``, ``exact`` and the
+scenario's baseline in double, and ``paper``/``exact`` with the float controller (for the
+float-vs-double check, ``build/sim/float_check.json``).  Runs go two at a time (one per
+core); each writes ``build/sim/<scenario>_<controller>[_float].csv``.
+"""
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+from . import csim, metrics
+from .scenarios import BASELINE, SCENARIOS, scenario
+
+OUT = csim.ROOT / "build" / "sim"
+
+
+def run_list():
+    """(scenario, controller, precision) of every run of ``make sim``."""
+    runs = []
+    for name in SCENARIOS:
+        for ctrl in ("paper", "exact", BASELINE[name]):
+            runs.append((name, ctrl, "double"))
+        for ctrl in ("paper", "exact"):
+            runs.append((name, ctrl, "float"))
+    return runs
+
+
+def csv_path(name, ctrl, precision="double", out=OUT):
+    """Where the CSV of one run goes."""
+    suffix = "" if precision == "double" else "_float"
+    return pathlib.Path(out) / f"{name}_{ctrl}{suffix}.csv"
+
+
+def float_deviation(dd, df):
+    """Max |float run - double run| over the common rows (position m, heading rad, tau N m).
+
+    Compared only up to the first time either run leaves WMR_OK (afterwards the
+    singular-zone behaviour of the two differs by design) and only while neither diverged.
+    """
+    n = min(len(dd["t"]), len(df["t"]))
+    ok = (dd["status_worst_win"][:n] == 0) & (df["status_worst_win"][:n] == 0)
+    m = int(np.argmin(ok)) if not ok.all() else n
+    if m == 0:
+        return {"compared_until": 0.0, "position": None, "theta": None, "tau": None}
+    pos = np.hypot(dd["x0"][:m] - df["x0"][:m], dd["y0"][:m] - df["y0"][:m]).max()
+    th = np.abs(dd["theta"][:m] - df["theta"][:m]).max()
+    tau = max(np.abs(dd["tau_r"][:m] - df["tau_r"][:m]).max(),
+              np.abs(dd["tau_l"][:m] - df["tau_l"][:m]).max())
+    return {"compared_until": float(dd["t"][m - 1]), "position": float(pos), "theta": float(th),
+            "tau": float(tau)}
+
+
+def main(out=OUT, jobs=None, horizon=None):
+    """Run everything; write ``summary.json`` and ``float_check.json`` into ``out``.
+
+    Parameters
+    ----------
+    out : path-like
+    jobs : int, optional
+        Parallel runs (default: number of CPUs, at most 4).
+    horizon : float, optional
+        Override every run's ``t_end`` (for quick checks).
+
+    Returns
+    -------
+    dict
+        The summary.
+    """
+    out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    exe = csim.build()
+    runs = run_list()
+
+    def one(item):
+        name, ctrl, prec = item
+        kw = {"t_end": horizon} if horizon else {}
+        sc = scenario(name, ctrl, precision=prec, **kw)
+        return item, csim.run(sc, csv_path(name, ctrl, prec, out), exe=exe)
+
+    jobs = jobs or min(4, os.cpu_count() or 1)
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        metas = dict(pool.map(one, runs))
+    summary, fcheck = {}, {}
+    for (name, ctrl, prec), meta in metas.items():
+        if prec != "double":
+            continue
+        data = csim.load_csv(meta["csv"])
+        summary.setdefault(name, {})[ctrl] = metrics.compute(data, meta)
+    for (name, ctrl, prec), meta in metas.items():
+        if prec != "float":
+            continue
+        dd = csim.load_csv(metas[(name, ctrl, "double")]["csv"])
+        df = csim.load_csv(meta["csv"])
+        fcheck.setdefault(name, {})[ctrl] = {
+            **float_deviation(dd, df),
+            "float_metrics": metrics.compute(df, meta)}
+    summary = {n: {c: summary[n][c] for c in ("paper", "exact", BASELINE[n])} for n in SCENARIOS}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=False) + "\n")
+    (out / "float_check.json").write_text(json.dumps(fcheck, indent=2) + "\n")
+    return summary
+
+
+def print_table(summary):
+    """A short plain-text table of the summary to stdout."""
+    cols = ("rmse_x", "rmse_y", "rmse_theta", "final_position_error", "settling_time_2cm",
+            "peak_abs_tau", "worst_status", "diverged")
+    print(f"{'scenario':18s} {'controller':9s} " + " ".join(f"{c[:12]:>12s}" for c in cols))
+    for name, row in summary.items():
+        for ctrl, m in row.items():
+            vals = []
+            for c in cols:
+                v = m[c]
+                vals.append(f"{'-' if v is None else (v if isinstance(v, (bool, int)) else f'{v:.4g}')!s:>12s}")
+            print(f"{name:18s} {ctrl:9s} " + " ".join(vals))
