@@ -1,0 +1,32 @@
+"""The README's control-loop example is the file generated_c/examples/control_loop.c, and it
+compiles strictly (float build, -Wdouble-promotion) and runs."""
+import pathlib
+import re
+import subprocess
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+GEN = ROOT / "generated_c"
+EXAMPLE = GEN / "examples" / "control_loop.c"
+
+
+def test_readme_shows_the_example_verbatim():
+    readme = (GEN / "README.md").read_text()
+    blocks = re.findall(r"<!-- example: examples/control_loop.c -->\n```c\n(.*?)```", readme,
+                        flags=re.S)
+    assert blocks, "README must embed the example"
+    assert blocks[0] == EXAMPLE.read_text()
+
+
+def test_example_compiles_and_runs(tmp_path):
+    exe = tmp_path / "control_loop"
+    srcs = sorted(str(p) for p in GEN.glob("*.c"))
+    for cc in ("gcc", "clang"):
+        subprocess.run([cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic",
+                        "-Wdouble-promotion", "-I", str(GEN), "-o", str(exe), str(EXAMPLE),
+                        *srcs, "-lm"], check=True, capture_output=True, text=True)
+        out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
+        mt = re.fullmatch(r"faults (\d+) V (\S+) xi1e (\S+) eta_e (\S+)\n", out)
+        assert mt, out
+        assert int(mt.group(1)) == 0
+        V = float(mt.group(2))
+        assert 0 <= V < 1e-2, "the closed loop should have converged close to the reference"
