@@ -81,7 +81,7 @@ def states_figure(name, runs, path):
     ax[0, 2].set_ylim(*_limits(runs, ["y0"], first["y_r"] if tracking else [0.0]))
     for a, key in ((ax[1, 0], "x_e"), (ax[1, 1], "y_e")):
         a.set_ylim(*_limits(runs, [key]))
-    ax[0, 0].set_aspect("equal", adjustable="datalim")
+    ax[0, 0].set_aspect("equal", adjustable="box")
     labels = [("x (m)", "y (m)", "(a) x-y path"), ("t (s)", "x (m)", "(b) x(t)"),
               ("t (s)", "y (m)", "(c) y(t)"), ("t (s)", "x_e (m)", "(d) x_e = x - x_r"),
               ("t (s)", "y_e (m)", "(e) y_e = y - y_r"),

@@ -183,7 +183,7 @@ def write(out):
       "sideways; it cannot, so the backstepping controller settles into a lateral oscillation "
       f"of amplitude about abs(v_r) / thetadot_r: {100 * vmax_c / rp_c[3]:.1f} cm on the circle "
       f"(abs(v_r) = {vmax_c:g} m/s), up to {100 * vmax_l / rp_l[3]:.1f} cm on the lemniscate. "
-      "The RMSE after the transient (t >= 20 s) is therefore not small:")
+      "The RMSE after the transient (t >= 20 s) therefore does not go to zero:")
     w("")
     w("| run | RMSE x, y, theta for t <= 20 s | RMSE x, y, theta for t >= 20 s |")
     w("|---|---|---|")
