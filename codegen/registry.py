@@ -255,8 +255,13 @@ def _doc_block(cf):
         out = [f" *   {port.name}[{port.size}]: {port.doc}"]
         out += [f" *     [{i}] {n} [{u}]" for i, (n, u) in enumerate(zip(port.names, port.units))]
         return out
+    used = set().union(*[sp.sympify(e).free_symbols for p in spec.outputs for e in p.entries])
     for p in spec.inputs:
         lines += port_lines(p)
+        unused = [n for n, e in zip(p.names, p.entries) if e not in used]
+        if unused:
+            lines.append(f" *     not used by this function (still checked like every input): "
+                         f"{', '.join(unused)}")
     lines.append(" * Outputs:")
     for p in spec.outputs:
         lines += port_lines(p)

@@ -75,6 +75,7 @@ extern "C" {
  *     [7] theta_r_d [rad/s]
  *     [8] theta_r_dd [rad/s^2]
  *     [9] theta_r_ddd [rad/s^3]
+ *     not used by this function (still checked like every input): theta_r_ddd
  *   p[5]: physical parameters (r, L, m, I, d), Table 1; L is half the track
  *     [0] r [m]
  *     [1] L [m]
@@ -164,6 +165,7 @@ int wmr_ctrl_exact_f(const float x[5], const float ref[10], const float p[5], co
  *     [2] theta [rad]
  *     [3] omega_r [rad/s]
  *     [4] omega_l [rad/s]
+ *     not used by this function (still checked like every input): x0, y0
  *   tau[2]: wheel torques
  *     [0] tau_r [N*m]
  *     [1] tau_l [N*m]
@@ -201,6 +203,7 @@ int wmr_plant_f(const float x[5], const float tau[2], const float p[5], float xd
  *     [2] m [kg]
  *     [3] I [kg*m^2]
  *     [4] d [m]
+ *     not used by this function (still checked like every input): m, I, d
  * Outputs:
  *   z[5]: normal coordinates z = (eta, xi1, xi2, xi3, xi4), eq. (27)
  *     [0] eta [m]
@@ -229,6 +232,7 @@ int wmr_T_f(const float x[5], const float p[5], float z[5]);
  *     [2] m [kg]
  *     [3] I [kg*m^2]
  *     [4] d [m]
+ *     not used by this function (still checked like every input): m, I, d
  * Outputs:
  *   x[5]: state x = T^-1(z), eq. (28) (global form, no 1/cos)
  *     [0] x0 [m]
@@ -251,12 +255,14 @@ int wmr_Tinv_f(const float z[5], const float p[5], float x[5]);
  *     [2] theta [rad]
  *     [3] omega_r [rad/s]
  *     [4] omega_l [rad/s]
+ *     not used by this function (still checked like every input): x0, y0, theta
  *   p[5]: physical parameters (r, L, m, I, d), Table 1; L is half the track
  *     [0] r [m]
  *     [1] L [m]
  *     [2] m [kg]
  *     [3] I [kg*m^2]
  *     [4] d [m]
+ *     not used by this function (still checked like every input): m, I, d
  * Outputs:
  *   vw[2]: linear and angular velocity, eq. (7)
  *     [0] v [m/s]

@@ -30,3 +30,15 @@ def test_example_compiles_and_runs(tmp_path):
         assert int(mt.group(1)) == 0
         V = float(mt.group(2))
         assert 0 <= V < 1e-2, "the closed loop should have converged close to the reference"
+
+
+def test_example_is_clean_under_valgrind(tmp_path):
+    """No invalid or uninitialised memory access in a whole control loop (memcheck)."""
+    exe = tmp_path / "control_loop"
+    srcs = sorted(str(p) for p in GEN.glob("*.c"))
+    subprocess.run(["gcc", "-std=c99", "-O1", "-g", "-I", str(GEN), "-o", str(exe),
+                    str(EXAMPLE), *srcs, "-lm"], check=True, capture_output=True)
+    p = subprocess.run(["valgrind", "-q", "--error-exitcode=9", "--track-origins=yes",
+                        str(exe)], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.startswith("faults 0 ")
