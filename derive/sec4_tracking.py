@@ -240,3 +240,42 @@ DIAGNOSTICS = ("D", "xi1e", "z1", "z2", "z3", "eta_e", "V")
 __all__ = ["VARIANTS", "Signals", "eta_e_dot_model", "backstepping", "abstract_signals",
            "abstract_laws", "reference_normal_coordinates", "reference_feasibility_residual",
            "concrete_signals", "controller", "DIAGNOSTICS", "STATE", "xi1r", "xi4r", "u1r_d"]
+
+
+# --------------------------------------------------------------------------- Lyapunov analysis
+def to_z(expr, variant):
+    """Rewrite an expression of the abstract errors in (eta_e, xi1e, z1, z2, z3).
+
+    Notes
+    -----
+    xi2e = z1 + phi1, xi3e = z2 + phi2, xi4e = z3 + phi3 (the changes of variables of
+    (37), (49), (53)); the reference symbols stay.
+    """
+    law = abstract_laws(variant)
+    sub = {xi2e: sp.Symbol("z1", real=True) + law["phi1"]}
+    z2s, z3s = sp.symbols("z2 z3", real=True)
+    sub[xi3e] = z2s + law["phi2"]
+    phi3 = sp.sympify(law["phi3"]).subs(sub)
+    out = sp.sympify(expr).subs(sub)
+    return out.subs(xi4e, z3s + phi3)
+
+
+def lyapunov_derivative(V, variant, *, close_u1=True, close_u2=True):
+    """dV/dt along the error dynamics (33)-(34), with the laws of ``variant`` plugged in.
+
+    Parameters
+    ----------
+    V : sympy.Expr in the abstract errors (and z's through the laws)
+    close_u1, close_u2 : substitute the control laws (39), (54) for u1, u2 (else keep them)
+
+    Returns
+    -------
+    sympy.Expr in (eta_e, xi1e, z1, z2, z3), the reference symbols and gains.
+    """
+    law = abstract_laws(variant)
+    Vdot = abstract_signals().dt(V)
+    if close_u1:
+        Vdot = Vdot.subs(u1, law["u1"])
+    if close_u2:
+        Vdot = Vdot.subs(u2, law["u2"])
+    return to_z(Vdot, variant)

@@ -38,6 +38,8 @@ I_ = sp.Symbol("I", positive=True)
 PARAMS = (r, L, m, I_, d)
 PARAM_NAMES = ("r", "L", "m", "I", "d")
 PARAM_UNITS = ("m", "m", "kg", "kg*m^2", "m")
+# multi-body constituents named in the text below eq. (9)
+I_c, I_m, m_c, m_w = sp.symbols("I_c I_m m_c m_w", positive=True)
 
 # --- controller gains, Table 2
 k1, k2, k3, k4, k5 = sp.symbols("k1 k2 k3 k4 k5", positive=True)

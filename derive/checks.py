@@ -1,0 +1,274 @@
+"""The checker: compares each printed form (:mod:`derive.paper`) with the derivation.
+
+A comparison is decided symbolically (the difference simplifies to zero, or not) and
+confirmed numerically at random points; the numeric test alone never decides.
+
+Verdicts
+--------
+``verified``       printed == derived (symbolic zero, numerically confirmed)
+``erratum``        printed != derived; the record says what is right
+``approximation``  printed == derived only under a stated condition (dropped terms)
+``unverifiable``   cannot be decided here; the record says why
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+N_POINTS = 200          # random points per numeric confirmation (>= 100)
+SEED = 20211          # fixed: the report is deterministic
+RTOL = 1e-9
+
+VERDICTS = ("verified", "erratum", "approximation", "unverifiable")
+
+
+class DerivationFailure(AssertionError):
+    """An identity of the model that must hold did not (a bug, not a paper erratum)."""
+
+
+@dataclass
+class Record:
+    """One row of ``build/derive/checks.json``."""
+
+    eq: str
+    what: str
+    verdict: str
+    detail: str
+    printed: str
+    derived: str
+    section: str = ""
+    identity: bool = False
+
+    def as_json(self):
+        d = dataclasses.asdict(self)
+        return {k: d[k] for k in ("eq", "what", "verdict", "detail", "printed", "derived")}
+
+
+# ----------------------------------------------------------------------------- symbolic
+def _as_list(e):
+    if isinstance(e, (sp.MatrixBase,)):
+        return list(e)
+    if isinstance(e, (tuple, list)):
+        out = []
+        for x in e:
+            out.extend(_as_list(x))
+        return out
+    return [sp.sympify(e)]
+
+
+def is_zero(e) -> bool:
+    """Symbolic zero test with increasingly strong (and slow) simplifications."""
+    e = sp.sympify(e)
+    if e == 0:
+        return True
+    attempts = (
+        lambda x: sp.expand(x),
+        lambda x: sp.cancel(sp.together(sp.expand(x))),
+        lambda x: sp.expand(sp.numer(sp.together(sp.expand(x)))),
+        lambda x: sp.trigsimp(sp.expand(sp.numer(sp.together(x)))),
+        lambda x: sp.simplify(x),
+    )
+    for f in attempts:
+        try:
+            if f(e) == 0:
+                return True
+        except (TypeError, ValueError, ZeroDivisionError):  # pragma: no cover - defensive
+            continue
+    return False
+
+
+def all_zero(exprs) -> bool:
+    return all(is_zero(x) for x in _as_list(exprs))
+
+
+# ----------------------------------------------------------------------------- numeric
+def _sample(symbols, n, rng, overrides=None):
+    overrides = overrides or {}
+    vals = {}
+    for s in symbols:
+        if s in overrides:
+            lo, hi = overrides[s]
+        elif s.is_positive:
+            lo, hi = 0.3, 3.0
+        else:
+            lo, hi = -2.0, 2.0
+        vals[s] = rng.uniform(lo, hi, n)
+    return vals
+
+
+def evaluate(exprs, vals, n):
+    """Evaluate a list of expressions at sampled values (vectorized), shape (len, n)."""
+    exprs = _as_list(exprs)
+    syms = sorted(set().union(*[e.free_symbols for e in exprs]) if exprs else set(),
+                  key=sp.default_sort_key)
+    missing = [s for s in syms if s not in vals]
+    if missing:
+        raise KeyError(f"no samples for {missing}")
+    f = sp.lambdify(syms, exprs, modules="numpy", dummify=True)
+    with np.errstate(all="ignore"):
+        out = f(*[vals[s] for s in syms])
+    return np.array([np.broadcast_to(np.asarray(o, dtype=complex), (n,)) for o in out])
+
+
+def numeric_agreement(printed, derived, *, n=N_POINTS, seed=SEED, overrides=None, where=None):
+    """Max relative discrepancy between printed and derived at random points.
+
+    Points where the derived form is not finite (or ``where`` is false) are skipped.
+    Returns ``(max_rel_err, n_used)``.
+    """
+    P, D = _as_list(printed), _as_list(derived)
+    if len(P) != len(D):
+        return math.inf, 0
+    syms = set()
+    for e in P + D:
+        syms |= sp.sympify(e).free_symbols
+    rng = np.random.default_rng(seed)
+    vals = _sample(sorted(syms, key=sp.default_sort_key), n, rng, overrides)
+    pv, dv = evaluate(P, vals, n), evaluate(D, vals, n)
+    ok = np.all(np.isfinite(dv), axis=0)
+    if where is not None:
+        ok &= np.asarray(evaluate([where], vals, n)[0].real, dtype=bool)
+    if not ok.any():
+        return math.inf, 0
+    err = np.abs(pv[:, ok] - dv[:, ok]) / (1.0 + np.abs(dv[:, ok]))
+    err = np.where(np.isfinite(err), err, np.inf)
+    return float(err.max()), int(ok.sum())
+
+
+def _tex(e):
+    if e is None:
+        return ""
+    if isinstance(e, str):
+        return e
+    if isinstance(e, (tuple, list)):
+        return ",\\; ".join(_tex(x) for x in e)
+    return sp.latex(e)
+
+
+# ----------------------------------------------------------------------------- comparison
+def compare(eq, what, printed, derived, *, section="", condition=None, condition_text="",
+            identity=False, note="", restored="", corrected=None, corrected_text="",
+            overrides=None, special=None, special_text=""):
+    """Compare a printed form with the derived one and return a :class:`Record`.
+
+    Parameters
+    ----------
+    condition : dict, optional
+        Substitution under which the printed form is claimed (or suspected) to hold.
+    identity : bool
+        A model identity (not a paper claim): failure raises :class:`DerivationFailure`.
+    corrected : expr, optional
+        What we believe is the right printed form; verified against ``derived`` when the
+        verdict is ``erratum``.
+    special : dict, optional
+        A substitution (e.g. ``theta = pi/2``) at which the printed form must also be
+        defined; if it is not while the derived one is, the verdict is ``erratum``.
+    """
+    P, D = _as_list(printed), _as_list(derived)
+    if len(P) != len(D):
+        raise DerivationFailure(f"({eq}) {what}: printed and derived have different sizes")
+    diff = [p - d for p, d in zip(P, D)]
+    sym_zero = all_zero(diff)
+    num_err, n_used = numeric_agreement(P, D, overrides=overrides)
+    num_ok = num_err <= RTOL
+    parts = []
+    if restored:
+        parts.append(f"Transcription: {restored}.")
+    if sym_zero and not num_ok:
+        raise DerivationFailure(f"({eq}) {what}: symbolic zero but numeric error {num_err:.3g}")
+    if sym_zero:
+        verdict = "verified"
+        parts.append(f"Symbolic difference simplifies to 0; numerically equal within {RTOL:g} "
+                     f"at {n_used} random points.")
+        if special:
+            Ps = [sp.sympify(p).subs(special) for p in P]
+            Ds = [sp.sympify(d).subs(special) for d in D]
+            p_bad = any(x.has(sp.zoo, sp.nan, sp.oo) or x.has(sp.S.ComplexInfinity) for x in Ps)
+            d_bad = any(x.has(sp.zoo, sp.nan, sp.oo) for x in Ds)
+            if p_bad and not d_bad:
+                verdict = "erratum"
+                parts.append(f"But the printed form is undefined at {special_text or special}, "
+                             f"where the derived form is defined.")
+    elif num_ok:
+        verdict = "unverifiable"
+        parts.append(f"Numerically equal (within {RTOL:g} at {n_used} points) but the "
+                     "symbolic zero test was inconclusive, so no verdict is claimed.")
+    else:
+        verdict = "erratum"
+        parts.append(f"Symbolic difference is not zero; numeric max rel. error {num_err:.2g}.")
+        if condition:
+            dc = [sp.sympify(x).subs(condition) for x in diff]
+            if all_zero(dc):
+                verdict = "approximation"
+                parts.append(f"It holds exactly when {condition_text or condition}: the printed "
+                             "form drops the terms that vanish there.")
+            else:
+                parts.append(f"It does not hold even when {condition_text or condition}.")
+        if identity:
+            raise DerivationFailure(f"({eq}) {what}: model identity failed, error {num_err:.3g}")
+    if verdict == "erratum" and corrected is not None:
+        C = _as_list(corrected)
+        if all_zero([c - d for c, d in zip(C, D)]):
+            parts.append(f"Corrected form verified: {corrected_text or _tex(corrected)}.")
+        else:  # pragma: no cover - would be a bug in our reading
+            raise DerivationFailure(f"({eq}) {what}: our corrected form does not verify")
+    if note:
+        parts.append(note)
+    return Record(eq=eq, what=what, verdict=verdict, detail=" ".join(parts),
+                  printed=_tex(printed), derived=_tex(derived), section=section,
+                  identity=identity)
+
+
+def claim(eq, what, verdict, detail, *, printed="", derived="", section=""):
+    """A record for a claim decided by a computation that is not a plain comparison."""
+    if verdict not in VERDICTS:
+        raise ValueError(verdict)
+    return Record(eq=eq, what=what, verdict=verdict, detail=detail, printed=_tex(printed),
+                  derived=_tex(derived), section=section)
+
+
+# ----------------------------------------------------------------------------- dimensions
+BASE = ("kg", "m", "s")
+
+
+def dimension(expr, dims):
+    """Dimension of a monomial-like expression as a dict of exponents of kg, m, s.
+
+    ``dims`` maps symbols to exponent tuples.  Sums must be homogeneous (else ValueError).
+    """
+    expr = sp.sympify(expr)
+    if expr.is_Number:
+        return (0, 0, 0)
+    if expr.is_Symbol:
+        return tuple(dims[expr])
+    if expr.is_Mul:
+        tot = (0, 0, 0)
+        for a in expr.args:
+            da = dimension(a, dims)
+            tot = tuple(x + y for x, y in zip(tot, da))
+        return tot
+    if expr.is_Pow:
+        base, ex = expr.args
+        if not ex.is_Rational:
+            raise ValueError(f"non-rational exponent in {expr}")
+        db = dimension(base, dims)
+        return tuple(sp.Rational(ex) * x for x in db)
+    if expr.is_Add:
+        ds = {dimension(a, dims) for a in expr.args}
+        if len(ds) != 1:
+            raise ValueError(f"inhomogeneous sum {expr}: {ds}")
+        return ds.pop()
+    if expr.func in (sp.sin, sp.cos):
+        if dimension(expr.args[0], dims) != (0, 0, 0):
+            raise ValueError(f"dimensional argument in {expr}")
+        return (0, 0, 0)
+    raise ValueError(f"cannot take the dimension of {expr}")
+
+
+def dim_str(dv):
+    parts = [f"{b}^{e}" if e != 1 else b for b, e in zip(BASE, dv) if e != 0]
+    return "*".join(parts) or "1"

@@ -1,0 +1,111 @@
+"""Section 5: posture stabilization, eqs. (59)-(73) and Theorem 3.
+
+Posture stabilization is the tracking law of :mod:`derive.sec4_tracking` with every
+reference signal set to zero (as the paper argues): ``xi_ie -> xi_i``, ``eta_e -> eta``.
+"""
+from __future__ import annotations
+
+import functools
+
+import sympy as sp
+
+from . import sec4_tracking as trk
+from .symbols import (eta, eta_e, k1, k2, u1, u1r, u1r_d, u2, u2r, xi1, xi1e, xi2, xi2e,
+                      xi2r, xi3, xi3e, xi3r, xi4, xi4e, xi4r, z1, z2, z3)
+
+#: Zero reference: the error coordinates become the normal coordinates.
+ZERO_REFERENCE = {xi2r: 0, xi3r: 0, xi4r: 0, u1r: 0, u2r: 0, u1r_d: 0}
+TO_NORMAL = {eta_e: eta, xi1e: xi1, xi2e: xi2, xi3e: xi3, xi4e: xi4}
+
+
+def on_zero_reference(expr):
+    """Set the reference to zero and rename errors to normal coordinates."""
+    return sp.sympify(expr).subs(ZERO_REFERENCE).subs(TO_NORMAL, simultaneous=True)
+
+
+@functools.lru_cache(maxsize=None)
+def posture_laws(variant):
+    """The laws of :func:`derive.sec4_tracking.abstract_laws` on the zero reference."""
+    return {k: on_zero_reference(v) for k, v in trk.abstract_laws(variant).items()}
+
+
+#: Rates of (59)-(60), u1 and u2 symbolic.
+POSTURE_RATES = {eta: xi2 * xi3, xi1: xi2, xi2: u1, xi3: xi4, xi4: u2}
+
+
+def closed_loop_xi_matrix():
+    """The matrix of (70): (xi1, xi2)' = A (xi1, xi2) under u1 of (69)."""
+    law = posture_laws("exact")
+    rhs = sp.Matrix([xi2, sp.expand(law["u1"])])
+    return rhs.jacobian([xi1, xi2])
+
+
+def eigenvalues_70():
+    """Decay rates lambda with eigenvalues -lambda of :func:`closed_loop_xi_matrix`."""
+    A = closed_loop_xi_matrix()
+    s = sp.Symbol("s")
+    return tuple(sorted((sp.simplify(-root) for root in sp.solve(A.charpoly(s).as_expr(), s)),
+                        key=sp.default_sort_key))
+
+
+def expAt():
+    """exp(A t) of (71) for distinct real decay rates, by Sylvester's formula."""
+    A = closed_loop_xi_matrix()
+    lam1, lam2, t = sp.symbols("lambda1 lambda2 t", real=True)
+    Id = sp.eye(2)
+    # eigenvalues -lam1, -lam2; A satisfies A^2 + (lam1+lam2) A + lam1 lam2 = 0
+    E = ((A + lam2 * Id) * sp.exp(-lam1 * t) - (A + lam1 * Id) * sp.exp(-lam2 * t)) / (lam2 - lam1)
+    return E, (lam1, lam2, t)
+
+
+def c1_theorem3():
+    """Discriminant of the characteristic polynomial of (70): C1 of Theorem 3."""
+    A = closed_loop_xi_matrix()
+    s = sp.Symbol("s")
+    return sp.discriminant(A.charpoly(s).as_expr(), s)
+
+
+def xi1_zero_crossing_condition():
+    """When does xi1(t) of (71) cross zero for t > 0?
+
+    Notes
+    -----
+    With decay rates lambda1 > lambda2 > 0, xi1(t) = c1 exp(-lambda1 t) + c2 exp(-lambda2 t)
+    crosses zero at some t > 0 iff xi2(0)/xi1(0) < -lambda1 (derivation in the report).
+    Returns the closed-form crossing time t*(xi1(0), xi2(0)).
+    """
+    E, (lam1, lam2, t) = expAt()
+    x10, x20 = sp.symbols("xi1_0 xi2_0", real=True)
+    e1, e2 = sp.symbols("e1 e2")
+    xi1_t = (E * sp.Matrix([x10, x20]))[0]
+    lin = sp.expand(xi1_t.subs({sp.exp(-lam1 * t): e1, sp.exp(-lam2 * t): e2}))
+    c1 = sp.factor(lin.coeff(e1))
+    c2 = sp.factor(lin.coeff(e2))
+    xi1_t = c1 * sp.exp(-lam1 * t) + c2 * sp.exp(-lam2 * t)
+    tstar = sp.log(-c1 / c2) / (lam1 - lam2)
+    return xi1_t, (c1, c2), tstar, (x10, x20)
+
+
+def lyapunov_73_derivative(variant="exact"):
+    """dV/dt of V (73) along the closed loop (67)-(68) with the controls (69).
+
+    Returns the derivative expressed in (xi1, z1, eta, z2, z3).
+    """
+    law = posture_laws(variant)
+    V = law["V"]
+    rates = dict(POSTURE_RATES)
+    rates[xi2] = law["u1"]
+    rates[xi4] = law["u2"]
+    Vdot = sum(sp.diff(V, s) * rates[s] for s in (eta, xi1, xi2, xi3, xi4))
+    return to_z_coordinates(Vdot, variant)
+
+
+def to_z_coordinates(expr, variant="exact"):
+    """Rewrite an expression of (eta, xi1..xi4) in (eta, xi1, z1, z2, z3)."""
+    law = posture_laws(variant)
+    sub = {xi2: z1 + law["phi1"]}
+    xi3_of = sp.solve(sp.Eq(z2, law["z2"]), xi3)[0]
+    sub[xi3] = xi3_of
+    phi3 = sp.sympify(law["phi3"]).subs(sub)
+    sub[xi4] = z3 + phi3
+    return sp.sympify(expr).subs(sub)
