@@ -112,12 +112,14 @@ def write(out):
       "wheel speed > 1e4 rad/s, and is marked diverged |")
     w(f"| tracking baseline | Kanayama et al. (ICRA 1990), (Kx, Ky, Ktheta) = "
       f"({KANAYAMA_GAINS['kanayama_kx']:g} 1/s, {KANAYAMA_GAINS['kanayama_ky']:g} 1/m^2, "
-      f"{KANAYAMA_GAINS['kanayama_kth']:g} 1/m), their simulation gains in SI units; it tracks "
+      f"{KANAYAMA_GAINS['kanayama_kth']:g} 1/m), their simulation gains as commonly quoted, in SI "
+      "units (not checked against the original text); it tracks "
       "the path with its tangent heading (a feasible reference), so its theta error is "
       "against the tangent |")
     w(f"| posture baseline | Aicardi et al. (IEEE RAM 1995), polar coordinates, (gamma, k, h) = "
       f"({AICARDI_GAINS['aicardi_gamma']:g}, {AICARDI_GAINS['aicardi_k']:g}, "
-      f"{AICARDI_GAINS['aicardi_h']:g}) |")
+      f"{AICARDI_GAINS['aicardi_h']:g}), the values of their simulations as reproduced in later "
+      "papers (not checked against the original text) |")
     w(f"| baseline inner loop | (v, omega) command -> wheel speeds via eq. (7) -> "
       f"d(omega_wheel)/dt = {INNER_KW:g} (omega_d - omega_meas) realised by inverse dynamics of "
       "the generated plant (same model knowledge as the backstepping controller) |")

@@ -29,8 +29,9 @@ Divergence
 Baselines
 ---------
 ``kanayama`` (tracking) -- Kanayama, Kimura, Miyazaki, Noguchi, ICRA 1990: gains
-(Kx, Ky, Ktheta) = (10 1/s, 64 1/m^2, 16 1/m), their simulation values (10 1/s,
-6.4e-3 1/cm^2, 0.16 1/cm) in SI units.  It tracks the path (74)/(75) with its *tangent*
+(Kx, Ky, Ktheta) = (10 1/s, 64 1/m^2, 16 1/m), their simulation values as commonly
+quoted (10 1/s, 6.4e-3 1/cm^2, 0.16 1/cm) in SI units (not checked against the original
+text here).  It tracks the path (74)/(75) with its *tangent*
 heading (a feasible reference), not the 5 rad/s spin, so its theta error is measured
 against the tangent heading.
 ``aicardi`` (posture) -- Aicardi, Casalino, Bicchi, Balestrino, IEEE RAM 1995: gains

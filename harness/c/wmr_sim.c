@@ -18,8 +18,9 @@
  *                   v = v_r cos e_th + Kx e_x,  w = w_r + v_r (Ky e_y + Kth sin e_th),
  *                 errors in the robot frame; reference posture = the path with its tangent
  *                 heading (a feasible reference).  Gains (Kx, Ky, Kth) = (10 1/s, 64 1/m^2,
- *                 16 1/m): the paper's simulation gains (10 1/s, 6.4e-3 1/cm^2, 0.16 1/cm)
- *                 in SI units (critically damped, Kth = 2 sqrt(Ky)).
+ *                 16 1/m): the simulation gains of that paper as commonly quoted
+ *                 (10 1/s, 6.4e-3 1/cm^2, 0.16 1/cm) in SI units (critically damped,
+ *                 Kth = 2 sqrt(Ky)); not checked against the original text here.
  *   aicardi       posture baseline: M. Aicardi, G. Casalino, A. Bicchi, A. Balestrino,
  *                 "Closed loop steering of unicycle-like vehicles via Lyapunov techniques",
  *                 IEEE Robotics & Automation Magazine 2(1), 1995, pp. 27-35:
