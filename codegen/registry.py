@@ -48,10 +48,15 @@ def banner():
 
 
 def _cse_function(f):
-    """``f`` with CasADi's common-subexpression elimination applied to its outputs."""
+    """``f`` after CasADi's common-subexpression elimination, if that shortens it.
+
+    :func:`casadi.cse` merges structurally equal SX nodes (no algebraic rewriting), so the
+    values are unchanged; the version with fewer instructions is kept (deterministic).
+    """
     ins = f.sx_in()
     outs = [ca.cse(o) for o in f.call(ins)]
-    return ca.Function(f.name(), ins, outs, f.name_in(), f.name_out())
+    g = ca.Function(f.name(), ins, outs, f.name_in(), f.name_out())
+    return g if g.n_instructions() < f.n_instructions() else f
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,9 @@ from _codegen_common import model
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 GEN = ROOT / "generated_c"
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
+#: beyond the issue's list: what MCU projects commonly add (also clean)
+EXTRA = ["-Wconversion", "-Wshadow", "-Wstrict-prototypes", "-Wmissing-prototypes",
+         "-Wcast-qual", "-Wundef", "-Wfloat-equal", "-Wredundant-decls", "-Wvla"]
 DOUBLE_SRC = sorted(p for p in GEN.glob("wmr_*.c") if not p.stem.endswith("_f"))
 FLOAT_SRC = sorted(GEN.glob("wmr_*_f.c"))
 
@@ -55,9 +58,9 @@ def host_objects(tmp_path_factory):
 
 @pytest.mark.parametrize("cc", ["gcc", "clang"])
 def test_strict_compile(cc, tmp_path):
-    _compile(cc, DOUBLE_SRC, STRICT, tmp_path)
+    _compile(cc, DOUBLE_SRC, STRICT + EXTRA, tmp_path)
     (tmp_path / "f").mkdir()
-    _compile(cc, FLOAT_SRC, STRICT + ["-Wdouble-promotion", "-Wfloat-conversion"],
+    _compile(cc, FLOAT_SRC, STRICT + EXTRA + ["-Wdouble-promotion", "-Wfloat-conversion"],
              tmp_path / "f")
 
 
