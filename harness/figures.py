@@ -81,6 +81,15 @@ def states_figure(name, runs, path):
     ax[0, 2].set_ylim(*_limits(runs, ["y0"], first["y_r"] if tracking else [0.0]))
     for a, key in ((ax[1, 0], "x_e"), (ax[1, 1], "y_e")):
         a.set_ylim(*_limits(runs, [key]))
+    if tracking:   # the steady state after the transient, where the residual oscillation lives
+        for a, key in ((ax[1, 0], "x_e"), (ax[1, 1], "y_e"), (ax[1, 2], "theta_e")):
+            ins = a.inset_axes([0.35, 0.12, 0.6, 0.4])
+            for ctrl, (d, meta) in runs.items():
+                sel = d["t"] >= 20.0
+                ins.plot(d["t"][sel], d[key][sel], **{**STYLE[ctrl], "lw": 0.5})
+            ins.set_title("t >= 20 s", fontsize=7)
+            ins.tick_params(labelsize=6)
+            ins.grid(True, lw=0.3)
     ax[0, 0].set_aspect("equal", adjustable="box")
     labels = [("x (m)", "y (m)", "(a) x-y path"), ("t (s)", "x (m)", "(b) x(t)"),
               ("t (s)", "y (m)", "(c) y(t)"), ("t (s)", "x_e (m)", "(d) x_e = x - x_r"),
