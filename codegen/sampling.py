@@ -124,3 +124,27 @@ def casadi_eval(fun, inputs):
     if not isinstance(out, (list, tuple)):
         out = [out]
     return [np.asarray(o).T for o in out]
+
+
+def sympy_eval(spec, inputs):
+    """Evaluate the SymPy outputs of ``spec`` on rows (the reference for the round trips).
+
+    Uses :func:`sympy.lambdify` with ``modules="numpy"`` and ``dummify=True`` (the inertia
+    is the SymPy symbol named ``I``, which must not become the imaginary unit).
+
+    Returns
+    -------
+    list of ndarray, shape (n, size)
+        One array per output port.
+    """
+    import sympy as sp
+    syms = [s for p in spec.inputs for s in p.entries]
+    cols = [a[:, i] for a in inputs for i in range(a.shape[1])]
+    n = inputs[0].shape[0]
+    out = []
+    for port in spec.outputs:
+        f = sp.lambdify(syms, list(port.entries), modules="numpy", dummify=True)
+        vals = f(*cols)
+        out.append(np.column_stack([np.broadcast_to(np.asarray(v, dtype=float), (n,))
+                                    for v in vals]))
+    return out

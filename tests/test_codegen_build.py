@@ -15,7 +15,11 @@ from codegen.__main__ import check
 from codegen.mcu import ARCH, FORBIDDEN
 from codegen.registry import GenerateContext
 
-from _codegen_common import model
+from derive.model import build_model
+
+
+def model():
+    return build_model()
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 GEN = ROOT / "generated_c"
