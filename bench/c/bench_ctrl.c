@@ -1,0 +1,120 @@
+/*
+ * Benchmark driver of the controller implementations (hand-written, no formulas).
+ *
+ *   bench_ctrl INPUTS IMPL NCALLS REPS
+ *
+ * INPUTS: binary file of NSET rows of 25 doubles (x[5], ref[10], p[5], k[5]), valid points
+ * made by bench/ctrlbench.py from codegen.sampling.  IMPL: gen_paper, gen_exact,
+ * gen_paper_f, gen_exact_f (the generated entry points, with their checks), sym_paper,
+ * sym_exact, sym_paper_f, sym_exact_f (reference (a), SymPy cse + C99 printer), hand_paper,
+ * hand_paper_f (reference (b), the hand-written (57)/(58)), or none (the loop alone).
+ * Each repetition makes NCALLS calls cycling over the input rows (so the compiler cannot
+ * hoist the call) and adds tau[0] + tau[1] to a volatile sink (so it cannot drop it); it
+ * prints one line "ns_per_call <value>" per repetition (CLOCK_MONOTONIC).  With NCALLS = 0
+ * it does nothing but load the inputs (the baseline of the callgrind instruction count).
+ */
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "wmr.h"
+#include "ref_sympy.h"
+
+void hand_ctrl_paper(const double x[5], const double ref[10], const double p[5],
+                     const double k[5], double tau[2]);
+void hand_ctrl_paper_f(const float x[5], const float ref[10], const float p[5],
+                       const float k[5], float tau[2]);
+
+#define NSET 64
+#define ROW 25
+
+static double din[NSET][ROW];
+static float fin[NSET][ROW];
+volatile double sink;
+
+#define LOOP_D(NAME, CALL)                                                \
+  static __attribute__((noinline)) void NAME(long n)                      \
+  {                                                                       \
+    double tau[2], diag[7];                                               \
+    long i;                                                               \
+    (void)diag;                                                           \
+    for (i = 0; i < n; ++i) {                                             \
+      const double *r = din[i & (NSET - 1)];                              \
+      CALL;                                                               \
+      sink += tau[0] + tau[1];                                            \
+    }                                                                     \
+  }
+#define LOOP_F(NAME, CALL)                                                \
+  static __attribute__((noinline)) void NAME(long n)                      \
+  {                                                                       \
+    float tau[2], diag[7];                                                \
+    long i;                                                               \
+    (void)diag;                                                           \
+    for (i = 0; i < n; ++i) {                                             \
+      const float *r = fin[i & (NSET - 1)];                               \
+      CALL;                                                               \
+      sink += (double)(tau[0] + tau[1]);                                  \
+    }                                                                     \
+  }
+
+LOOP_D(loop_gen_paper, (void)wmr_ctrl_paper(r, r + 5, r + 15, r + 20, tau, diag))
+LOOP_D(loop_gen_exact, (void)wmr_ctrl_exact(r, r + 5, r + 15, r + 20, tau, diag))
+LOOP_F(loop_gen_paper_f, (void)wmr_ctrl_paper_f(r, r + 5, r + 15, r + 20, tau, diag))
+LOOP_F(loop_gen_exact_f, (void)wmr_ctrl_exact_f(r, r + 5, r + 15, r + 20, tau, diag))
+LOOP_D(loop_sym_paper, ref_sympy_ctrl_paper(r, r + 5, r + 15, r + 20, tau, diag))
+LOOP_D(loop_sym_exact, ref_sympy_ctrl_exact(r, r + 5, r + 15, r + 20, tau, diag))
+LOOP_F(loop_sym_paper_f, ref_sympy_ctrl_paper_f(r, r + 5, r + 15, r + 20, tau, diag))
+LOOP_F(loop_sym_exact_f, ref_sympy_ctrl_exact_f(r, r + 5, r + 15, r + 20, tau, diag))
+LOOP_D(loop_hand_paper, hand_ctrl_paper(r, r + 5, r + 15, r + 20, tau))
+LOOP_F(loop_hand_paper_f, hand_ctrl_paper_f(r, r + 5, r + 15, r + 20, tau))
+LOOP_D(loop_none, (tau[0] = r[0], tau[1] = r[1]))
+
+static const struct { const char *name; void (*fn)(long); } IMPLS[] = {
+  {"gen_paper", loop_gen_paper}, {"gen_exact", loop_gen_exact},
+  {"gen_paper_f", loop_gen_paper_f}, {"gen_exact_f", loop_gen_exact_f},
+  {"sym_paper", loop_sym_paper}, {"sym_exact", loop_sym_exact},
+  {"sym_paper_f", loop_sym_paper_f}, {"sym_exact_f", loop_sym_exact_f},
+  {"hand_paper", loop_hand_paper}, {"hand_paper_f", loop_hand_paper_f},
+  {"none", loop_none},
+};
+
+int main(int argc, char **argv)
+{
+  FILE *fh;
+  long n, reps, rep;
+  size_t i, j;
+  void (*fn)(long) = NULL;
+  if (argc != 5) {
+    fprintf(stderr, "usage: bench_ctrl INPUTS IMPL NCALLS REPS\n");
+    return 2;
+  }
+  for (i = 0; i < sizeof IMPLS / sizeof IMPLS[0]; ++i)
+    if (!strcmp(argv[2], IMPLS[i].name)) fn = IMPLS[i].fn;
+  n = atol(argv[3]);
+  reps = atol(argv[4]);
+  if (!fn || n < 0 || reps < 1) {
+    fprintf(stderr, "bench_ctrl: bad implementation or counts\n");
+    return 2;
+  }
+  fh = fopen(argv[1], "rb");
+  if (!fh || fread(din, sizeof din, 1, fh) != 1) {
+    fprintf(stderr, "bench_ctrl: cannot read %s\n", argv[1]);
+    return 2;
+  }
+  fclose(fh);
+  for (i = 0; i < NSET; ++i)
+    for (j = 0; j < ROW; ++j) fin[i][j] = (float)din[i][j];
+  if (n == 0) return 0;
+  fn(n < 1000 ? n : 1000); /* warm-up */
+  for (rep = 0; rep < reps; ++rep) {
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    fn(n);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    printf("ns_per_call %.6f\n",
+           ((double)(t1.tv_sec - t0.tv_sec) * 1e9 + (double)(t1.tv_nsec - t0.tv_nsec)) / (double)n);
+  }
+  return 0;
+}

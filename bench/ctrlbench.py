@@ -1,0 +1,126 @@
+"""Controller cost per call on the host: ns/call, callgrind instructions/call, CasADi ops.
+
+Implementations (all built with :data:`bench.common.HOST_CFLAGS` by the same compiler,
+into one driver ``bench/c/bench_ctrl.c``):
+
+* ``gen``: the generated entry points ``wmr_ctrl_{paper,exact}[_f]`` (input checks, D
+  guard, output finiteness check, diagnostics included);
+* ``sym``: reference (a), :mod:`bench.refgen` (SymPy cse + C99 printer, tau and diag, no
+  checks);
+* ``hand``: reference (b), ``bench/c/ref_hand.c`` (the printed (57)/(58), paper variant
+  only, tau only, no checks).
+
+Timing: median over ``reps`` repetitions of ``calls`` calls cycling over 64 valid input
+rows of :func:`codegen.sampling.sample_inputs`.  Instructions: callgrind's total ``Ir`` of a
+run with ``3 n`` calls minus one with ``n`` calls, divided by ``2 n``, minus the same for
+the empty loop (so the loop overhead is not counted).
+"""
+from __future__ import annotations
+
+import pathlib
+import re
+import statistics
+import subprocess
+
+import numpy as np
+
+from . import common, refgen
+
+IMPLS = ("gen_paper", "gen_exact", "gen_paper_f", "gen_exact_f", "sym_paper", "sym_exact",
+         "sym_paper_f", "sym_exact_f", "hand_paper", "hand_paper_f")
+
+
+def build(outdir=common.BUILD, compiler=None):
+    """Generate reference (a), compile the driver; returns (exe, inputs file, refgen info)."""
+    outdir = pathlib.Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    compiler = compiler or common.cc()
+    csrc, info = refgen.generate(outdir)
+    exe = outdir / "bench_ctrl"
+    hand_f = outdir / "ref_hand_f.o"
+    common.run([compiler, *common.HOST_CFLAGS, "-DHAND_FLOAT", "-c",
+                common.BENCH_C / "ref_hand.c", "-o", hand_f])
+    common.run([compiler, *common.HOST_CFLAGS, f"-I{common.GENERATED}", f"-I{outdir}",
+                "-o", exe, common.BENCH_C / "bench_ctrl.c", common.BENCH_C / "ref_hand.c",
+                hand_f, csrc, *common.generated_sources(), "-lm"])
+    inputs = outdir / "ctrl_inputs.bin"
+    write_inputs(inputs)
+    return exe, inputs, info
+
+
+def write_inputs(path, seed=5):
+    """64 valid controller input rows (x, ref, p, k) as raw doubles."""
+    from codegen import sampling
+    from derive.model import build_model
+    spec = build_model().function("ctrl_exact")
+    ins = sampling.sample_inputs(spec, 64, seed)
+    np.ascontiguousarray(np.hstack(ins), dtype=np.float64).tofile(path)
+
+
+def time_impl(exe, inputs, impl, calls, reps):
+    """ns/call of every repetition."""
+    out = common.run([exe, inputs, impl, calls, reps]).stdout
+    return [float(v) for v in re.findall(r"ns_per_call ([0-9.eE+-]+)", out)]
+
+
+def callgrind_ir(exe, inputs, impl, n, tmpdir):
+    """Total Ir of one callgrind run of ``n`` calls."""
+    out = pathlib.Path(tmpdir) / f"cg.{impl}.{n}.out"
+    common.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
+                exe, inputs, impl, n, 1])
+    for line in out.read_text().splitlines():
+        if line.startswith("summary:") or line.startswith("totals:"):
+            return int(line.split()[1])
+    raise common.BenchError(f"no Ir total in {out}")
+
+
+def ir_per_call(exe, inputs, impl, tmpdir, n=1000):
+    """Callgrind instructions per call (loop overhead not subtracted here)."""
+    a = callgrind_ir(exe, inputs, impl, n, tmpdir)
+    b = callgrind_ir(exe, inputs, impl, 3 * n, tmpdir)
+    return (b - a) / (2 * n)
+
+
+def casadi_stats():
+    """CasADi instruction count and operation histogram of every model function."""
+    import casadi as ca
+    from codegen.registry import cfunction
+    from derive.model import build_model
+    names = {}
+    for attr in dir(ca):
+        if attr.startswith("OP_"):
+            names.setdefault(getattr(ca, attr), attr[3:].lower())
+    out = {}
+    for spec in build_model().functions:
+        f = cfunction(spec).fun
+        hist = {}
+        for k in range(f.n_instructions()):
+            op = names.get(f.instruction_id(k), str(f.instruction_id(k)))
+            hist[op] = hist.get(op, 0) + 1
+        arith = {o: c for o, c in hist.items()
+                 if o not in ("input", "output", "const", "parameter")}
+        out[spec.name] = {"n_instructions": f.n_instructions(), "n_nodes": f.n_nodes(),
+                          "histogram": dict(sorted(hist.items(), key=lambda kv: -kv[1])),
+                          "arithmetic_ops": int(sum(arith.values()))}
+    return out
+
+
+def measure(calls=200_000, reps=7, valgrind=True, outdir=common.BUILD, log=print):
+    """Run the controller benchmark; returns the ``controller`` section of bench.json."""
+    exe, inputs, info = build(outdir)
+    res = {"calls_per_rep": calls, "reps": reps, "cflags": " ".join(common.HOST_CFLAGS),
+           "compiler": common.compiler_version(common.cc()), "refgen": info, "impls": {}}
+    base = statistics.median(time_impl(exe, inputs, "none", calls, reps))
+    res["loop_overhead_ns"] = base
+    ir_base = ir_per_call(exe, inputs, "none", outdir) if valgrind else None
+    res["loop_overhead_ir"] = ir_base
+    for impl in IMPLS:
+        ts = time_impl(exe, inputs, impl, calls, reps)
+        entry = {"ns_runs": ts, "ns_median": statistics.median(ts)}
+        if valgrind:
+            entry["ir_per_call"] = ir_per_call(exe, inputs, impl, outdir) - ir_base
+        res["impls"][impl] = entry
+        log(f"bench: {impl:13s} {entry['ns_median']:8.1f} ns/call"
+            + (f"  {entry['ir_per_call']:8.1f} Ir/call" if valgrind else ""))
+    res["casadi"] = casadi_stats()
+    return res
