@@ -234,6 +234,7 @@ def write(out):
     w("| scenario | noise reading | sigma r / l (rad/s) | rmse x | rmse y | rmse theta | "
       "final pos err | diverged |")
     w("|---|---|---|---|---|---|---|---|")
+    t_div = []
     for name in ("lemniscate", "parallel_parking"):
         pr, pl = NOISE_POWER[name]
         readings = [("power / 1 ms (ours)", (pr, pl), 1e-3),
@@ -245,14 +246,18 @@ def write(out):
             sc = scenario(name, "exact", noise_power=pw, noise_dt=ndt)
             _, meta, m = _extra_run(f"{name}_exact_noise_{ndt:g}_{pw[0]:g}", sc)
             sig = "/".join(f"{math.sqrt(p / ndt):.3g}" for p in pw)
+            if m["diverged"]:
+                t_div.append(m["t_stop"])
             div = _fmt(m["diverged"]) + (f" (t = {m['t_stop']:.3g} s)" if m["diverged"] else "")
             w(f"| {name} | {tag} | {sig} | {_fmt(m['rmse_x'])} | {_fmt(m['rmse_y'])} | "
               f"{_fmt(m['rmse_theta'])} | {_fmt(m['final_position_error'])} | {div} |")
     w("")
     w("Tracking tolerates every reading (D = thetadot_r - k1 xi1e stays near 5 rad/s). Posture "
       "stabilisation does not tolerate noise at all near the goal: there D = -k1 theta -> 0, "
-      "and the terms in 1/D and 1/D^2 of (43)/(58) amplify the wheel-speed noise without bound, "
-      "so the robot is thrown off as theta approaches 0 (here within about 3-4 s). The paper's "
+      "and the terms in 1/D and 1/D^2 of phi2 (62) and its derivatives in (69) amplify the "
+      "wheel-speed noise without bound, "
+      "so the robot is thrown off as theta approaches 0 (here at t = "
+      f"{min(t_div, default=float('nan')):.3g}-{max(t_div, default=float('nan')):.3g} s). The paper's "
       "Figs. 9-10 show a clean convergence with noise; we cannot reproduce that with any noise "
       "level we tried above, short of none.")
     w("")
