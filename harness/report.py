@@ -268,9 +268,10 @@ def write(out):
     w("")
     w(f"* The `paper` variant (derivatives as printed below (58), with the reference set to "
       f"zero) diverges in forward parking (position beyond 100 m at t = "
-      f"{fp['paper']['t_stop']:.3g} s). Its printed phi2dot and phi3dot use the error model "
-      "instead of the true derivatives; with D = -k1 theta -> 0 the mismatch is divided by D "
-      "and the loop is lost.")
+      f"{fp['paper']['t_stop']:.3g} s). Its printed phi2dot and phi3dot (below (58)) "
+      "differentiate only through eta_e and z2; they drop the terms through "
+      "D = -k1 theta (phi2 = -k3 eta / D), which grow like 1/D^2 as theta -> 0, so the "
+      "cancellation that Theorem 3 relies on fails exactly where the loop is most sensitive.")
     w(f"* The `exact` variant converges in forward parking (first within 2 cm at "
       f"{_fmt(fp['exact']['first_time_2cm'])} s, position error about 1e-8 m by 6 s). Then "
       "abs(D) = k1 abs(theta) falls below WMR_D_MIN = 1e-6, the generated controller returns "
