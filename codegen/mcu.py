@@ -16,7 +16,8 @@ Steps (all outputs under ``build/mcu/`` or ``--out``):
    prints the measured stack high-water mark of each function;
 5. write ``size.json``: per function text/data/bss bytes of its object, the worst-case
    stack of its own code from ``-fstack-usage``/call graph, the measured stack (including
-   the libm callees), and the budget verdict for the controller.
+   the libm callees), the largest norm-wise relative error of the float build measured on
+   the target (``float_err_max_target``), and the budget verdict for the controller.
 
 Exit status is non-zero on any compile error, forbidden symbol, golden mismatch or budget
 violation.
@@ -183,12 +184,14 @@ def golden_source(model, vectors):
              " * CasADi evaluation of the derived model.  Generated, do not edit. */",
              "#include <math.h>", "#include <stdint.h>", "", '#include "wmr.h"',
              '#include "mcu.h"', "", f"#define TOL {FLOAT_TOL!r}f", "",
-             "/* norm-wise relative check: max|got - want| <= TOL * max|want| */",
-             "static int close_enough(const float *got, const float *want, int n)",
+             "/* norm-wise relative check: max|got - want| <= TOL * max|want|; the largest",
+             " * relative error of the valid rows is kept in *worst */",
+             "static int close_enough(const float *got, const float *want, int n, float *worst)",
              "{", "  float err = 0.0f, scale = 0.0f;", "  int i;",
              "  for (i = 0; i < n; ++i) {",
              "    float e = fabsf(got[i] - want[i]);", "    float s = fabsf(want[i]);",
              "    if (!(e <= err)) { err = e; }", "    if (s > scale) { scale = s; }", "  }",
+             "  if (scale > 0.0f && err / scale > *worst) { *worst = err / scale; }",
              "  return err <= TOL * scale;", "}", "",
              "static void report(const char *name, int row, unsigned used)", "{",
              "  mcu_puts(name);", "  mcu_puts(\" row \");",
@@ -215,9 +218,10 @@ def golden_source(model, vectors):
         offs_out = np.cumsum([0] + [p.size for p in spec.outputs])
         args = [f"&g_{name}_in[i][{o}]" for o in offs_in[:-1]]
         args += [f"o{j}" for j in range(len(spec.outputs))]
-        checks = " && ".join(f"close_enough(o{j}, &g_{name}_out[i][{offs_out[j]}], {p.size})"
-                             for j, p in enumerate(spec.outputs))
-        lines += [f"static int run_{name}(unsigned *stack)", "{", "  int i, fails = 0;"]
+        checks = " & ".join(f"close_enough(o{j}, &g_{name}_out[i][{offs_out[j]}], {p.size}, "
+                            "worst)" for j, p in enumerate(spec.outputs))
+        lines += [f"static int run_{name}(unsigned *stack, float *worst)", "{",
+                  "  int i, fails = 0;"]
         lines += [f"  float o{j}[{p.size}];" for j, p in enumerate(spec.outputs)]
         lines += [f"  for (i = 0; i < {n}; ++i) {{",
                   "    uintptr_t sp = mcu_sp();", "    unsigned used;", "    int st;",
@@ -230,11 +234,14 @@ def golden_source(model, vectors):
                   "  return fails;", "}", ""]
         runners.append(name)
     lines += ["int wmr_golden_run(void);", "int wmr_golden_run(void)", "{", "  int fails = 0;",
-              "  unsigned stack;"]
+              "  unsigned stack;", "  float worst;"]
     for name in runners:
-        lines += ["  stack = 0;", f"  fails += run_{name}(&stack);",
+        lines += ["  stack = 0;", "  worst = 0.0f;", f"  fails += run_{name}(&stack, &worst);",
                   f"  mcu_puts(\"stack {name} \");", "  mcu_put_uint(stack);",
-                  "  mcu_puts(\"\\n\");"]
+                  "  mcu_puts(\"\\n\");",
+                  "  /* largest norm-wise relative error, in units of 1e-9 */",
+                  f"  mcu_puts(\"err {name} \");",
+                  "  mcu_put_uint((unsigned)((worst < 4.0f ? worst : 4.0f) * 1e9f + 0.5f));", "  mcu_puts(\"\\n\");"]
     lines += ["  return fails;", "}", ""]
     return "\n".join(lines)
 
@@ -314,6 +321,8 @@ def build(outdir, corrupt_golden=False):
     report["qemu_exit"] = rc
     for mt in re.finditer(r"^stack (\w+) (\d+)$", out, re.M):
         report["functions"][mt.group(1)]["stack_measured"] = int(mt.group(2))
+    for mt in re.finditer(r"^err (\w+) (\d+)$", out, re.M):
+        report["functions"][mt.group(1)]["float_err_max_target"] = round(int(mt.group(2)) * 1e-9, 12)
     if rc != 0 or "mcu: PASS" not in out:
         problems.append(f"qemu run failed (exit {rc}); see {outdir / 'qemu.log'}")
     ctrl = report["functions"][BUDGET["function"]]
@@ -329,7 +338,7 @@ def build(outdir, corrupt_golden=False):
     for name, r in report["functions"].items():
         print(f"mcu: {name:15s} text {r['text']:5d} data {r['data']} bss {r['bss']} "
               f"stack {r['stack_static']} (own code) / {r.get('stack_measured', '?')} "
-              "(measured, with libm)")
+              f"(measured, with libm), float error {r.get('float_err_max_target', '?'):.2g}")
     for p in problems:
         print("mcu: ERROR " + p, file=sys.stderr)
     return 1 if problems else 0

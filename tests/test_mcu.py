@@ -33,6 +33,7 @@ def test_size_report_and_budget(mcu_build):
         assert r["data"] == 0 and r["bss"] == 0, name
         assert r["stack_measured"] >= r["stack_static"] - 16, name
         assert not any(mcu.FORBIDDEN.match(s) for s in r["undefined"]), (name, r["undefined"])
+        assert 0 < r["float_err_max_target"] <= mcu.FLOAT_TOL, name
     ce = fns["ctrl_exact"]
     assert ce["text"] <= 8 * 1024
     assert ce["stack_static"] <= 512 and ce["stack_measured"] <= 512
