@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -139,6 +140,34 @@ def numeric_agreement(printed, derived, *, n=N_POINTS, seed=SEED, overrides=None
     return float(err.max()), int(ok.sum())
 
 
+_ACCENT = {"_d": r"\dot", "_dd": r"\ddot", "_ddd": r"\dddot"}
+
+
+def latex_name(name):
+    """LaTeX for the symbol names of :mod:`derive.symbols` (xi2e -> \\xi_{2e}, ...)."""
+    accent = ""
+    for suf in ("_ddd", "_dd", "_d", "_dot"):
+        if name.endswith(suf):
+            accent = _ACCENT.get(suf, r"\dot")
+            name = name[: -len(suf)]
+            break
+    m = re.fullmatch(r"(xi|u|z|k|h|phi|gamma|lambda)(\d)([er]?)", name)
+    if m:
+        head = {"xi": r"\xi", "phi": r"\phi", "gamma": r"\gamma", "lambda": r"\lambda"}.get(
+            m.group(1), m.group(1))
+        base = f"{head}_{{{m.group(2)}{m.group(3)}}}"
+    else:
+        m = re.fullmatch(r"(eta|theta|omega|x|y)_?([a-z0-9]*)", name)
+        if m and m.group(2):
+            head = {"eta": r"\eta", "theta": r"\theta", "omega": r"\omega"}.get(m.group(1), m.group(1))
+            base = f"{head}_{{{m.group(2)}}}"
+        elif m:
+            base = {"eta": r"\eta", "theta": r"\theta", "omega": r"\omega"}.get(name, name)
+        else:
+            return None if not accent else f"{accent}{{{name}}}"
+    return f"{accent}{{{base}}}" if accent else base
+
+
 def _tex(e):
     if e is None:
         return ""
@@ -146,13 +175,19 @@ def _tex(e):
         return e
     if isinstance(e, (tuple, list)):
         return ",\\; ".join(_tex(x) for x in e)
-    return sp.latex(e)
+    e = sp.sympify(e)
+    names = {}
+    for s in e.free_symbols:
+        ln = latex_name(s.name)
+        if ln:
+            names[s] = ln
+    return sp.latex(e, symbol_names=names)
 
 
 # ----------------------------------------------------------------------------- comparison
 def compare(eq, what, printed, derived, *, section="", condition=None, condition_text="",
             identity=False, note="", restored="", corrected=None, corrected_text="",
-            overrides=None, special=None, special_text=""):
+            overrides=None, special=None, special_text="", show_printed=None):
     """Compare a printed form with the derived one and return a :class:`Record`.
 
     Parameters
@@ -164,6 +199,9 @@ def compare(eq, what, printed, derived, *, section="", condition=None, condition
     corrected : expr, optional
         What we believe is the right printed form; verified against ``derived`` when the
         verdict is ``erratum``.
+    show_printed : expr, optional
+        What to display as the printed form (the paper's own notation) when ``printed`` had
+        to be rewritten in the derivation's coordinates.
     special : dict, optional
         A substitution (e.g. ``theta = pi/2``) at which the printed form must also be
         defined; if it is not while the derived one is, the verdict is ``erratum``.
@@ -219,8 +257,8 @@ def compare(eq, what, printed, derived, *, section="", condition=None, condition
     if note:
         parts.append(note)
     return Record(eq=eq, what=what, verdict=verdict, detail=" ".join(parts),
-                  printed=_tex(printed), derived=_tex(derived), section=section,
-                  identity=identity)
+                  printed=_tex(printed if show_printed is None else show_printed),
+                  derived=_tex(derived), section=section, identity=identity)
 
 
 def claim(eq, what, verdict, detail, *, printed="", derived="", section=""):

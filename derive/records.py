@@ -470,21 +470,21 @@ def _closed_forms(ex, pa):
             P.h1_d: xi2e + xi2r, P.h1r_d: xi2r, P.h1r_dd: u1r,
             P.h2: xi3e + xi3r, P.h2r: xi3r, P.h2_d: xi4e + xi4r, P.h2r_d: xi4r, P.h2r_dd: u2r}
     out.append(compare("57", "u1 in original coordinates", pr("u1_57").expr.subs(hmap), ex["u1"],
-                       section=sec))
+                       section=sec, show_printed=pr("u1_57").expr))
     out.append(compare("D(58)", "D = h1r_dot - k1 (h1 - h1r)", pr("D58").expr.subs(hmap), ex["D"],
-                       section=sec))
+                       section=sec, show_printed=pr("D58").expr))
     # phi2_dot, phi3_dot as printed vs the paper variant (by construction) and vs exact
     eed = s4.eta_e_dot_model(s4.abstract_signals())
     p2 = pr("phi2dot58").expr.subs(P.eta_e_dot, eed)
     out.append(compare("phi2dot(58)", "printed phi2_dot vs the exact total derivative", p2,
-                       ex["phi2_dot"], section=sec, condition={xi2e: 0, u1r: 0},
+                       ex["phi2_dot"], section=sec, show_printed=pr("phi2dot58").expr, condition={xi2e: 0, u1r: 0},
                        condition_text="xi2e = 0 and theta_r'' = 0 (phi2 also depends on xi1e and xi2r)",
                        note="Printed form = partial derivative w.r.t. eta_e only; it is the paper "
                             "variant's phi2_dot."))
     z2dot_p = xi4e - pa["phi2_dot"]
     p3 = pr("phi3dot58").expr.subs({P.eta_e_dot: eed, P.z2_dot: z2dot_p})
     out.append(compare("phi3dot(58)", "printed phi3_dot vs the exact total derivative (along u1)",
-                       p3, ex["phi3_dot"], section=sec, condition={xi1e: 0, xi2e: 0, u1r: 0,
+                       p3, ex["phi3_dot"], section=sec, show_printed=pr("phi3dot58").expr, condition={xi1e: 0, xi2e: 0, u1r: 0,
                                                                     sp.Symbol("u1r_d", real=True): 0},
                        condition_text="xi1e = xi2e = 0 and theta_r'' = theta_r''' = 0",
                        note="The printed coefficient of eta_e_dot, -(xi2r + k3 k4 / D), is dphi3/deta_e "
@@ -495,11 +495,11 @@ def _closed_forms(ex, pa):
     u2_raw = pr("u2_58").expr.subs(hmap).subs({P.eta: eta_e + eta_r, P.eta_r: eta_r})
     u2_fix = pr("u2_58_bracket_product").expr.subs(hmap).subs({P.eta: eta_e + eta_r, P.eta_r: eta_r})
     out.append(compare("58", "u2 closed form as printed vs (54) with the printed phi_dots",
-                       u2_raw, pa["u2"], section=sec, corrected=u2_fix,
+                       u2_raw, pa["u2"], section=sec, corrected=u2_fix, show_printed=pr("u2_58").expr,
                        corrected_text=("(58) with the bracket [h1_dot (h2 - h2r) + (h1_dot - h1r_dot) h2r], "
                                        "i.e. eta_e_dot of (34)")))
     out.append(compare("58", "u2 closed form (bracket corrected) vs the exact law", u2_fix, ex["u2"],
-                       section=sec, condition={xi1e: 0, xi2e: 0, u1r: 0, sp.Symbol("u1r_d", real=True): 0},
+                       section=sec, show_printed=pr("u2_58_bracket_product").expr, condition={xi1e: 0, xi2e: 0, u1r: 0, sp.Symbol("u1r_d", real=True): 0},
                        condition_text="xi1e = xi2e = 0 and theta_r'' = theta_r''' = 0",
                        note="So the printed law is not the one whose Lyapunov derivative is (56); "
                             "the 'exact' controller variant implements (54) with total derivatives."))
