@@ -21,6 +21,7 @@ For a function with a singular denominator (the controllers) points with
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -62,15 +63,19 @@ def _draw(rng, port, n):
     return np.column_stack(cols)
 
 
+@functools.lru_cache(maxsize=None)
+def _den_function(spec):
+    from .registry import cfunction
+    return cfunction(spec).den
+
+
 def denominator(spec, inputs):
     """D = theta_r' - k1 (theta - theta_r) for each row of the controller's inputs.
 
     Evaluated from the model's own expression (the ``singular_denominator`` output), via
     CasADi, so nothing is retyped here.
     """
-    from .registry import cfunction
-    cf = cfunction(spec)
-    fm = cf.den.map(inputs[0].shape[0])
+    fm = _den_function(spec).map(inputs[0].shape[0])
     return np.asarray(fm(*[a.T for a in inputs])).ravel()
 
 
