@@ -1,0 +1,187 @@
+/*
+ * libFuzzer target over every generated C entry point (hand-written, no formulas).
+ *
+ * Input: byte 0 selects the function (bits 0-3: one of the 16 entry points, double and
+ * float builds) and the decoding (bit 7): raw -- the remaining bytes are the input entries
+ * as native doubles/floats (NaN, Inf, denormals, huge values, anything), zero-padded;
+ * scaled -- each entry is a little-endian int16 / 256 (|v| < 128, to reach the valid paths).
+ * Asserts (abort, reported by libFuzzer) the documented contract of generated_c/README.md:
+ *   - the status is one of 0..4;
+ *   - any non-finite input entry gives WMR_E_NONFINITE_INPUT (1) (checked first);
+ *   - with finite inputs, an invalid parameter/gain (r, L, m, I, k1..k5 <= 0 or d < 0) gives
+ *     WMR_E_BAD_PARAM (4);
+ *   - status 0: every output entry is finite;
+ *   - status != 0: every output is 0, except the controllers' diag[WMR_DIAG_D], which may
+ *     hold D (finite inputs and valid parameters);
+ *   - WMR_E_SINGULAR (2) only from the controllers.
+ * Built with clang -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
+ * (bench/fuzz.py), so out-of-bounds accesses and undefined behaviour abort as well.
+ */
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "wmr.h"
+
+#define MAXIN 25
+#define MAXOUT 9
+
+typedef struct {
+  const char *name;
+  int nin, in_size[4], nout, out_size[2];
+  int p_port, k_port; /* index of the parameter / gain port, -1 if none */
+  int ctrl;
+  int dbl;
+} Fn;
+
+static const Fn FNS[16] = {
+  {"wmr_ctrl_paper", 4, {5, 10, 5, 5}, 2, {2, 7}, 2, 3, 1, 1},
+  {"wmr_ctrl_exact", 4, {5, 10, 5, 5}, 2, {2, 7}, 2, 3, 1, 1},
+  {"wmr_plant", 3, {5, 2, 5, 0}, 1, {5, 0}, 2, -1, 0, 1},
+  {"wmr_T", 2, {5, 5, 0, 0}, 1, {5, 0}, 1, -1, 0, 1},
+  {"wmr_Tinv", 2, {5, 5, 0, 0}, 1, {5, 0}, 1, -1, 0, 1},
+  {"wmr_body_vel", 2, {5, 5, 0, 0}, 1, {2, 0}, 1, -1, 0, 1},
+  {"wmr_ref_circle", 2, {1, 4, 0, 0}, 1, {10, 0}, -1, -1, 0, 1},
+  {"wmr_ref_lemniscate", 2, {1, 4, 0, 0}, 1, {10, 0}, -1, -1, 0, 1},
+  {"wmr_ctrl_paper_f", 4, {5, 10, 5, 5}, 2, {2, 7}, 2, 3, 1, 0},
+  {"wmr_ctrl_exact_f", 4, {5, 10, 5, 5}, 2, {2, 7}, 2, 3, 1, 0},
+  {"wmr_plant_f", 3, {5, 2, 5, 0}, 1, {5, 0}, 2, -1, 0, 0},
+  {"wmr_T_f", 2, {5, 5, 0, 0}, 1, {5, 0}, 1, -1, 0, 0},
+  {"wmr_Tinv_f", 2, {5, 5, 0, 0}, 1, {5, 0}, 1, -1, 0, 0},
+  {"wmr_body_vel_f", 2, {5, 5, 0, 0}, 1, {2, 0}, 1, -1, 0, 0},
+  {"wmr_ref_circle_f", 2, {1, 4, 0, 0}, 1, {10, 0}, -1, -1, 0, 0},
+  {"wmr_ref_lemniscate_f", 2, {1, 4, 0, 0}, 1, {10, 0}, -1, -1, 0, 0},
+};
+
+static void fail(const Fn *f, int st, const char *what)
+{
+  fprintf(stderr, "fuzz_wmr: %s returned %d: %s\n", f->name, st, what);
+  abort();
+}
+
+static int call_d(int i, double *in[4], double *out[2])
+{
+  switch (i) {
+  case 0: return wmr_ctrl_paper(in[0], in[1], in[2], in[3], out[0], out[1]);
+  case 1: return wmr_ctrl_exact(in[0], in[1], in[2], in[3], out[0], out[1]);
+  case 2: return wmr_plant(in[0], in[1], in[2], out[0]);
+  case 3: return wmr_T(in[0], in[1], out[0]);
+  case 4: return wmr_Tinv(in[0], in[1], out[0]);
+  case 5: return wmr_body_vel(in[0], in[1], out[0]);
+  case 6: return wmr_ref_circle(in[0], in[1], out[0]);
+  default: return wmr_ref_lemniscate(in[0], in[1], out[0]);
+  }
+}
+
+static int call_f(int i, float *in[4], float *out[2])
+{
+  switch (i) {
+  case 0: return wmr_ctrl_paper_f(in[0], in[1], in[2], in[3], out[0], out[1]);
+  case 1: return wmr_ctrl_exact_f(in[0], in[1], in[2], in[3], out[0], out[1]);
+  case 2: return wmr_plant_f(in[0], in[1], in[2], out[0]);
+  case 3: return wmr_T_f(in[0], in[1], out[0]);
+  case 4: return wmr_Tinv_f(in[0], in[1], out[0]);
+  case 5: return wmr_body_vel_f(in[0], in[1], out[0]);
+  case 6: return wmr_ref_circle_f(in[0], in[1], out[0]);
+  default: return wmr_ref_lemniscate_f(in[0], in[1], out[0]);
+  }
+}
+
+/* the documented contract, on inputs/outputs widened to double */
+static void check(const Fn *f, int st, const double *in, const double *out)
+{
+  int j, n = 0, nout = 0, nonfinite = 0, badparam = 0, off = 0;
+  for (j = 0; j < f->nin; ++j) n += f->in_size[j];
+  for (j = 0; j < f->nout; ++j) nout += f->out_size[j];
+  for (j = 0; j < n; ++j)
+    if (!isfinite(in[j])) nonfinite = 1;
+  for (j = 0; j < f->nin; ++j) {
+    int e;
+    if (j == f->p_port)
+      for (e = 0; e < 5; ++e)
+        if (e == 4 ? in[off + e] < 0 : !(in[off + e] > 0)) badparam = 1;
+    if (j == f->k_port)
+      for (e = 0; e < 5; ++e)
+        if (!(in[off + e] > 0)) badparam = 1;
+    off += f->in_size[j];
+  }
+  if (st < 0 || st > 4) fail(f, st, "status outside 0..4");
+  if (nonfinite && st != WMR_E_NONFINITE_INPUT) fail(f, st, "non-finite input not reported as 1");
+  if (!nonfinite && st == WMR_E_NONFINITE_INPUT) fail(f, st, "status 1 with finite inputs");
+  if (!nonfinite && badparam && st != WMR_E_BAD_PARAM) fail(f, st, "invalid parameter not reported as 4");
+  if (!badparam && st == WMR_E_BAD_PARAM) fail(f, st, "status 4 with valid parameters");
+  if (st == WMR_E_SINGULAR && !f->ctrl) fail(f, st, "status 2 from a non-controller");
+  if (st == WMR_OK) {
+    for (j = 0; j < nout; ++j)
+      if (!isfinite(out[j])) fail(f, st, "status 0 with a non-finite output");
+  } else {
+    for (j = 0; j < nout; ++j) {
+      if (f->ctrl && j == f->out_size[0] + WMR_DIAG_D) {
+        if (st == WMR_E_NONFINITE_INPUT || st == WMR_E_BAD_PARAM) {
+          if (out[j] != 0.0) fail(f, st, "diag[D] not 0 although D was not computed");
+        }
+        continue;
+      }
+      if (out[j] != 0.0) fail(f, st, "non-zero output on an error status (tau must be 0)");
+    }
+  }
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+  double din[MAXIN], dout[MAXOUT + 4], win[MAXIN], wout[MAXOUT + 4];
+  float fin[MAXIN], fout[MAXOUT + 4];
+  double *dp_in[4], *dp_out[2];
+  float *fp_in[4], *fp_out[2];
+  const Fn *f;
+  int i, j, n = 0, nout = 0, st, scaled;
+  size_t pos = 1;
+  if (size < 1) return 0;
+  i = data[0] & 15;
+  scaled = data[0] >> 7;
+  f = &FNS[i];
+  for (j = 0; j < f->nin; ++j) n += f->in_size[j];
+  for (j = 0; j < f->nout; ++j) nout += f->out_size[j];
+  for (j = 0; j < n; ++j) {
+    if (scaled) {
+      int16_t v = 0;
+      if (pos + 2 <= size) v = (int16_t)(data[pos] | (data[pos + 1] << 8));
+      pos += 2;
+      din[j] = (double)v / 256.0;
+      fin[j] = (float)v / 256.0f;
+    } else if (f->dbl) {
+      double v = 0.0;
+      if (pos + sizeof v <= size) memcpy(&v, data + pos, sizeof v);
+      pos += sizeof v;
+      din[j] = v;
+    } else {
+      float v = 0.0f;
+      if (pos + sizeof v <= size) memcpy(&v, data + pos, sizeof v);
+      pos += sizeof v;
+      fin[j] = v;
+    }
+  }
+  /* poison the outputs: the function must overwrite every entry */
+  for (j = 0; j < MAXOUT + 4; ++j) { dout[j] = NAN; fout[j] = NAN; }
+  if (f->dbl) {
+    int o = 0;
+    for (j = 0; j < f->nin; ++j) { dp_in[j] = din + o; o += f->in_size[j]; }
+    dp_out[0] = dout;
+    dp_out[1] = dout + f->out_size[0];
+    st = call_d(i, dp_in, dp_out);
+    check(f, st, din, dout);
+  } else {
+    int o = 0;
+    for (j = 0; j < f->nin; ++j) { fp_in[j] = fin + o; o += f->in_size[j]; }
+    fp_out[0] = fout;
+    fp_out[1] = fout + f->out_size[0];
+    st = call_f(i - 8, fp_in, fp_out);
+    for (j = 0; j < n; ++j) win[j] = (double)fin[j];
+    for (j = 0; j < nout; ++j) wout[j] = (double)fout[j];
+    check(f, st, win, wout);
+  }
+  return 0;
+}

@@ -1,0 +1,189 @@
+"""``python -m bench.fuzz`` (``make fuzz``): libFuzzer over every generated C entry point.
+
+Builds ``bench/c/fuzz_wmr.c`` with every ``generated_c/wmr_*.c`` using
+``clang -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all`` into
+``build/fuzz/``, copies the committed seed corpus ``bench/corpus/`` into a working corpus
+``build/fuzz/corpus/`` (new inputs land there, the repository stays small), and runs the
+fuzzer for ``--seconds`` (default ``$FUZZ_SECONDS`` or 60) or ``--runs`` executions.
+Prints a summary (executions, coverage, features, corpus size, crashes) and writes
+``build/fuzz/fuzz.json``.  Exit status: 0 clean, 1 the fuzzer found a crash (the input is
+in ``build/fuzz/crashes/``), 2 invalid options.
+
+The input format and the asserted contract are documented in ``bench/c/fuzz_wmr.c``.
+``--seed-corpus`` rewrites ``bench/corpus/`` (valid points of :mod:`codegen.sampling`
+for every entry point, raw and scaled, plus NaN/Inf/denormal/huge/singular cases).
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import pathlib
+import re
+import shutil
+import struct
+import subprocess
+import sys
+
+from . import common
+
+CORPUS = common.ROOT / "bench" / "corpus"
+OUT = common.ROOT / "build" / "fuzz"
+SAN = ("-fsanitize=fuzzer,address,undefined", "-fno-sanitize-recover=all")
+#: Order of the entry points in fuzz_wmr.c (selector = index; +8 for the float build).
+FUNCTIONS = ("ctrl_paper", "ctrl_exact", "plant", "T", "Tinv", "body_vel", "ref_circle",
+             "ref_lemniscate")
+MAX_LEN = 256
+
+
+def clang():
+    """clang executable (``$FUZZ_CC``, ``clang`` or ``clang-14``)."""
+    for c in (os.environ.get("FUZZ_CC"), "clang", "clang-14"):
+        if c and shutil.which(c):
+            return c
+    raise common.BenchError("clang not found (tools/sysdeps.sh installs clang and "
+                            "libclang-rt-14-dev)")
+
+
+def build(outdir=OUT):
+    """Compile the fuzz target; returns its path."""
+    outdir = pathlib.Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    exe = outdir / "fuzz_wmr"
+    common.run([clang(), "-std=c99", "-g", "-O1", *SAN, f"-I{common.GENERATED}", "-o", exe,
+                common.BENCH_C / "fuzz_wmr.c", *common.generated_sources(), "-lm"])
+    return exe
+
+
+def _encode(sel, values, dbl):
+    fmt = "<%d%s" % (len(values), "d" if dbl else "f")
+    return bytes([sel]) + struct.pack(fmt, *values)
+
+
+def _encode_scaled(sel, values):
+    q = [max(-32768, min(32767, int(round(v * 256)))) for v in values]
+    return bytes([sel | 0x80]) + struct.pack("<%dh" % len(q), *q)
+
+
+def seed_corpus(path=CORPUS):
+    """Write the seed corpus (file name = sha1 of the content); returns the file count."""
+    from codegen import sampling
+    from derive.model import build_model
+    model = build_model()
+    path = pathlib.Path(path)
+    path.mkdir(parents=True, exist_ok=True)
+    for old in path.glob("seed-*"):
+        old.unlink()
+    blobs = []
+    for i, name in enumerate(FUNCTIONS):
+        spec = model.function(name)
+        row = [float(v) for a in sampling.sample_inputs(spec, 1, 100 + i) for v in a[0]]
+        blobs.append(_encode(i, row, True))
+        blobs.append(_encode(i + 8, row, False))
+        if name.startswith("ctrl"):
+            blobs.append(_encode_scaled(i, row))
+            blobs.append(_encode_scaled(i + 8, row))
+            sing = list(row)
+            sing[5 + 6] = sing[2]        # theta_r = theta
+            sing[5 + 7] = 0.0            # theta_r' = 0  ->  D = 0
+            blobs.append(_encode(i, sing, True))
+            for bad, j in ((float("nan"), 0), (float("inf"), 9), (5e-324, 15), (1e308, 20),
+                           (-0.0, 19)):
+                r = list(row)
+                r[j] = bad
+                blobs.append(_encode(i, r, True))
+    for b in blobs:
+        (path / f"seed-{hashlib.sha1(b).hexdigest()[:16]}").write_bytes(b)
+    return len(blobs)
+
+
+def run(seconds=None, runs=None, outdir=OUT, corpus=CORPUS, jobs=1, quiet=False):
+    """Run the fuzzer; returns (exit status, stats dict)."""
+    outdir = pathlib.Path(outdir)
+    exe = build(outdir)
+    work = outdir / "corpus"
+    crashes = outdir / "crashes"
+    work.mkdir(parents=True, exist_ok=True)
+    crashes.mkdir(parents=True, exist_ok=True)
+    for f in pathlib.Path(corpus).glob("*"):
+        if f.is_file():
+            shutil.copy2(f, work / f.name)
+    n_seed = len([f for f in pathlib.Path(corpus).glob("*") if f.is_file()])
+    cmd = [str(exe), f"-max_len={MAX_LEN}", "-print_final_stats=1",
+           f"-artifact_prefix={crashes}/", str(work)]
+    if runs is not None:
+        cmd.insert(1, f"-runs={int(runs)}")
+    else:
+        cmd.insert(1, f"-max_total_time={int(seconds)}")
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    log = p.stderr
+    (outdir / "fuzz.log").write_text(log)
+    stats = {"command": " ".join(cmd), "exit": p.returncode, "seed_files": n_seed,
+             "sanitizers": " ".join(SAN), "compiler": common.compiler_version(clang())}
+    m = re.search(r"stat::number_of_executed_units:\s*(\d+)", log)
+    stats["executions"] = int(m.group(1)) if m else None
+    m = re.search(r"stat::average_exec_per_sec:\s*(\d+)", log)
+    stats["exec_per_sec"] = int(m.group(1)) if m else None
+    covs = re.findall(r"cov: (\d+) ft: (\d+)(?: corp: (\d+)/)?", log)
+    if covs:
+        stats["coverage_edges"], stats["features"] = int(covs[-1][0]), int(covs[-1][1])
+        stats["corpus_files"] = int(covs[-1][2]) if covs[-1][2] else None
+    stats["crashes"] = sorted(f.name for f in crashes.glob("*") if f.is_file())
+    stats["crash_report"] = ("\n".join(l for l in log.splitlines()
+                                       if "fuzz_wmr:" in l or "ERROR" in l or "runtime error" in l)
+                             if p.returncode else "")
+    (outdir / "fuzz.json").write_text(json.dumps(stats, indent=2) + "\n")
+    if not quiet:
+        print(f"fuzz: {stats['executions']} executions ({stats['exec_per_sec']}/s), "
+              f"coverage {stats.get('coverage_edges')} edges, {stats.get('features')} features, "
+              f"corpus {stats.get('corpus_files')} files (seed {n_seed}), "
+              f"crashes {len(stats['crashes'])}, exit {p.returncode}")
+        if p.returncode:
+            print(stats["crash_report"], file=sys.stderr)
+            print(f"fuzz: crashing inputs in {crashes}", file=sys.stderr)
+    return (0 if p.returncode == 0 else 1), stats
+
+
+def _positive_int(name):
+    def conv(v):
+        try:
+            f = float(v)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a positive integer, got {v!r}")
+        if not (f == f and f >= 1 and f == int(f)):
+            raise argparse.ArgumentTypeError(f"{name} must be a positive integer, got {v!r}")
+        return int(f)
+    return conv
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m bench.fuzz", description=__doc__.splitlines()[0])
+    g = ap.add_mutually_exclusive_group()
+    g.add_argument("--seconds", type=_positive_int("--seconds"), default=None,
+                   help="fuzzing time (default $FUZZ_SECONDS or 60)")
+    g.add_argument("--runs", type=_positive_int("--runs"), default=None,
+                   help="number of executions instead of a time bound")
+    ap.add_argument("--seed-corpus", action="store_true", help="rewrite bench/corpus/ and exit")
+    args = ap.parse_args(argv)
+    if args.seed_corpus:
+        print(f"fuzz: wrote {seed_corpus()} seed files into {CORPUS}")
+        return 0
+    seconds = args.seconds
+    if seconds is None and args.runs is None:
+        env = os.environ.get("FUZZ_SECONDS", "60")
+        try:
+            seconds = _positive_int("FUZZ_SECONDS")(env)
+        except argparse.ArgumentTypeError as exc:
+            print(f"python -m bench.fuzz: error: {exc}", file=sys.stderr)
+            return 2
+    try:
+        rc, _ = run(seconds=seconds, runs=args.runs)
+    except common.BenchError as exc:
+        print(f"fuzz: error: {exc}", file=sys.stderr)
+        return 1
+    return rc
+
+
+if __name__ == "__main__":
+    sys.exit(main())
