@@ -68,8 +68,12 @@ def _last_row(csv):
     return dict(zip(header, (float(v) for v in last.split(","))))
 
 
-def posture_map(nxy=13, nth=12, jobs=2, t_end=30.0, controllers=("paper", "exact", "aicardi")):
-    """Run the posture grid through the C harness; returns the result dict."""
+def posture_map(nxy=13, nth=12, jobs=2, t_end=30.0, controllers=("paper", "exact", "aicardi"),
+                p=None, k=None):
+    """Run the posture grid through the C harness; returns the result dict.
+
+    ``p`` and ``k`` override Table 1 and the Table 2 posture gains (validated by the caller).
+    """
     from harness import csim
     from harness.scenarios import scenario
     exe = csim.build()
@@ -83,8 +87,9 @@ def posture_map(nxy=13, nth=12, jobs=2, t_end=30.0, controllers=("paper", "exact
     def one(item):
         ctrl, i = item
         x, y, th = starts[i]
+        over = {k_: v for k_, v in (("p", p), ("k", k)) if v is not None}
         sc = scenario("forward_parking", ctrl, x0=(x, y, th, 0.0, 0.0), t_end=t_end,
-                      out_every=10**9)
+                      out_every=10**9, **over)
         csv = work / f"{ctrl}_{i}.csv"
         scn = csim.write_scenario_file(sc, csv.with_suffix(".scn"), csv.name)
         res = subprocess.run([str(exe), scn.name], cwd=work, capture_output=True, text=True)
@@ -177,11 +182,16 @@ def case_line(variant, tau_max, sc, p_plant, p_ctrl):
     return " ".join(repr(float(v)) if not isinstance(v, int) else str(v) for v in vals)
 
 
-def mismatch(draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2, t_end=None):
-    """Model-mismatch tracking sweep; returns the result dict."""
+def mismatch(draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2, t_end=None, p=None,
+             k=None):
+    """Model-mismatch tracking sweep; returns the result dict.
+
+    ``p`` (plant) and ``k`` (tracking gains) override Table 1 / Table 2.
+    """
     from harness.scenarios import scenario
     exe = _build_mismatch_driver()
-    sc = scenario("circle", "exact", noise_power=(0.0, 0.0))
+    over = {k_: v for k_, v in (("p", p), ("k", k)) if v is not None}
+    sc = scenario("circle", "exact", noise_power=(0.0, 0.0), **over)
     if t_end:
         sc = sc.with_(t_end=t_end)
     fac = mismatch_cases(draws, rel, seed)
@@ -279,14 +289,15 @@ def figure_mismatch(res, path):
     plt.close(fig)
 
 
-def main(nxy=13, nth=12, draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2, log=print):
+def main(nxy=13, nth=12, draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2, p=None,
+         k_posture=None, k_tracking=None, log=print):
     """Both sweeps, JSON and figures; returns the compact summary for bench.json."""
     common.SWEEP_OUT.mkdir(parents=True, exist_ok=True)
     common.FIGURES.mkdir(parents=True, exist_ok=True)
-    post = posture_map(nxy, nth, jobs)
+    post = posture_map(nxy, nth, jobs, p=p, k=k_posture)
     (common.SWEEP_OUT / "posture.json").write_text(json.dumps(post) + "\n")
     figure_posture(post, common.FIGURES / "sweep_posture.png")
-    mm = mismatch(draws, rel, seed, tau_max, jobs)
+    mm = mismatch(draws, rel, seed, tau_max, jobs, p=p, k=k_tracking)
     (common.SWEEP_OUT / "mismatch.json").write_text(json.dumps(mm) + "\n")
     figure_mismatch(mm, common.FIGURES / "sweep_mismatch.png")
     summary = {"posture": {"grid": post["grid"],

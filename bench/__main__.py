@@ -1,0 +1,170 @@
+"""``python -m bench`` (``make bench``): benchmarks and robustness sweeps, one run.
+
+Writes ``build/bench/bench.json``, ``build/sweep/posture.json``, ``build/sweep/mismatch.json``,
+``docs/figures/sweep_posture.png``, ``docs/figures/sweep_mismatch.png`` and
+``docs/benchmarks.md``.  Sections: controller cost on the host (ns/call, callgrind
+Ir/call, vs references (a) SymPy cse and (b) hand-written (57)/(58)), CasADi op counts,
+closed-loop throughput (C harness vs Python/CasADi loop vs solve_ivp), Cortex-M4F
+instructions/call and sizes on QEMU, wall time of ``make derive`` and ``make codegen``,
+and the two sweeps.  Invalid options are refused with a message and exit status 2.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+import time
+
+from . import common
+
+
+def _num(name, lo=None, hi=None, integer=False, lo_open=False):
+    def conv(v):
+        try:
+            f = float(v)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {v!r}") from None
+        if not math.isfinite(f):
+            raise argparse.ArgumentTypeError(f"{name} must be finite, got {v!r}")
+        if integer and f != int(f):
+            raise argparse.ArgumentTypeError(f"{name} must be an integer, got {v!r}")
+        if lo is not None and (f <= lo if lo_open else f < lo):
+            raise argparse.ArgumentTypeError(f"{name} must be {'>' if lo_open else '>='} {lo:g}, "
+                                             f"got {v!r}")
+        if hi is not None and f > hi:
+            raise argparse.ArgumentTypeError(f"{name} must be <= {hi:g}, got {v!r}")
+        return int(f) if integer else f
+    return conv
+
+
+def _vector(name, n):
+    def conv(v):
+        try:
+            vals = tuple(float(a) for a in v.split(","))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be {n} comma-separated numbers, "
+                                             f"got {v!r}") from None
+        if len(vals) != n:
+            raise argparse.ArgumentTypeError(f"{name} needs {n} numbers, got {len(vals)}")
+        return vals
+    return conv
+
+
+def parse_args(argv=None):
+    """Parse and validate the command line (exit status 2 with a message on error)."""
+    ap = argparse.ArgumentParser(prog="python -m bench", description=__doc__.splitlines()[0])
+    ap.add_argument("--calls", type=_num("--calls", 100_000, integer=True), default=200_000,
+                    help="controller calls per timing repetition (>= 1e5)")
+    ap.add_argument("--reps", type=_num("--reps", 5, integer=True), default=7,
+                    help="timing repetitions, the median is reported (>= 5)")
+    ap.add_argument("--grid", type=_num("--grid", 2, 201, integer=True), default=13,
+                    help="posture grid points per axis in x0, y0 (default 13)")
+    ap.add_argument("--headings", type=_num("--headings", 1, 360, integer=True), default=12,
+                    help="posture grid headings (default 12; 13 x 13 x 12 = 2028 starts)")
+    ap.add_argument("--draws", type=_num("--draws", 1, 100_000, integer=True), default=500,
+                    help="model-mismatch draws (default 500)")
+    ap.add_argument("--mismatch", type=_num("--mismatch", 0.0, 0.95, lo_open=True), default=0.2,
+                    help="relative parameter mismatch bound, 0 < rel <= 0.95 (default 0.2)")
+    ap.add_argument("--tau-max", type=_num("--tau-max", 0.0, lo_open=True), default=1.5,
+                    help="torque saturation per wheel of the saturated sweep [N m] (> 0)")
+    ap.add_argument("--seed", type=_num("--seed", 0, 2**63 - 1, integer=True), default=20240611,
+                    help="seed of the mismatch draws")
+    ap.add_argument("--jobs", type=_num("--jobs", 1, 64, integer=True), default=2,
+                    help="parallel workers of the sweeps (default 2)")
+    ap.add_argument("--p", type=_vector("--p", 5), default=None, metavar="r,L,m,I,d",
+                    help="plant parameters of the sweeps (default Table 1)")
+    ap.add_argument("--k-posture", type=_vector("--k-posture", 5), default=None,
+                    metavar="k1,..,k5", help="posture gains of the sweep (default Table 2)")
+    ap.add_argument("--k-tracking", type=_vector("--k-tracking", 5), default=None,
+                    metavar="k1,..,k5", help="tracking gains of the sweep (default Table 2)")
+    ap.add_argument("--skip", action="append", default=[],
+                    choices=("controller", "valgrind", "throughput", "mcu", "walltime", "sweeps"),
+                    help="leave a section out (repeatable; the report says so)")
+    args = ap.parse_args(argv)
+    from derive import params as P
+    try:
+        if args.p is not None:
+            P.Physical(*args.p)
+        for name in ("k_posture", "k_tracking"):
+            k = getattr(args, name)
+            if k is not None:
+                g = P.Gains(*k)
+                if g.theorem3_c1() <= 0:
+                    raise P.InvalidParameter(
+                        f"--{name.replace('_', '-')}: gains violate condition C1 of Theorem 3: "
+                        f"(k1+k2)^2 - 4(1+k1 k2) = {g.theorem3_c1():.6g} <= 0")
+    except P.InvalidParameter as exc:
+        ap.error(str(exc))
+    return args
+
+
+def wall_times():
+    """Wall time of ``make derive`` and ``make codegen`` (their Python commands, run once).
+
+    ``derive`` runs with ``--check`` (the same work, but the committed report is only
+    compared, not rewritten); ``codegen`` writes into ``build/bench/codegen_out`` (the
+    committed ``generated_c/`` is not touched).
+    """
+    out = {}
+    for name, cmd in (("derive", [sys.executable, "-m", "derive", "--check", "--quiet"]),
+                      ("codegen", [sys.executable, "-m", "codegen", "--out",
+                                   str(common.BUILD / "codegen_out")])):
+        t0 = time.perf_counter()
+        p = subprocess.run(cmd, cwd=common.ROOT, capture_output=True, text=True)
+        out[name] = {"wall_s": time.perf_counter() - t0, "exit": p.returncode,
+                     "command": " ".join(["python"] + cmd[1:])}
+    out["derive"]["target_s"] = 60.0
+    out["derive"]["met"] = out["derive"]["wall_s"] <= 60.0
+    return out
+
+
+def main(argv=None):
+    args = parse_args(argv)
+    common.BUILD.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    res = {"host": common.host_cpu(), "compiler": common.compiler_version(common.cc()),
+           "cflags": " ".join(common.HOST_CFLAGS), "skipped": sorted(set(args.skip)),
+           "options": {k: v for k, v in vars(args).items() if k != "skip"}}
+
+    def log(msg):
+        print(msg, flush=True)
+    try:
+        if "controller" not in args.skip:
+            from . import ctrlbench
+            res["controller"] = ctrlbench.measure(args.calls, args.reps,
+                                                  valgrind="valgrind" not in args.skip, log=log)
+        if "throughput" not in args.skip:
+            from . import throughput
+            res["throughput"] = throughput.measure(reps=args.reps, log=log)
+        if "mcu" not in args.skip:
+            from . import mcubench
+            res["mcu"] = mcubench.build_and_run()
+            for n, f in res["mcu"]["functions"].items():
+                log(f"bench: M4F {n:13s} {f['instructions_per_call']:9.1f} instructions/call, "
+                    f"text {f['text']} B, stack {f['stack_static']}/{f['stack_measured']} B")
+        if "walltime" not in args.skip:
+            res["wall_times"] = wall_times()
+            log("bench: wall time " + ", ".join(f"{k} {v['wall_s']:.1f} s"
+                                                for k, v in res["wall_times"].items()))
+        if "sweeps" not in args.skip:
+            from . import sweep
+            res["sweeps"] = sweep.main(args.grid, args.headings, args.draws, args.mismatch,
+                                       args.seed, args.tau_max, args.jobs, p=args.p,
+                                       k_posture=args.k_posture, k_tracking=args.k_tracking,
+                                       log=log)
+    except common.BenchError as exc:
+        print(f"bench: error: {exc}", file=sys.stderr)
+        return 1
+    res["bench_wall_s"] = time.perf_counter() - t0
+    (common.BUILD / "bench.json").write_text(json.dumps(res, indent=2) + "\n")
+    from . import report
+    report.write(res)
+    log(f"bench: wrote {common.BUILD / 'bench.json'} and {common.DOC} "
+        f"({res['bench_wall_s']:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

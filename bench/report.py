@@ -1,0 +1,240 @@
+"""``docs/benchmarks.md`` from ``bench.json`` (deterministic structure; the numbers vary)."""
+from __future__ import annotations
+
+from . import common
+
+NS_TARGET = 100.0     # ns/call, exact controller, double, host
+PY_RATIO_TARGET = 1000.0
+
+
+def _f(v, fmt="{:.1f}"):
+    return "-" if v is None else fmt.format(v)
+
+
+def _met(ok):
+    return "**met**" if ok else "**not met**"
+
+
+def _controller(c):
+    im = c["impls"]
+    lines = ["## Controller cost per call on the host", "",
+             f"Median of {c['reps']} runs of {c['calls_per_rep']} calls each (ns/call, "
+             "`CLOCK_MONOTONIC`), and instructions per call under `valgrind --tool=callgrind` "
+             "(Ir of 3n calls minus Ir of n calls, divided by 2n, minus the empty driver loop: "
+             f"{_f(c['loop_overhead_ir'])} Ir, {_f(c['loop_overhead_ns'], '{:.2f}')} ns, not "
+             "subtracted from the ns column). Inputs cycle over 64 valid points of "
+             "`codegen.sampling` (|D| >= 0.05); the result goes to a volatile sink.", "",
+             f"Compiler: `{c['compiler']}`; flags of every implementation and of the driver: "
+             f"`{c['cflags']}` (portable, no `-march=native`).", "",
+             "* **generated**: the committed `generated_c/` entry points (input finiteness and "
+             "parameter checks, D guard, output check, diagnostics);",
+             "* **(a) SymPy**: `sympy.cse` + `C99CodePrinter` of the same derived expressions "
+             "(`derive.model.build_model()`), generated at bench time into `build/bench/` "
+             "(tau and diag, no checks);",
+             "* **(b) hand**: `bench/c/ref_hand.c`, the printed closed forms (57)/(58) typed by "
+             "hand (paper variant only, tau only, no checks).", "",
+             "Ratios are generated / reference (> 1: the generated code is slower).", "",
+             "| controller | precision | generated ns | (a) ns | (b) ns | generated Ir | (a) Ir "
+             "| (b) Ir | ns ratio vs (a) | ns ratio vs (b) | Ir ratio vs (a) | Ir ratio vs (b) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for var in ("paper", "exact"):
+        for prec, suf in (("double", ""), ("float", "_f")):
+            g, a = im[f"gen_{var}{suf}"], im[f"sym_{var}{suf}"]
+            b = im.get(f"hand_{var}{suf}")
+            gi, ai, bi = g.get("ir_per_call"), a.get("ir_per_call"), (b or {}).get("ir_per_call")
+            lines.append(
+                f"| {var} | {prec} | {_f(g['ns_median'])} | {_f(a['ns_median'])} | "
+                f"{_f(b['ns_median']) if b else '-'} | {_f(gi, '{:.0f}')} | {_f(ai, '{:.0f}')} | "
+                f"{_f(bi, '{:.0f}')} | {g['ns_median'] / a['ns_median']:.2f} | "
+                f"{(g['ns_median'] / b['ns_median']) if b else float('nan'):.2f} | "
+                f"{_f(gi / ai if gi and ai else None, '{:.2f}')} | "
+                f"{_f(gi / bi if gi and bi else None, '{:.2f}')} |".replace("| nan |", "| - |"))
+    lines += ["", "### CasADi instruction counts and operation histograms", "",
+              "Of the SX function each generated C file is made from (after CasADi's cse; "
+              "`input`/`output`/`const` are data moves).", "",
+              "| function | SX instructions | arithmetic ops | histogram |", "|---|---|---|---|"]
+    for name, s in c["casadi"].items():
+        hist = ", ".join(f"{k} {v}" for k, v in s["histogram"].items())
+        lines.append(f"| `{name}` | {s['n_instructions']} | {s['arithmetic_ops']} | {hist} |")
+    lines += ["", "SymPy cse temporaries of reference (a): " + ", ".join(
+        f"`{k}` {v['cse_temporaries']}" for k, v in c["refgen"].items()) + ".", ""]
+    return lines
+
+
+def _throughput(t):
+    c, cc, py, ivp = t["c_harness"], t["c_harness_csv10"], t["python_loop"], t["solve_ivp"]
+    return ["## Closed-loop simulation throughput", "",
+            "Scenario `circle`, `exact` controller (double), Table 1/2, no noise; RK4 step "
+            f"{c['dt']} s, controller every step with zero-order hold (the harness defaults).", "",
+            "| simulator | what is timed | steps/s | wall time | ratio C / this |",
+            "|---|---|---|---|---|",
+            f"| C harness (`wmr_sim`) | {c['steps']} RK4 steps ({c['t_end']:.1f} s), CSV reduced "
+            f"to 2 rows, median of {len(c['wall_runs'])} | {c['steps_per_s']:.3g} | "
+            f"{c['wall_median']:.3f} s | 1 |",
+            f"| C harness, default CSV (`out_every` 10) | same, 1 row per 10 ms | "
+            f"{cc['steps_per_s']:.3g} | {cc['wall_median']:.3f} s | "
+            f"{c['steps_per_s'] / cc['steps_per_s']:.2f} |",
+            f"| Python loop, CasADi functions per step | {py['steps']} steps, extrapolated "
+            f"| {py['steps_per_s']:.3g} | {py['extrapolated_wall_full_horizon']:.0f} s "
+            f"(extrapolated) | **{t['ratio_c_vs_python_steps']:.0f}** |",
+            f"| `scipy.integrate.solve_ivp` RK45 (rtol {ivp['rtol']:g}, atol {ivp['atol']:g}), "
+            f"control inside the RHS | {ivp['horizon']:g} s simulated: {ivp['accepted_steps']} "
+            f"steps, {ivp['rhs_evaluations']} RHS calls | {ivp['steps_per_s']:.3g} | "
+            f"{ivp['wall']:.2f} s ({ivp['wall_per_simulated_s']:.3f} s per simulated s) | "
+            f"**{t['ratio_c_vs_solve_ivp_wall_per_simulated_s']:.0f}** (wall per simulated "
+            f"second; {t['ratio_c_vs_solve_ivp_steps']:.0f} per step) |", "",
+            "solve_ivp integrates the continuous-time closed loop (the controller is evaluated "
+            "at every RHS call, no sampling), a different discretisation from the sampled "
+            "RK4/ZOH loop, so its ratio compares wall time for the same simulated horizon. "
+            f"Target: the C harness >= {PY_RATIO_TARGET:.0f} x faster than the Python loop: "
+            f"{_met(t['ratio_c_vs_python_steps'] >= PY_RATIO_TARGET)} "
+            f"({t['ratio_c_vs_python_steps']:.0f} x; with the default CSV output "
+            f"{t['ratio_c_vs_python_steps_csv10']:.0f} x, where the CSV formatting dominates).", ""]
+
+
+def _mcu(m):
+    lines = ["## Cortex-M4F (emulated, QEMU mps2-an386)", "",
+             f"`{m['qemu']}`; flags `{m['cflags']}`. With `-icount shift=0` one guest "
+             "instruction advances virtual time by 1 ns; SysTick (processor clock) is "
+             f"calibrated on {m['calibration']['nops']} nops: "
+             f"{m['instructions_per_tick']:.2f} instructions per tick. Instructions/call = "
+             "(ticks of the calls - ticks of the empty loop) x instructions/tick / calls "
+             "(deterministic; includes newlib's `sinf`/`cosf` resp. `sin`/`cos` and, for "
+             "double, libgcc's soft-double helpers: the M4F FPU is single precision only).", "",
+             "| function | build | instructions/call | text [B] | stack, own code [B] | "
+             "stack, measured [B] |", "|---|---|---|---|---|---|"]
+    for name, f in m["functions"].items():
+        build = "float (FPv4-SP)" if name.endswith("_f") else "double (soft double)"
+        lines.append(f"| `wmr_{name}` | {build} | {f['instructions_per_call']:.0f} | "
+                     f"{f['text']} | {f['stack_static']} | {f['stack_measured']} |")
+    ex, t = m["functions"]["ctrl_exact_f"], m["targets"]
+    lines += ["", f"Targets for `wmr_ctrl_exact_f`: text <= {t['text']} B: {_met(t['text_met'])} "
+              f"({ex['text']} B); stack <= {t['stack']} B: {_met(t['stack_met'])} "
+              f"({ex['stack_static']} B own code, {ex['stack_measured']} B measured with libm). "
+              "Stack measured by painting (start-up code of `codegen/c/mcu/`).", ""]
+    return lines
+
+
+def _sweeps(s):
+    pg, mm = s["posture"], s["mismatch"]
+    g = pg["grid"]
+    lines = ["## Robustness sweeps (C closed loop, 2 workers)", "",
+             f"### Posture stabilization from {g['n_starts']} starts", "",
+             f"Grid {g['nxy']} x {g['nxy']} positions x0, y0 in [-5, 5] m times {g['nth']} "
+             f"headings theta_j = {g['theta']} (never 0, where D = -k1 theta(0) = 0); zero "
+             f"wheel speeds; Table 1 plant, Table 2 posture gains, no noise, {g['t_end']:g} s, "
+             "through the C harness (`build/harness/wmr_sim`). Reached: at the end the "
+             f"position error <= {100 * g['pos_tol']:g} cm and the heading error <= "
+             f"{g['theta_tol_deg']:g} deg. Status: not reached and a non-zero controller status "
+             "at some sample (e.g. WMR_E_SINGULAR, torque 0). Data: `build/sweep/posture.json`.",
+             "", "| controller | reached | not reached | status code | diverged | reached % "
+             "| reached, with a status code on the way |", "|---|---|---|---|---|---|---|"]
+    for c, r in pg["controllers"].items():
+        k = r["counts"]
+        lines.append(f"| {c} | {k['reached']} | {k['not_reached']} | {k['status']} | "
+                     f"{k['diverged']} | {100 * r['success_rate']:.1f} | "
+                     f"{r['reached_with_status']} |")
+    st = mm["setup"]
+    lines += ["", "![posture sweep](figures/sweep_posture.png)", "",
+              "### Tracking with model mismatch", "",
+              f"{st['scenario']}, {st['t_end']:.1f} s. The controller's "
+              f"({', '.join(st['params_perturbed'])}) are the plant's times independent factors "
+              f"uniform in [{1 - st['rel']:g}, {1 + st['rel']:g}] ({st['draws']} draws, seed "
+              f"{st['seed']}); without saturation and with |tau| <= {st['tau_max']:g} N m per "
+              "wheel (a realistic limit for a 4 kg robot with 5 cm wheels: 30 N of traction "
+              "per wheel; the nominal runs peak at about 90-130 N m in the first second). "
+              f"Success: {st['success']}. Stable: not diverged and status always 0. "
+              "Driver: `bench/c/sweep_mismatch.c` (the harness's loop with separate plant and "
+              "controller parameters). Data: `build/sweep/mismatch.json`.", "",
+              "| controller | saturation | success % | stable % | diverged | status != 0 | "
+              "position RMSE p5 / p50 / p95 [m] (non-diverged) |", "|---|---|---|---|---|---|---|"]
+    for n, r in mm["configs"].items():
+        pc = r["rmse_pos_percentiles"]
+        q = ("-" if pc is None else
+             f"{pc['5']:.3g} / {pc['50']:.3g} / {pc['95']:.3g}" if "5" in pc else
+             f"{pc[5]:.3g} / {pc[50]:.3g} / {pc[95]:.3g}")
+        sat = f"{r['tau_max']:g} N m" if r["tau_max"] > 0 else "none"
+        lines.append(f"| {r['controller']} | {sat} | {100 * r['success_rate']:.1f} | "
+                     f"{100 * r['stable_rate']:.1f} | {r['diverged']} | {r['status_nonzero']} "
+                     f"| {q} |")
+    lines += ["", "![mismatch sweep](figures/sweep_mismatch.png)", ""]
+    return lines
+
+
+def render(res):
+    """The markdown text."""
+    h = res["host"]
+    lines = ["# Benchmarks, robustness sweeps and hostile input", "",
+             "Generated by `make bench` (`python -m bench`); raw data in `build/bench/bench.json` "
+             "and `build/sweep/*.json`. The numbers are from one run on the machine below; "
+             "the structure of this file is fixed.", "",
+             f"Host CPU: **{h['model']}** ({h['cpus']} CPUs, {h['machine']}). "
+             f"Compiler: `{res['compiler']}`, flags `{res['cflags']}`. "
+             f"Whole `make bench`: {res['bench_wall_s']:.0f} s.", ""]
+    if res["skipped"]:
+        lines += [f"Sections left out of this run: {', '.join(res['skipped'])}.", ""]
+    lines += ["## Targets", "", "| target | measured | verdict |", "|---|---|---|"]
+    c = res.get("controller")
+    if c:
+        ns = c["impls"]["gen_exact"]["ns_median"]
+        lines.append(f"| exact controller, double, host: <= {NS_TARGET:.0f} ns/call | "
+                     f"{ns:.1f} ns/call | {_met(ns <= NS_TARGET)} |")
+    m = res.get("mcu")
+    if m:
+        ex, t = m["functions"]["ctrl_exact_f"], m["targets"]
+        lines.append(f"| exact controller, float, Cortex-M4F: text <= {t['text']} B | {ex['text']} B "
+                     f"| {_met(t['text_met'])} |")
+        lines.append(f"| exact controller, float, Cortex-M4F: stack <= {t['stack']} B | "
+                     f"{ex['stack_static']} B own code / {ex['stack_measured']} B measured | "
+                     f"{_met(t['stack_met'])} |")
+    t = res.get("throughput")
+    if t:
+        lines.append(f"| C harness >= {PY_RATIO_TARGET:.0f} x the Python loop | "
+                     f"{t['ratio_c_vs_python_steps']:.0f} x | "
+                     f"{_met(t['ratio_c_vs_python_steps'] >= PY_RATIO_TARGET)} |")
+    w = res.get("wall_times")
+    if w:
+        lines.append(f"| `make derive` <= 60 s | {w['derive']['wall_s']:.1f} s | "
+                     f"{_met(w['derive']['met'])} |")
+    lines.append("")
+    if c:
+        lines += _controller(c)
+    if t:
+        lines += _throughput(t)
+    if m:
+        lines += _mcu(m)
+    if w:
+        lines += ["## Wall time of the pipeline steps", "", "| step | command | wall time | exit |",
+                  "|---|---|---|---|"]
+        for k, v in w.items():
+            lines.append(f"| `make {k}` | `{v['command']}` | {v['wall_s']:.1f} s | {v['exit']} |")
+        lines += ["", "`derive` runs with `--check` (same work; the committed report is compared, "
+                  "not rewritten), `codegen` into `build/bench/codegen_out/` (the committed "
+                  "`generated_c/` is not touched). One run each, after the venv exists.", ""]
+    if res.get("sweeps"):
+        lines += _sweeps(res["sweeps"])
+    lines += ["## Hostile input", "",
+              "* `make fuzz` (`python -m bench.fuzz`, `FUZZ_SECONDS`, default 60; CI runs 60 s): "
+              "libFuzzer target `bench/c/fuzz_wmr.c` over all 16 entry points (8 functions, "
+              "double and float), built with `clang -fsanitize=fuzzer,address,undefined "
+              "-fno-sanitize-recover=all`; bytes become doubles/floats directly (NaN, Inf, "
+              "denormals, huge values) or as int16/256 (to reach the valid paths); it aborts "
+              "when a call breaks the documented contract (status outside 0..4, a non-finite "
+              "input not reported as 1, an invalid parameter not reported as 4, status 0 with a "
+              "non-finite output, status != 0 with a non-zero output or torque). Seed corpus: "
+              "`bench/corpus/` (committed; `python -m bench.fuzz --seed-corpus` rewrites it). "
+              "Statistics of the last run: `build/fuzz/fuzz.json`.",
+              "* `tests/test_sanitizers.py`: the C harness built with "
+              "`-fsanitize=address,undefined` runs all 4 scenarios x (paper, exact, baseline) for "
+              "2 s each; and a libFuzzer smoke run over the corpus.",
+              "* `tests/test_bench_cli.py`: invalid options, parameters and gains of "
+              "`python -m bench` and `python -m bench.fuzz` exit with status 2 and a message "
+              "(the harness CLI is covered by `tests/test_harness_validation.py`).", ""]
+    return "\n".join(lines)
+
+
+def write(res, path=common.DOC):
+    """Write ``docs/benchmarks.md``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(render(res))
+    return path
