@@ -40,11 +40,14 @@ figures: venv
 mcu: venv sysdeps
 	$(PY) -m codegen.mcu
 
+# Benchmarks + robustness sweeps -> build/bench, build/sweep, docs/benchmarks.md (~5-10 min).
 bench: venv sysdeps
 	$(PY) -m bench
 
+# libFuzzer + ASan + UBSan over every generated entry point, bounded time; corpus bench/corpus.
+FUZZ_SECONDS ?= 60
 fuzz: venv sysdeps
-	$(PY) -m bench.fuzz
+	$(PY) -m bench.fuzz --seconds $(FUZZ_SECONDS)
 
 test: venv sysdeps
 	$(MAKE) --no-print-directory check-generated

@@ -1,0 +1,91 @@
+"""The C harness under AddressSanitizer + UndefinedBehaviorSanitizer: every scenario of
+Sec. 6 with paper, exact and its baseline, briefly; no sanitizer report, clean exit."""
+import os
+import shutil
+import subprocess
+
+import pytest
+
+from bench import common
+from harness import csim
+from harness.scenarios import BASELINE, SCENARIOS, scenario
+
+SAN = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer")
+ENV = {**os.environ, "ASAN_OPTIONS": "abort_on_error=0:detect_leaks=0",
+       "UBSAN_OPTIONS": "print_stacktrace=1"}
+
+
+@pytest.fixture(scope="module")
+def san_sim(tmp_path_factory):
+    d = tmp_path_factory.mktemp("san")
+    exe = d / "wmr_sim_san"
+    common.run([common.cc(), "-std=c99", "-O1", "-g", *SAN, f"-I{common.GENERATED}", "-o", exe,
+                csim.SIM_SOURCE, *common.generated_sources(), "-lm"])
+    return exe
+
+
+def _run(exe, sc, d):
+    csv = d / f"{sc.name}_{sc.controller}.csv"
+    scn = csim.write_scenario_file(sc, csv.with_suffix(".scn"), csv.name)
+    return subprocess.run([str(exe), scn.name], cwd=d, capture_output=True, text=True, env=ENV)
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_scenarios_clean_under_asan_ubsan(san_sim, tmp_path, name):
+    for ctrl in ("paper", "exact", BASELINE[name]):
+        sc = scenario(name, ctrl, t_end=2.0)
+        res = _run(san_sim, sc, tmp_path)
+        assert "runtime error" not in res.stderr, res.stderr
+        assert "AddressSanitizer" not in res.stderr, res.stderr
+        assert res.returncode in (0, 3), (ctrl, res.returncode, res.stderr)
+        assert (tmp_path / f"{sc.name}_{ctrl}.csv").stat().st_size > 0
+
+
+def test_float_controller_clean_under_asan_ubsan(san_sim, tmp_path):
+    res = _run(san_sim, scenario("lemniscate", "exact", precision="float", t_end=1.0), tmp_path)
+    assert res.returncode == 0 and "runtime error" not in res.stderr, res.stderr
+
+
+def test_sanitizer_build_does_report(tmp_path):
+    """The instrumented build really detects an out-of-bounds read (the test can fail)."""
+    src = tmp_path / "oob.c"
+    src.write_text("#include <stdlib.h>\nint main(int c, char **v) { int *a = malloc(4 * sizeof"
+                   " *a); int r = a[c + 3]; free(a); return r; }\n")
+    exe = tmp_path / "oob"
+    common.run([common.cc(), "-g", *SAN, "-o", exe, src])
+    res = subprocess.run([str(exe)], capture_output=True, text=True, env=ENV)
+    assert res.returncode != 0 and "AddressSanitizer" in res.stderr
+
+
+needs_clang = pytest.mark.skipif(not (shutil.which("clang") or shutil.which("clang-14")),
+                                 reason="clang not installed (tools/sysdeps.sh)")
+
+
+@needs_clang
+def test_libfuzzer_smoke_over_committed_corpus(tmp_path):
+    from bench import fuzz
+    rc, stats = fuzz.run(runs=2000, outdir=tmp_path, quiet=True)
+    assert rc == 0, stats.get("crash_report")
+    assert stats["executions"] and stats["executions"] >= 2000
+    assert stats["seed_files"] >= 16 and not stats["crashes"]
+    assert stats["coverage_edges"] > 100
+
+
+@needs_clang
+def test_fuzzer_catches_a_broken_contract(tmp_path):
+    """A copy of the generated C whose controller reports NaN inputs as OK must crash the
+    fuzzer on the committed NaN seed."""
+    from bench import fuzz
+    broken = tmp_path / "gen"
+    shutil.copytree(common.GENERATED, broken)
+    f = broken / "wmr_ctrl_paper.c"
+    text = f.read_text()
+    assert "status = WMR_E_NONFINITE_INPUT;" in text
+    f.write_text(text.replace("status = WMR_E_NONFINITE_INPUT;", "status = WMR_OK;", 1))
+    exe = tmp_path / "fuzz_broken"
+    common.run([fuzz.clang(), "-std=c99", "-g", "-O1", *fuzz.SAN, f"-I{broken}", "-o", exe,
+                common.BENCH_C / "fuzz_wmr.c", *sorted(broken.glob("wmr_*.c")), "-lm"])
+    res = subprocess.run([str(exe), "-runs=0", f"-artifact_prefix={tmp_path}/",
+                          str(fuzz.CORPUS)], capture_output=True, text=True)
+    assert res.returncode != 0
+    assert "fuzz_wmr: wmr_ctrl_paper returned" in res.stderr
