@@ -55,15 +55,22 @@ def compiler_version(compiler):
 
 def host_cpu():
     """Host CPU model name from ``/proc/cpuinfo`` and the number of CPUs."""
-    name = platform.processor() or "?"
+    info = {}
     try:
         for line in pathlib.Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                name = line.split(":", 1)[1].strip()
-                break
+            if ":" in line:
+                k, v = (a.strip() for a in line.split(":", 1))
+                if k and k not in info:
+                    info[k] = v
     except OSError:
         pass
-    return {"model": name, "cpus": os.cpu_count(), "machine": platform.machine()}
+    name = info.get("model name", platform.processor() or "?")
+    detail = ", ".join(f"{k} {info[k]}" for k in ("cpu family", "model", "stepping", "cpu MHz",
+                                                  "cache size") if k in info)
+    flags = set(info.get("flags", "").split())
+    isa = " ".join(f for f in ("sse4_2", "avx", "avx2", "fma", "avx512f") if f in flags)
+    return {"model": name, "detail": detail, "isa": isa, "cpus": os.cpu_count(),
+            "machine": platform.machine()}
 
 
 def generated_sources(precision=None):

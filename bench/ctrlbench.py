@@ -11,7 +11,9 @@ into one driver ``bench/c/bench_ctrl.c``):
   only, tau only, no checks).
 
 Timing: median over ``reps`` repetitions of ``calls`` calls cycling over 64 valid input
-rows of :func:`codegen.sampling.sample_inputs`.  Instructions: callgrind's total ``Ir`` of a
+rows of :func:`codegen.sampling.sample_inputs`.  The repetitions are interleaved (rep 1
+of every implementation, then rep 2, ...), so that a background load on the shared
+machine hits all implementations alike and the ratios stay meaningful.  Instructions: callgrind's total ``Ir`` of a
 run with ``3 n`` calls minus one with ``n`` calls, divided by ``2 n``, minus the same for
 the empty loop (so the loop overhead is not counted).
 """
@@ -110,13 +112,17 @@ def measure(calls=200_000, reps=7, valgrind=True, outdir=common.BUILD, log=print
     exe, inputs, info = build(outdir)
     res = {"calls_per_rep": calls, "reps": reps, "cflags": " ".join(common.HOST_CFLAGS),
            "compiler": common.compiler_version(common.cc()), "refgen": info, "impls": {}}
-    base = statistics.median(time_impl(exe, inputs, "none", calls, reps))
+    runs = {impl: [] for impl in ("none", *IMPLS)}
+    for _ in range(reps):
+        for impl in runs:
+            runs[impl] += time_impl(exe, inputs, impl, calls, 1)
+    base = statistics.median(runs["none"])
     res["loop_overhead_ns"] = base
     ir_base = ir_per_call(exe, inputs, "none", outdir) if valgrind else None
     res["loop_overhead_ir"] = ir_base
     for impl in IMPLS:
-        ts = time_impl(exe, inputs, impl, calls, reps)
-        entry = {"ns_runs": ts, "ns_median": statistics.median(ts)}
+        ts = runs[impl]
+        entry = {"ns_runs": ts, "ns_median": statistics.median(ts), "ns_min": min(ts)}
         if valgrind:
             entry["ir_per_call"] = ir_per_call(exe, inputs, impl, outdir) - ir_base
         res["impls"][impl] = entry

@@ -97,8 +97,8 @@ def posture_map(nxy=13, nth=12, jobs=2, t_end=30.0, controllers=("paper", "exact
             raise common.BenchError(f"wmr_sim failed on {scn}: {res.stderr}")
         meta = json.loads(pathlib.Path(str(csv) + ".meta.json").read_text())
         final = _last_row(csv)
-        for p in (csv, scn, pathlib.Path(str(csv) + ".meta.json")):
-            p.unlink()
+        for f in (csv, scn, pathlib.Path(str(csv) + ".meta.json")):
+            f.unlink()
         with lock:
             bar.step()
         return item, {"outcome": _classify(final, meta), "worst_status": meta["worst_status"],
@@ -219,9 +219,16 @@ def mismatch(draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2, t_end=None,
         ok = (~div) & (worst == 0) & (final <= TRACK_TOL)
         fin = rmse_pos[~div]
         name = f"{v}_{'sat' if tm > 0 else 'nosat'}"
+        sens = {}
+        if (~div).sum() > 2:
+            ef = final[~div]
+            cols = {n: np.abs(fac[~div, j] - 1.0) for j, n in enumerate(("r", "L", "m", "I", "d"))}
+            cols["b=r/(2L)"] = np.abs(fac[~div, 0] / fac[~div, 1] - 1.0)
+            sens = {n: float(np.corrcoef(c, ef)[0, 1]) for n, c in cols.items()}
         out["configs"][name] = {
             "controller": v, "tau_max": tm, "success_rate": float(ok.mean()),
             "stable_rate": float(((~div) & (worst == 0)).mean()),
+            "corr_final_error_vs_abs_param_error": sens,
             "diverged": int(div.sum()), "status_nonzero": int((worst != 0).sum()),
             "rmse_pos_percentiles": ({q: float(np.percentile(fin, q)) for q in (5, 25, 50, 75, 95)}
                                      if fin.size else None),
@@ -272,7 +279,7 @@ def figure_mismatch(res, path):
     data = [d[np.isfinite(d)] for d in data]
     axes[0].boxplot(data, tick_labels=names, showfliers=True)
     axes[0].set_yscale("log")
-    axes[0].set_ylabel("position RMSE [m]")
+    axes[0].set_ylabel("position RMSE [m] (diverged runs: up to the stop)")
     axes[0].set_title(f"circle tracking, controller params off by up to "
                       f"+-{100 * res['setup']['rel']:.0f} % ({res['setup']['draws']} draws)",
                       fontsize=9)
@@ -280,8 +287,8 @@ def figure_mismatch(res, path):
     axes[1].bar(names, rates, color="tab:blue")
     axes[1].set_ylim(0, 105)
     axes[1].set_ylabel("success rate [%]")
-    axes[1].set_title(f"success: no divergence, status 0, final error <= {TRACK_TOL} m; "
-                      f"sat = |tau| <= {res['setup']['tau_max']} N m", fontsize=9)
+    axes[1].set_title(f"success: no divergence, status 0, final error <= {TRACK_TOL} m\n"
+                      f"sat = |tau| <= {res['setup']['tau_max']} N m per wheel", fontsize=9)
     for i, r in enumerate(rates):
         axes[1].text(i, r + 1, f"{r:.0f}", ha="center")
     fig.tight_layout()
@@ -309,6 +316,7 @@ def main(nxy=13, nth=12, draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2,
                             "configs": {n: {k: v for k, v in r.items()
                                             if k in ("controller", "tau_max", "success_rate",
                                                      "stable_rate",
+                                                     "corr_final_error_vs_abs_param_error",
                                                      "diverged", "status_nonzero",
                                                      "rmse_pos_percentiles")}
                                         for n, r in mm["configs"].items()}}}
