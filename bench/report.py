@@ -33,7 +33,11 @@ def _controller(c):
              "(tau and diag, no checks);",
              "* **(b) hand**: `bench/c/ref_hand.c`, the printed closed forms (57)/(58) typed by "
              "hand (paper variant only, tau only, no checks).", "",
-             "Ratios are generated / reference (> 1: the generated code is slower).", "",
+             "Ratios are generated / reference (> 1: the generated code is slower). The machine "
+             "is a shared 2-CPU VM: wall-clock medians of the same build vary by up to 2x "
+             "between runs when other jobs run (the repetitions are interleaved across the "
+             "implementations so that the ratios stay comparable); the callgrind counts are "
+             "exactly repeatable and are the stable measure.", "",
              "| controller | precision | generated ns | (a) ns | (b) ns | generated Ir | (a) Ir "
              "| (b) Ir | ns ratio vs (a) | ns ratio vs (b) | Ir ratio vs (a) | Ir ratio vs (b) |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -194,9 +198,12 @@ def render(res):
     lines += ["## Targets", "", "| target | measured | verdict |", "|---|---|---|"]
     c = res.get("controller")
     if c:
-        ns = c["impls"]["gen_exact"]["ns_median"]
+        ge = c["impls"]["gen_exact"]
+        ns = ge["ns_median"]
         lines.append(f"| exact controller, double, host: <= {NS_TARGET:.0f} ns/call | "
-                     f"{ns:.1f} ns/call | {_met(ns <= NS_TARGET)} |")
+                     f"{ns:.1f} ns/call (median; runs {min(ge['ns_runs']):.1f} .. "
+                     f"{max(ge['ns_runs']):.1f}; {_f(ge.get('ir_per_call'), '{:.0f}')} "
+                     f"instructions) | {_met(ns <= NS_TARGET)} |")
     m = res.get("mcu")
     if m:
         ex, t = m["functions"]["ctrl_exact_f"], m["targets"]
