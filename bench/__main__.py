@@ -158,6 +158,12 @@ def main(argv=None):
         print(f"bench: error: {exc}", file=sys.stderr)
         return 1
     res["bench_wall_s"] = time.perf_counter() - t0
+    fz = common.ROOT / "build" / "fuzz" / "fuzz.json"
+    if fz.is_file():
+        try:
+            res["fuzz"] = json.loads(fz.read_text())
+        except ValueError:
+            pass
     (common.BUILD / "bench.json").write_text(json.dumps(res, indent=2) + "\n")
     from . import report
     report.write(res)

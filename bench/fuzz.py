@@ -56,6 +56,26 @@ def build(outdir=OUT):
     return exe
 
 
+def status_coverage(corpus_dir, outdir=OUT):
+    """Replay a corpus (ASan+UBSan build, no libFuzzer) and count the status codes reached.
+
+    Returns
+    -------
+    dict
+        entry point -> list of 5 counts (status 0..4).
+    """
+    outdir = pathlib.Path(outdir)
+    exe = outdir / "fuzz_wmr_replay"
+    common.run([clang(), "-std=c99", "-g", "-O1", "-DFUZZ_REPLAY_MAIN",
+                "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
+                f"-I{common.GENERATED}", "-o", exe, common.BENCH_C / "fuzz_wmr.c",
+                *common.generated_sources(), "-lm"])
+    files = sorted(str(f) for f in pathlib.Path(corpus_dir).glob("*") if f.is_file())
+    out = common.run([exe, *files]).stdout
+    return {m.group(1): [int(v) for v in m.group(2).split()]
+            for m in re.finditer(r"^status (\w+) ((?:\d+ ?){5})$", out, re.M)}
+
+
 def _encode(sel, values, dbl):
     fmt = "<%d%s" % (len(values), "d" if dbl else "f")
     return bytes([sel]) + struct.pack(fmt, *values)
@@ -133,16 +153,35 @@ def run(seconds=None, runs=None, outdir=OUT, corpus=CORPUS, jobs=1, quiet=False)
     stats["crash_report"] = ("\n".join(l for l in log.splitlines()
                                        if "fuzz_wmr:" in l or "ERROR" in l or "runtime error" in l)
                              if p.returncode else "")
+    if p.returncode == 0:
+        stats["status_coverage"] = status_coverage(work, outdir)
+        stats["entry_points_reaching_all_their_codes"] = sum(
+            all(c[s] > 0 for s in _codes(n)) for n, c in stats["status_coverage"].items())
     (outdir / "fuzz.json").write_text(json.dumps(stats, indent=2) + "\n")
     if not quiet:
         print(f"fuzz: {stats['executions']} executions ({stats['exec_per_sec']}/s), "
               f"coverage {stats.get('coverage_edges')} edges, {stats.get('features')} features, "
               f"corpus {stats.get('corpus_files')} files (seed {n_seed}), "
               f"crashes {len(stats['crashes'])}, exit {p.returncode}")
+        if "status_coverage" in stats:
+            print(f"fuzz: status codes reached by the corpus (0 OK, 1 non-finite input, "
+                  f"2 singular, 3 non-finite output, 4 bad parameter); all documented codes "
+                  f"reached by {stats['entry_points_reaching_all_their_codes']}/16 entry points")
+            for n, c in stats["status_coverage"].items():
+                print(f"  {n:22s} " + " ".join(f"{v:5d}" for v in c))
         if p.returncode:
             print(stats["crash_report"], file=sys.stderr)
             print(f"fuzz: crashing inputs in {crashes}", file=sys.stderr)
     return (0 if p.returncode == 0 else 1), stats
+
+
+def _codes(name):
+    """The status codes an entry point documents (wmr.h)."""
+    if "ctrl" in name:
+        return (0, 1, 2, 3, 4)
+    if "ref_" in name:
+        return (0, 1, 3)
+    return (0, 1, 3, 4)
 
 
 def _positive_int(name):

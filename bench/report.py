@@ -255,6 +255,19 @@ def render(res):
               "* `tests/test_bench_cli.py`: invalid options, parameters and gains of "
               "`python -m bench` and `python -m bench.fuzz` exit with status 2 and a message "
               "(the harness CLI is covered by `tests/test_harness_validation.py`).", ""]
+    fz = res.get("fuzz")
+    if fz:
+        lines += [f"Last `make fuzz` before this report (`build/fuzz/fuzz.json`): "
+                  f"{fz.get('executions')} executions ({fz.get('exec_per_sec')}/s), coverage "
+                  f"{fz.get('coverage_edges')} edges / {fz.get('features')} features, working "
+                  f"corpus {fz.get('corpus_files')} files from {fz.get('seed_files')} seeds, "
+                  f"crashes: {len(fz.get('crashes', []))}. Status codes reached per entry point "
+                  "by the corpus:", "",
+                  "| entry point | 0 OK | 1 non-finite input | 2 singular | 3 non-finite output "
+                  "| 4 bad parameter |", "|---|---|---|---|---|---|"]
+        for n, c in (fz.get("status_coverage") or {}).items():
+            lines.append(f"| `{n}` | " + " | ".join(str(v) for v in c) + " |")
+        lines.append("")
     return "\n".join(lines)
 
 

@@ -146,8 +146,15 @@ def run_batch(exe, lines, jobs=2, label="sweep"):
     results = [None] * len(lines)
     bar = common.Progress(len(lines), label)
     lock = threading.Lock()
+    errors = []
 
     def worker(idx):
+        try:
+            _worker(idx)
+        except Exception as exc:       # re-raised in the calling thread below
+            errors.append(exc)
+
+    def _worker(idx):
         p = subprocess.Popen([str(exe)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True)
         feeder = threading.Thread(target=lambda: (p.stdin.write("".join(lines[i] + "\n"
@@ -170,6 +177,8 @@ def run_batch(exe, lines, jobs=2, label="sweep"):
     for t in threads:
         t.join()
     bar.close()
+    if errors:
+        raise errors[0]
     if any(r is None for r in results):
         raise common.BenchError("the mismatch driver returned fewer results than cases")
     return results

@@ -69,6 +69,11 @@ def test_libfuzzer_smoke_over_committed_corpus(tmp_path):
     assert stats["executions"] and stats["executions"] >= 2000
     assert stats["seed_files"] >= 16 and not stats["crashes"]
     assert stats["coverage_edges"] > 100
+    cov = stats["status_coverage"]
+    assert len(cov) == 16
+    for name in ("wmr_ctrl_paper", "wmr_ctrl_exact"):
+        ok, nonfinite, singular, _overflow, badparam = cov[name]
+        assert ok > 0 and nonfinite > 0 and singular > 0 and badparam > 0, cov[name]
 
 
 @needs_clang

@@ -16,6 +16,9 @@
  *   - WMR_E_SINGULAR (2) only from the controllers.
  * Built with clang -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
  * (bench/fuzz.py), so out-of-bounds accesses and undefined behaviour abort as well.
+ * With -DFUZZ_REPLAY_MAIN (no -fsanitize=fuzzer) it is a replay tool instead: it runs
+ * every file given on the command line and prints, per entry point, how many inputs
+ * ended in each status code ("status <name> <n0> <n1> <n2> <n3> <n4>").
  */
 #include <math.h>
 #include <stddef.h>
@@ -55,6 +58,8 @@ static const Fn FNS[16] = {
   {"wmr_ref_circle_f", 2, {1, 4, 0, 0}, 1, {10, 0}, -1, -1, 0, 0},
   {"wmr_ref_lemniscate_f", 2, {1, 4, 0, 0}, 1, {10, 0}, -1, -1, 0, 0},
 };
+
+static unsigned long status_count[16][5];
 
 static void fail(const Fn *f, int st, const char *what)
 {
@@ -173,6 +178,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     dp_out[1] = dout + f->out_size[0];
     st = call_d(i, dp_in, dp_out);
     check(f, st, din, dout);
+    status_count[i][st]++;
   } else {
     int o = 0;
     for (j = 0; j < f->nin; ++j) { fp_in[j] = fin + o; o += f->in_size[j]; }
@@ -182,6 +188,30 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     for (j = 0; j < n; ++j) win[j] = (double)fin[j];
     for (j = 0; j < nout; ++j) wout[j] = (double)fout[j];
     check(f, st, win, wout);
+    status_count[i][st]++;
   }
   return 0;
 }
+
+#ifdef FUZZ_REPLAY_MAIN
+int main(int argc, char **argv)
+{
+  static uint8_t buf[1 << 16];
+  int a, i;
+  for (a = 1; a < argc; ++a) {
+    FILE *fh = fopen(argv[a], "rb");
+    size_t n;
+    if (!fh) {
+      fprintf(stderr, "fuzz_wmr: cannot open %s\n", argv[a]);
+      return 2;
+    }
+    n = fread(buf, 1, sizeof buf, fh);
+    fclose(fh);
+    (void)LLVMFuzzerTestOneInput(buf, n);
+  }
+  for (i = 0; i < 16; ++i)
+    printf("status %s %lu %lu %lu %lu %lu\n", FNS[i].name, status_count[i][0],
+           status_count[i][1], status_count[i][2], status_count[i][3], status_count[i][4]);
+  return 0;
+}
+#endif
