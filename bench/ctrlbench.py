@@ -50,6 +50,26 @@ def build(outdir=common.BUILD, compiler=None):
     return exe, inputs, info
 
 
+def build_kernels(outdir=common.BUILD, compiler=None):
+    """The driver with the CasADi kernels of the double controllers exposed (``-Dstatic=``)."""
+    outdir = pathlib.Path(outdir)
+    compiler = compiler or common.cc()
+    objs = []
+    for v in ("paper", "exact"):
+        obj = outdir / f"kern_{v}.o"
+        common.run([compiler, *common.HOST_CFLAGS, "-Dstatic=", f"-I{common.GENERATED}", "-c",
+                    common.GENERATED / f"wmr_ctrl_{v}.c", "-o", obj])
+        objs.append(obj)
+    rest = [s for s in common.generated_sources()
+            if s.name not in ("wmr_ctrl_paper.c", "wmr_ctrl_exact.c")]
+    exe = outdir / "bench_ctrl_kernels"
+    common.run([compiler, *common.HOST_CFLAGS, "-DBENCH_KERNELS", f"-I{common.GENERATED}",
+                f"-I{outdir}", "-o", exe, common.BENCH_C / "bench_ctrl.c",
+                common.BENCH_C / "ref_hand.c", outdir / "ref_hand_f.o", outdir / "ref_sympy.c",
+                *objs, *rest, "-lm"])
+    return exe
+
+
 def write_inputs(path, seed=5):
     """64 valid controller input rows (x, ref, p, k) as raw doubles."""
     from codegen import sampling
@@ -128,5 +148,12 @@ def measure(calls=200_000, reps=7, valgrind=True, outdir=common.BUILD, log=print
         res["impls"][impl] = entry
         log(f"bench: {impl:13s} {entry['ns_median']:8.1f} ns/call"
             + (f"  {entry['ir_per_call']:8.1f} Ir/call" if valgrind else ""))
+    if valgrind:
+        kexe = build_kernels(outdir)
+        res["kernels_only"] = {}
+        for v in ("paper", "exact"):
+            ir = ir_per_call(kexe, inputs, f"kern_{v}", outdir) - ir_base
+            res["kernels_only"][v] = {"ir_per_call": ir}
+            log(f"bench: CasADi kernel of ctrl_{v} alone: {ir:.0f} Ir/call")
     res["casadi"] = casadi_stats()
     return res

@@ -53,6 +53,19 @@ def _controller(c):
                 f"{(g['ns_median'] / b['ns_median']) if b else float('nan'):.2f} | "
                 f"{_f(gi / ai if gi and ai else None, '{:.2f}')} | "
                 f"{_f(gi / bi if gi and bi else None, '{:.2f}')} |".replace("| nan |", "| - |"))
+    ko = c.get("kernels_only")
+    if ko:
+        parts = []
+        for v in ("paper", "exact"):
+            g = im[f"gen_{v}"].get("ir_per_call")
+            k = ko[v]["ir_per_call"]
+            a = im[f"sym_{v}"].get("ir_per_call")
+            parts.append(f"`{v}`: entry point {g:.0f} Ir = main CasADi kernel {k:.0f} Ir + "
+                         f"checks, D guard and copies {g - k:.0f} Ir; the kernel alone is "
+                         f"{k / a:.2f} x reference (a)")
+        lines += ["", "Where the generated double build spends its instructions (callgrind, "
+                  "kernels exposed with `-Dstatic=` in a separate driver build): "
+                  + "; ".join(parts) + "."]
     lines += ["", "### CasADi instruction counts and operation histograms", "",
               "Of the SX function each generated C file is made from (after CasADi's cse; "
               "`input`/`output`/`const` are data moves).", "",

@@ -71,6 +71,23 @@ LOOP_D(loop_hand_paper, hand_ctrl_paper(r, r + 5, r + 15, r + 20, tau))
 LOOP_F(loop_hand_paper_f, hand_ctrl_paper_f(r, r + 5, r + 15, r + 20, tau))
 LOOP_D(loop_none, (tau[0] = r[0], tau[1] = r[1]))
 
+#ifdef BENCH_KERNELS
+int wmr_ctrl_paper_kernel(const double **arg, double **res, int *iw, double *w, int mem);
+int wmr_ctrl_exact_kernel(const double **arg, double **res, int *iw, double *w, int mem);
+#define KERN(K)                                                            \
+  do {                                                                     \
+    const double *arg[4];                                                  \
+    double *res[2];                                                        \
+    int iw[1] = {0};                                                       \
+    double w[1] = {0};                                                     \
+    arg[0] = r; arg[1] = r + 5; arg[2] = r + 15; arg[3] = r + 20;          \
+    res[0] = tau; res[1] = diag;                                           \
+    (void)K(arg, res, iw, w, 0);                                           \
+  } while (0)
+LOOP_D(loop_kern_paper, KERN(wmr_ctrl_paper_kernel))
+LOOP_D(loop_kern_exact, KERN(wmr_ctrl_exact_kernel))
+#endif
+
 static const struct { const char *name; void (*fn)(long); } IMPLS[] = {
   {"gen_paper", loop_gen_paper}, {"gen_exact", loop_gen_exact},
   {"gen_paper_f", loop_gen_paper_f}, {"gen_exact_f", loop_gen_exact_f},
@@ -78,6 +95,9 @@ static const struct { const char *name; void (*fn)(long); } IMPLS[] = {
   {"sym_paper_f", loop_sym_paper_f}, {"sym_exact_f", loop_sym_exact_f},
   {"hand_paper", loop_hand_paper}, {"hand_paper_f", loop_hand_paper_f},
   {"none", loop_none},
+#ifdef BENCH_KERNELS
+  {"kern_paper", loop_kern_paper}, {"kern_exact", loop_kern_exact},
+#endif
 };
 
 int main(int argc, char **argv)
