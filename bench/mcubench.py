@@ -65,6 +65,28 @@ def build_and_run(outdir=common.BUILD / "mcu"):
                        "stack_static_excludes": ext}
         objs.append(obj)
     _inputs_source(outdir / "bench_inputs.c")
+    from . import refgen
+    rsrc, _ = refgen.generate(outdir)
+    inc += ["-I", outdir]
+    refs = {"sym_ctrl_paper_f": ("ref_sympy_ctrl_paper_f", rsrc, ()),
+            "sym_ctrl_exact_f": ("ref_sympy_ctrl_exact_f", rsrc, ()),
+            "hand_ctrl_paper_f": ("hand_ctrl_paper_f", common.BENCH_C / "ref_hand.c",
+                                  ("-DHAND_FLOAT",))}
+    for src, extra in ((rsrc, ()), (common.BENCH_C / "ref_hand.c", ("-DHAND_FLOAT",))):
+        obj = outdir / "obj" / (pathlib.Path(src).stem + "_arm.o")
+        common.run(["arm-none-eabi-gcc", *flags, "-fstack-usage", *extra, *inc, "-c", src,
+                    "-o", obj])
+        objs.append(obj)
+        su = obj.with_suffix(".su").read_text()
+        sec = common.run(["arm-none-eabi-size", "-A", obj]).stdout
+        for name, (fn, s_, _e) in refs.items():
+            if pathlib.Path(s_) != pathlib.Path(src):
+                continue
+            ms = re.search(rf"\.text\.{fn}\s+(\d+)", sec)
+            mt = re.search(rf":{fn}\s+(\d+)\s+static", su)
+            sizes[name] = {"text": int(ms.group(1)) if ms else None, "data": 0, "bss": 0,
+                           "stack_static": int(mt.group(1)) if mt else None,
+                           "stack_static_excludes": ["libm"], "reference": True}
     for src in (common.BENCH_C / "mcu_bench.c", mcu.MCU_SRC / "startup.c",
                 outdir / "bench_inputs.c"):
         obj = outdir / "obj" / (pathlib.Path(src).stem + ".o")

@@ -122,13 +122,28 @@ def _mcu(m):
              "stack, measured [B] |", "|---|---|---|---|---|---|"]
     for name, f in m["functions"].items():
         build = "float (FPv4-SP)" if name.endswith("_f") else "double (soft double)"
-        lines.append(f"| `wmr_{name}` | {build} | {f['instructions_per_call']:.0f} | "
+        label = f"`wmr_{name}`"
+        if f.get("reference"):
+            label = (f"reference (a) SymPy `{name[4:]}`" if name.startswith("sym_")
+                     else f"reference (b) hand `{name[5:]}`")
+        lines.append(f"| {label} | {build} | {f['instructions_per_call']:.0f} | "
                      f"{f['text']} | {f['stack_static']} | {f['stack_measured']} |")
     ex, t = m["functions"]["ctrl_exact_f"], m["targets"]
     lines += ["", f"Targets for `wmr_ctrl_exact_f`: text <= {t['text']} B: {_met(t['text_met'])} "
               f"({ex['text']} B); stack <= {t['stack']} B: {_met(t['stack_met'])} "
               f"({ex['stack_static']} B own code, {ex['stack_measured']} B measured with libm). "
-              "Stack measured by painting (start-up code of `codegen/c/mcu/`).", ""]
+              "Stack measured by painting (start-up code of `codegen/c/mcu/`). The references "
+              "(a) and (b) are bare formulas (no checks, no diag copy for (b)); their "
+              "instruction counts include a wrapper call. "
+              + (f"Reference (a) of the exact controller needs "
+                 f"{m['functions']['sym_ctrl_exact_f']['text']} B of text and "
+                 f"{m['functions']['sym_ctrl_exact_f']['stack_static']} B of own stack "
+                 f"({m['functions']['sym_ctrl_exact_f']['stack_measured']} B measured with "
+                 "libm and the wrapper) with the same flags: the same law fits the text "
+                 "target with a different expression graph, although it executes "
+                 f"{m['functions']['sym_ctrl_exact_f']['instructions_per_call']:.0f} rather "
+                 f"than {ex['instructions_per_call']:.0f} instructions per call."
+                 if "sym_ctrl_exact_f" in m["functions"] else ""), ""]
     return lines
 
 

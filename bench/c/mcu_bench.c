@@ -13,6 +13,10 @@
 
 #include "mcu.h"
 #include "wmr.h"
+#include "ref_sympy.h"
+
+void hand_ctrl_paper_f(const float x[5], const float ref[10], const float p[5],
+                       const float k[5], float tau[2]);
 
 #define NROWS 8
 #define NCALLS 64
@@ -96,6 +100,29 @@ static int empty_f(const float *x, const float *r, const float *p, const float *
   return 0;
 }
 
+/* the references have no status; thin wrappers give them the entry-point signature */
+static int sym_paper_f(const float *x, const float *r, const float *p, const float *k,
+                       float *tau, float *diag)
+{
+  ref_sympy_ctrl_paper_f(x, r, p, k, tau, diag);
+  return 0;
+}
+
+static int sym_exact_f(const float *x, const float *r, const float *p, const float *k,
+                       float *tau, float *diag)
+{
+  ref_sympy_ctrl_exact_f(x, r, p, k, tau, diag);
+  return 0;
+}
+
+static int hand_paper_f(const float *x, const float *r, const float *p, const float *k,
+                        float *tau, float *diag)
+{
+  (void)diag;
+  hand_ctrl_paper_f(x, r, p, k, tau);
+  return 0;
+}
+
 int main(void)
 {
   uint32_t t0, t1;
@@ -113,6 +140,9 @@ int main(void)
   bench_f("empty_loop", empty_f, NCALLS);
   bench_f("ctrl_paper_f", wmr_ctrl_paper_f, NCALLS);
   bench_f("ctrl_exact_f", wmr_ctrl_exact_f, NCALLS);
+  bench_f("sym_ctrl_paper_f", sym_paper_f, NCALLS);
+  bench_f("sym_ctrl_exact_f", sym_exact_f, NCALLS);
+  bench_f("hand_ctrl_paper_f", hand_paper_f, NCALLS);
   bench_d("ctrl_paper", wmr_ctrl_paper, NCALLS);
   bench_d("ctrl_exact", wmr_ctrl_exact, NCALLS);
   mcu_puts("mcu_bench: done\n");
