@@ -180,7 +180,7 @@ def _sweeps(s):
               f"uniform in [{1 - st['rel']:g}, {1 + st['rel']:g}] ({st['draws']} draws, seed "
               f"{st['seed']}); without saturation and with |tau| <= {st['tau_max']:g} N m per "
               "wheel (a realistic limit for a 4 kg robot with 5 cm wheels: 30 N of traction "
-              "per wheel; the nominal runs peak at about 90-130 N m in the first second). "
+              "per wheel; the nominal Sec. 6 circle runs of `make sim` peak at about 90-130 N m). "
               f"Success: {st['success']}. Stable: not diverged and status always 0. "
               "Driver: `bench/c/sweep_mismatch.c` (the harness's loop with separate plant and "
               "controller parameters). Data: `build/sweep/mismatch.json`.", "",
