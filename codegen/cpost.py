@@ -132,6 +132,21 @@ def validate(text, allowed_calls, real):
                 f"double libm call {sorted(idents & set(MATH_FLOAT))} in float kernel")
 
 
+_ARG_GUARD = re.compile(r"\barg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0")
+_RES_GUARD = re.compile(r"\bif \(res\[(\d+)\]!=0\) res\[\1\]")
+
+
+def strip_null_guards(text):
+    """Drop CasADi's null-pointer tests on ``arg[i]`` / ``res[i]``.
+
+    The kernels are ``static`` and called only from the entry points, which pass a
+    non-null pointer for every input and every output the kernel writes; the tests only
+    cost code size (about 8 % of the exact controller's text on a Cortex-M4F).
+    """
+    text = _ARG_GUARD.sub(lambda mt: f"arg[{mt.group(1)}][{mt.group(2)}]", text)
+    return _RES_GUARD.sub(lambda mt: f"res[{mt.group(1)}]", text)
+
+
 def kernel_source(src, names, prefix, real, cint="int"):
     """The post-processed kernels of one CasADi file, ready to paste into a C file.
 
@@ -163,7 +178,7 @@ def kernel_source(src, names, prefix, real, cint="int"):
     for _, text in bodies:
         head, rest = text.split("{", 1)
         parts.append(head + "{\n  (void)iw; (void)w; (void)mem;" + rest)
-    out = rename("\n\n".join(parts), mapping)
+    out = strip_null_guards(rename("\n\n".join(parts), mapping))
     if real == "float":
         out = to_float(out)
     validate(out, set(mapping.values()) | (set(MATH_FLOAT.values()) if real == "float"

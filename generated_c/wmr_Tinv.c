@@ -13,33 +13,33 @@
 static int wmr_Tinv_kernel(const double** arg, double** res, int* iw, double* w, int mem) {
   (void)iw; (void)w; (void)mem;
   double a0, a1, a2, a3, a4, a5, a6;
-  a0=arg[0]? arg[0][0] : 0;
-  a1=arg[0]? arg[0][1] : 0;
+  a0=arg[0][0];
+  a1=arg[0][1];
   a2=sin(a1);
   a3=(a0*a2);
-  a4=arg[0]? arg[0][3] : 0;
+  a4=arg[0][3];
   a5=cos(a1);
   a6=(a4*a5);
   a3=(a3+a6);
-  if (res[0]!=0) res[0][0]=a3;
+  res[0][0]=a3;
   a4=(a4*a2);
   a5=(a0*a5);
   a4=(a4-a5);
-  if (res[0]!=0) res[0][1]=a4;
-  if (res[0]!=0) res[0][2]=a1;
-  a1=arg[0]? arg[0][4] : 0;
-  a4=arg[0]? arg[0][2] : 0;
+  res[0][1]=a4;
+  res[0][2]=a1;
+  a1=arg[0][4];
+  a4=arg[0][2];
   a0=(a0*a4);
   a1=(a1+a0);
-  a0=arg[1]? arg[1][1] : 0;
+  a0=arg[1][1];
   a4=(a4*a0);
   a0=(a1+a4);
-  a5=arg[1]? arg[1][0] : 0;
+  a5=arg[1][0];
   a0=(a0/a5);
-  if (res[0]!=0) res[0][3]=a0;
+  res[0][3]=a0;
   a1=(a1-a4);
   a1=(a1/a5);
-  if (res[0]!=0) res[0][4]=a1;
+  res[0][4]=a1;
   return 0;
 }
 

@@ -14,23 +14,23 @@ static int wmr_body_vel_f_kernel(const float** arg, float** res, int* iw, float*
   (void)iw; (void)w; (void)mem;
   float a0, a1, a2, a3, a4;
   a0=5.0000000000000000e-01f;
-  a1=arg[0]? arg[0][4] : 0;
+  a1=arg[0][4];
   a2=(a0*a1);
-  a3=arg[1]? arg[1][0] : 0;
+  a3=arg[1][0];
   a2=(a2*a3);
-  a4=arg[0]? arg[0][3] : 0;
+  a4=arg[0][3];
   a0=(a0*a4);
   a0=(a0*a3);
   a2=(a2+a0);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[1]? arg[1][1] : 0;
+  res[0][0]=a2;
+  a2=arg[1][1];
   a0=(a0/a2);
   a4=-5.0000000000000000e-01f;
   a4=(a4*a1);
   a4=(a4*a3);
   a4=(a4/a2);
   a0=(a0+a4);
-  if (res[0]!=0) res[0][1]=a0;
+  res[0][1]=a0;
   return 0;
 }
 

@@ -16,28 +16,28 @@ static int wmr_plant_kernel(const double** arg, double** res, int* iw, double* w
   (void)iw; (void)w; (void)mem;
   double a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   a00=5.0000000000000000e-01;
-  a01=arg[2]? arg[2][0] : 0;
+  a01=arg[2][0];
   a00=(a00*a01);
-  a02=arg[0]? arg[0][4] : 0;
-  a03=arg[0]? arg[0][3] : 0;
+  a02=arg[0][4];
+  a03=arg[0][3];
   a04=(a02+a03);
   a04=(a00*a04);
-  a05=arg[0]? arg[0][2] : 0;
+  a05=arg[0][2];
   a06=cos(a05);
   a06=(a04*a06);
-  if (res[0]!=0) res[0][0]=a06;
+  res[0][0]=a06;
   a05=sin(a05);
   a04=(a04*a05);
-  if (res[0]!=0) res[0][1]=a04;
-  a04=arg[2]? arg[2][1] : 0;
+  res[0][1]=a04;
+  a04=arg[2][1];
   a00=(a00/a04);
   a05=(a03-a02);
   a00=(a00*a05);
-  if (res[0]!=0) res[0][2]=a00;
-  a00=arg[1]? arg[1][1] : 0;
-  a05=arg[2]? arg[2][3] : 0;
+  res[0][2]=a00;
+  a00=arg[1][1];
+  a05=arg[2][3];
   a00=(a00/a05);
-  a06=arg[2]? arg[2][2] : 0;
+  a06=arg[2][2];
   a00=(a00/a06);
   a07=wmr_plant_sq(a01);
   a00=(a00/a07);
@@ -45,7 +45,7 @@ static int wmr_plant_kernel(const double** arg, double** res, int* iw, double* w
   a08=(a06*a04);
   a09=(a05-a08);
   a10=(a00*a09);
-  a11=arg[1]? arg[1][0] : 0;
+  a11=arg[1][0];
   a11=(a11/a05);
   a11=(a11/a06);
   a11=(a11/a07);
@@ -53,7 +53,7 @@ static int wmr_plant_kernel(const double** arg, double** res, int* iw, double* w
   a07=(a11*a08);
   a10=(a10+a07);
   a07=-2.5000000000000000e-01;
-  a06=arg[2]? arg[2][4] : 0;
+  a06=arg[2][4];
   a07=(a07*a06);
   a07=(a07*a01);
   a07=(a07/a05);
@@ -65,7 +65,7 @@ static int wmr_plant_kernel(const double** arg, double** res, int* iw, double* w
   a04=(a04-a05);
   a04=(a07*a04);
   a10=(a10+a04);
-  if (res[0]!=0) res[0][3]=a10;
+  res[0][3]=a10;
   a00=(a00*a08);
   a11=(a11*a09);
   a00=(a00+a11);
@@ -74,7 +74,7 @@ static int wmr_plant_kernel(const double** arg, double** res, int* iw, double* w
   a02=(a02-a03);
   a07=(a07*a02);
   a00=(a00+a07);
-  if (res[0]!=0) res[0][4]=a00;
+  res[0][4]=a00;
   return 0;
 }
 
