@@ -11,8 +11,6 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass, field
 
-import sympy as sp
-
 from . import sec2_model, sec3_normal_form as nf, sec4_tracking as trk
 from . import symbols as S
 

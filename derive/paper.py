@@ -15,7 +15,7 @@ import sympy as sp
 
 from .symbols import (I_, I_c, I_m, L, m_c, m_w, d, eta, eta_e, eta_r, k1, k2, k3, k4, k5, m, omega_l, omega_r,
                       r, theta, theta_d, u1, u1r, u2, u2r, x0, x0_d, xi1, xi1e, xi2, xi2e,
-                      xi2r, xi3, xi3e, xi3r, xi4, xi4e, xi4r, y0, y0_d, z1, z2, z3)
+                      xi2r, xi3, xi3e, xi3r, xi4, xi4e, y0, y0_d, z1, z2, z3)
 
 sin, cos = sp.sin, sp.cos
 a, b = sp.symbols("a b", positive=True)           # a = r/2, b = r/(2L), below eq. (8)

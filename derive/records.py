@@ -11,14 +11,13 @@ import numpy as np
 import sympy as sp
 
 from . import paper as P
-from . import params, sec2_model as s2, sec3_normal_form as s3, sec4_tracking as s4
+from . import checks, params, sec2_model as s2, sec3_normal_form as s3, sec4_tracking as s4
 from . import sec5_posture as s5, sec6_simulation as s6
-from . import symbols as SY
 from .checks import claim, compare, dim_str, dimension
-from .symbols import (I_, L, REF_RATE, STATE, TAU, d, eta, eta_e, k1, k2, k3, k4, k5, m,
+from .symbols import (I_, L, STATE, TAU, d, eta, eta_e, k1, k2, k3, k4, k5, m,
                       omega_l, omega_r, r, theta, theta_d, time_derivative, u1, u1r, u2,
                       u2r, x0, x0_d, xi1, xi1e, xi2, xi2e, xi2r, xi3, xi3e, xi3r, xi4,
-                      xi4e, xi4r, xr_d, y0, y0_d, yr_d, thr, thr_d, z1, z2, z3, eta_r)
+                      xi4e, xi4r, xr_d, y0, y0_d, yr_d, thr, z1, z2, z3, eta_r)
 
 pr = P.get
 
@@ -84,12 +83,8 @@ def section2():
     out.append(compare("9", "input matrix B(q) from the virtual work of the wheel torques",
                        pr("B").expr, s2.input_matrix(), section=sec))
     # I formula of the text below (9)
-    Ic, Im, mc, mw = SY.I_c, SY.I_m, SY.m_c, SY.m_w
-    # platform (mass mc, inertia Ic about its CoM at distance d from p0) + two wheels (mass
-    # mw, spin-axis inertia Im about the vertical) centred on the axle at +-L from p0
-    I_axle = Ic + mc * d**2 + 2 * (Im + mw * L**2)
-    rec = compare("9", "total inertia I about p0 (text below (9))", pr("I_def").expr, I_axle,
-                  section=sec)
+    rec = compare("9", "total inertia I about p0 (text below (9))", pr("I_def").expr,
+                  s2.multibody_inertia_about_p0(), section=sec)
     rec.detail += (" Derived with the wheels centred on the axle through p0 (Fig. 1): "
                    "I_p0 = I_c + m_c d^2 + 2(I_m + m_w L^2). The printed 2 m_w (L^2 + d^2) "
                    "puts the wheel masses a distance d off the axle. Also, with wheels on the "
@@ -428,38 +423,38 @@ def section4():
     return out
 
 
+def _xi1_of_t(gains):
+    """Numeric xi1(t; xi1(0), xi2(0)) of (71) (from sec5_posture) and the decay rates."""
+    xi1_t, _, _, (x10, x20) = s5.xi1_zero_crossing_condition()
+    lam = sorted(float(sp.N(v.subs({k1: gains.k1, k2: gains.k2}))) for v in s5.eigenvalues_70())
+    l1, l2, tt = sp.symbols("lambda1 lambda2 t", real=True)
+    f = sp.lambdify((tt, x10, x20), xi1_t.subs({l1: lam[1], l2: lam[0]}), "numpy")
+    return f, lam[1], lam[0]
+
+
 def _check48():
     """(48): the condition at t = 0 does not imply C1 for all t; Sec. 6 start checked."""
     trk = params.table2("tracking")
     extra = params.table2_extra("tracking")
-    lam = s5.eigenvalues_70()
-    lam_num = [float(sp.N(x.subs({k1: trk.k1, k2: trk.k2}))) for x in lam]
-    l_fast, l_slow = max(lam_num), min(lam_num)
+    xi1e_t, l_fast, l_slow = _xi1_of_t(trk)    # Delta_1 error dynamics are (70) in xi1e
     xi2r0 = extra["theta_r_d"]["value"]
     th0 = math.radians(extra["initial_posture"]["theta_deg"])
     ref0 = params.load_tables()["references"]["circle"]["theta_r0"]
-    e10, e20 = th0 - ref0, 0.0 - xi2r0                       # wheels at rest
     tgrid = np.linspace(0, 10, 20001)
-    c1 = (-l_slow * e10 - e20) / (l_fast - l_slow)
-    c2 = (l_fast * e10 + e20) / (l_fast - l_slow)
-    e1 = c1 * np.exp(-l_fast * tgrid) + c2 * np.exp(-l_slow * tgrid)
-    worst = float(trk.k1 * np.abs(e1).max())
-    # counterexample: satisfies (48) at t = 0 but violates C1 later
-    t_pk = math.log(l_fast / l_slow) / (l_fast - l_slow)          # peak of xi1e from xi1e(0) = 0
-    peak = (math.exp(-l_slow * t_pk) - math.exp(-l_fast * t_pk)) / (l_fast - l_slow)
-    e10c, e20c = 0.0, -math.ceil(1.5 * xi2r0 / (trk.k1 * peak))
-    c1c = (-l_slow * e10c - e20c) / (l_fast - l_slow)
-    c2c = (l_fast * e10c + e20c) / (l_fast - l_slow)
-    e1c = c1c * np.exp(-l_fast * tgrid) + c2c * np.exp(-l_slow * tgrid)
-    worst_c = float(trk.k1 * np.abs(e1c).max())
+    worst = float(trk.k1 * np.abs(xi1e_t(tgrid, th0 - ref0, 0.0 - xi2r0)).max())  # wheels at rest
+    # counterexample: xi1e(0) = 0 satisfies (48); a large xi2e(0) violates C1 later
+    peak = float(np.abs(xi1e_t(tgrid, 0.0, -1.0)).max())
+    e20c = -math.ceil(1.5 * xi2r0 / (trk.k1 * peak))
+    worst_c = float(trk.k1 * np.abs(xi1e_t(tgrid, 0.0, e20c)).max())
+    e10c = 0.0
     return claim("48", "the initial condition (48) protects against the singularity for all t",
-                 "erratum",
+                 "erratum" if worst_c > xi2r0 else "unverifiable",
                  f"(48) constrains t = 0 only. The closed-loop xi1e(t) of (70) with the Table 2 "
                  f"tracking gains (decay rates {l_fast:.3f}, {l_slow:.3f}) from xi1e(0) = {e10c}, "
-                 f"xi2e(0) = {e20c} satisfies (48) (k1|xi1e(0)| = 0 < {xi2r0}) yet reaches k1|xi1e| = {worst_c:.2f} "
-                 f"> |xi2r| = {xi2r0}, violating C1. For the Sec. 6 start (theta(0) = 37 deg, "
-                 f"theta_r(0) = {ref0}, wheels at rest, theta_r' = {xi2r0}) the maximum of k1|xi1e(t)| "
-                 f"is {worst:.3f} < {xi2r0}, so C1 does hold there for all t.",
+                 f"xi2e(0) = {e20c} satisfies (48) (k1|xi1e(0)| = 0 < {xi2r0}) yet reaches "
+                 f"k1|xi1e| = {worst_c:.2f} > |xi2r| = {xi2r0}, violating C1. For the Sec. 6 start "
+                 f"(theta(0) = 37 deg, theta_r(0) = {ref0}, wheels at rest, theta_r' = {xi2r0}) the "
+                 f"maximum of k1|xi1e(t)| is {worst:.3f} < {xi2r0}, so C1 does hold there for all t.",
                  printed=pr("cond48").expr, section="4")
 
 
@@ -510,7 +505,7 @@ def _closed_forms(ex, pa):
 def section5():
     sec = "5"
     out = []
-    ex, pa = s5.posture_laws("exact"), s5.posture_laws("paper")
+    ex = s5.posture_laws("exact")
     R = s5.POSTURE_RATES
     out.append(compare("59", "Delta_1 with zero reference", pr("sys59").expr,
                        sp.Matrix([R[xi1], R[xi2]]), section=sec))
@@ -545,9 +540,12 @@ def section5():
     rec = compare("69", "u2 (Theorem 3) against (54) with zero reference", u2_69, ex["u2"],
                   section=sec, corrected=u2_fix, corrected_text="u2 = -k5 z3 - z2 + phi3_dot")
     z3dot_printed = s5.to_z_coordinates(time_derivative(ex["z3"], R).subs(u1, ex["u1"]).subs(u2, u2_69))
-    rec.detail += (" With the printed sign, z3_dot = -k5 z3 - z2 - 2 phi3_dot, so the phi3_dot term is "
-                   "not cancelled and V_dot of (73) gains -2 z3 phi3_dot. Setting the reference to zero "
-                   "in (54), as the theorem says it does, gives +phi3_dot.")
+    z3dot_claim = s5.to_z_coordinates((-k5 * z3 - z2 - 2 * ex["phi3_dot"]).subs(u1, ex["u1"]))
+    if not checks.is_zero(z3dot_printed - z3dot_claim):  # pragma: no cover - would be a bug
+        raise checks.DerivationFailure("(69): z3_dot under the printed u2 is not as described")
+    rec.detail += (" With the printed sign, z3_dot = -k5 z3 - z2 - 2 phi3_dot (computed), so the "
+                   "phi3_dot term is not cancelled and V_dot of (73) gains -2 z3 phi3_dot. Setting the "
+                   "reference to zero in (54), as the theorem says it does, gives +phi3_dot.")
     out.append(rec)
     # Theorem 3, C1 and (70)-(71)
     disc = s5.c1_theorem3()
@@ -585,9 +583,7 @@ def section5():
 
 def _zero_crossing():
     xi1_t, (c1, c2), tstar, (x10, x20) = s5.xi1_zero_crossing_condition()
-    pst = params.table2("posture")
-    lam = sorted(float(sp.N(v.subs({k1: pst.k1, k2: pst.k2}))) for v in s5.eigenvalues_70())
-    l_slow, l_fast = lam
+    _, l_fast, l_slow = _xi1_of_t(params.table2("posture"))
     l1, l2, tt = sp.symbols("lambda1 lambda2 t", real=True)
     num = {l1: l_fast, l2: l_slow}
     # counterexample: xi1(0) = 1, xi2(0) = -(l_fast + 1)
@@ -635,7 +631,6 @@ def section6():
     sec = "6"
     out = []
     refs = params.load_tables()["references"]
-    tt = s6.t
     for key, shape, eqn in (("circle74", "circle", "74"), ("lemniscate75", "lemniscate", "75")):
         xs, ys = s6.SHAPES[shape]
         prm = refs[shape]

@@ -10,8 +10,8 @@ import functools
 
 import sympy as sp
 
-from .symbols import (Q, QDOT, STATE, TAU, I_, L, d, m, omega_l, omega_r, r, theta,
-                      theta_d, x0_d, y0_d)
+from .symbols import (Q, QDOT, STATE, TAU, I_, I_c, I_m, L, d, m, m_c, m_w, omega_l,
+                      omega_r, r, theta, theta_d, x0_d, y0_d)
 
 #: Position of the centre of mass: p_c = p0 + SIGMA * d * (cos theta, sin theta).
 #: SIGMA = -1 (p_c a distance d *behind* p0 along the heading) is the convention
@@ -58,6 +58,19 @@ def a_b():
 def kinematic_matrix():
     """S_k(q) = S(q) W of eq. (8), so that qdot = S_k(q) omega."""
     return sp.simplify(nullspace_basis() * wheel_to_body())
+
+
+def multibody_inertia_about_p0():
+    """Moment of inertia about p0 of a platform and two wheels (text below eq. (9)).
+
+    Notes
+    -----
+    Platform: mass :math:`m_c`, inertia :math:`I_c` about its centre of mass at distance d
+    from p0; each wheel: mass :math:`m_w` centred on the axle at :math:`\\pm L` from p0,
+    inertia :math:`I_m` about the vertical (parallel-axis theorem):
+    :math:`I_{p_0} = I_c + m_c d^2 + 2(I_m + m_w L^2)`.
+    """
+    return I_c + m_c * d**2 + 2 * (I_m + m_w * L**2)
 
 
 def kinetic_energy(sigma=SIGMA):

@@ -10,7 +10,7 @@ import functools
 import sympy as sp
 
 from . import sec4_tracking as trk
-from .symbols import (eta, eta_e, k1, k2, u1, u1r, u1r_d, u2, u2r, xi1, xi1e, xi2, xi2e,
+from .symbols import (eta, eta_e, u1, u1r, u1r_d, u2, u2r, xi1, xi1e, xi2, xi2e,
                       xi2r, xi3, xi3e, xi3r, xi4, xi4e, xi4r, z1, z2, z3)
 
 #: Zero reference: the error coordinates become the normal coordinates.

@@ -12,7 +12,7 @@ from scipy.integrate import solve_ivp
 
 from derive import checks, paper, params, records, report
 from derive import sec2_model as s2, sec3_normal_form as s3, sec4_tracking as s4
-from derive.symbols import (NORMAL, PARAMS, STATE, TAU, eta_e, k1, k3, k4, k5, u1, u2, xi1e,
+from derive.symbols import (NORMAL, STATE, TAU, eta_e, k3, k4, k5, u1, u2, xi1e,
                             z1, z2, z3)
 
 RNG_SEED = 7
