@@ -267,7 +267,8 @@ def write(out):
       "convergence for forward and parallel parking (Theorem 3). We find:")
     w("")
     w(f"* The `paper` variant (derivatives as printed below (58), with the reference set to "
-      f"zero) diverges in forward parking (position beyond 100 m at t = "
+      f"zero, and u2 = -k5 z3 - z2 + phi3dot as in (54) and (58): the printed (69) has "
+      f"-phi3dot, a sign erratum, see docs/derivation.md) diverges in forward parking (position beyond 100 m at t = "
       f"{fp['paper']['t_stop']:.3g} s). Its printed phi2dot and phi3dot (below (58)) "
       "differentiate only through eta_e and z2; they drop the terms through "
       "D = -k1 theta (phi2 = -k3 eta / D), which grow like 1/D^2 as theta -> 0, so the "
