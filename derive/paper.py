@@ -146,8 +146,6 @@ _add("u1_39", "39", -xi1e + phi1_dot + u1r - k2 * z1,
      r"u_1 = -\xi_{1e} + \dot\phi_1 + \xi_{2r} - k_2 z_1",
      restored="read as \\dot\\xi_{2r}: the extraction shows \\xi_{2r}; (41) and the closed form "
               "(57) (its \\ddot\\theta_r) require the dot")
-_add("u1_39_raw", "39", -xi1e + phi1_dot + xi2r - k2 * z1,
-     r"u_1 = -\xi_{1e} + \dot\phi_1 + \xi_{2r} - k_2 z_1")
 _add("V2", "40", xi1e**2 / 2 + z1**2 / 2, r"V_2 = V_1 + z_1^2/2")
 _add("V2dot41", "41", -k1 * xi1e**2 + z1 * (xi1e - phi1_dot - u1r + u1),
      r"\dot V_2 = -k_1\xi_{1e}^2 + z_1(\xi_{1e} - \dot\phi_1 - \dot\xi_{2r} + u_1)")

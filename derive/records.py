@@ -325,27 +325,28 @@ def section4():
     out.append(compare("38", "eta_e_dot in (xi1e, z1) coordinates", pr("sys38").expr,
                        R[eta_e].subs(z1_sub), section=sec))
     u1_der = ex["u1"]
+    V2x = xi1e**2 / 2 + ex["z1"]**2 / 2
+    literal = (-xi1e + ex["phi1_dot"] + xi2r - k2 * ex["z1"])   # (39) as extracted
+    if checks.is_zero(s4.to_z(s4.abstract_signals().dt(V2x).subs(u1, literal), "exact")
+                      - pr("V2dot42").expr):  # pragma: no cover - would contradict the note
+        raise checks.DerivationFailure("(39): the literal reading unexpectedly satisfies (42)")
     out.append(compare("39", "u1 (Theorem 1)",
                        pr("u1_39").expr.subs(P.phi1_dot, ex["phi1_dot"]).subs(z1, ex["z1"]),
-                       u1_der, section=sec, restored=pr("u1_39").restored))
+                       u1_der, section=sec, restored=pr("u1_39").restored,
+                       note="Read literally (xi2r for xi2r_dot), V2_dot keeps the term "
+                            "z1 (xi2r - xi2r_dot) and (42) fails (computed)."))
     V2 = pr("V2").expr
     out.append(compare("40", "V2 = V1 + z1^2/2 (definition)", V2, V1 + z1**2 / 2, section=sec))
-    V2x = xi1e**2 / 2 + ex["z1"]**2 / 2
     out.append(compare("41", "V2_dot before the control", pr("V2dot41").expr.subs(P.phi1_dot, ex["phi1_dot"]).subs(z1_sub),
                        s4.abstract_signals().dt(V2x).subs(z1_sub), section=sec))
     out.append(compare("42", "V2_dot under u1 (39)", pr("V2dot42").expr,
                        s4.lyapunov_derivative(V2x, "exact", close_u2=False), section=sec))
-    raw39 = pr("u1_39_raw").expr.subs(P.phi1_dot, ex["phi1_dot"])
-    out.append(compare("39", "u1 as extracted (xi2r without the dot) against (42)",
-                       -k1 * xi1e**2 - k2 * z1**2,
-                       s4.to_z(s4.abstract_signals().dt(V2x).subs(u1, raw39), "exact"), section=sec,
-                       note="Shows what the literal text would give: V2_dot picks up z1 (xi2r - xi2r_dot). "
-                            "Together with (57) this confirms the dot was lost in extraction."))
     out.append(compare("43", "phi2 = -k3 eta_e / (xi2r - k1 xi1e)", pr("phi2").expr, ex["phi2"],
                        section=sec))
     out.append(claim("43", "singularity condition printed as |xi2r - k1 xi1e| = 0", "erratum",
                      "phi2 is defined only where D = xi2r - k1 xi1e != 0; the printed '= 0' must read "
-                     "'!= 0' (as the proof below (47) states).", printed=pr("cond43").expr,
+                     "'!= 0' (as the proof below (47) states); a typo, or a slash of '\\neq' lost in the "
+                     "PDF extraction.", printed=pr("cond43").expr,
                      derived=sp.Ne(sp.Abs(ex["D"]), 0), section=sec))
     out.append(claim("C1(Prop5)", "C1 |xi2r| > k1 |xi1e| keeps D away from zero", "verified",
                      "|D| = |xi2r - k1 xi1e| >= |xi2r| - k1 |xi1e| > 0 (triangle inequality), so C1 "
@@ -492,7 +493,9 @@ def _closed_forms(ex, pa):
     out.append(compare("58", "u2 closed form as printed vs (54) with the printed phi_dots",
                        u2_raw, pa["u2"], section=sec, corrected=u2_fix, show_printed=pr("u2_58").expr,
                        corrected_text=("(58) with the bracket [h1_dot (h2 - h2r) + (h1_dot - h1r_dot) h2r], "
-                                       "i.e. eta_e_dot of (34)")))
+                                       "i.e. eta_e_dot of (34)"),
+                       note="As extracted the bracket adds h2r instead of multiplying by it; a typo "
+                            "or an extraction artefact, the derivation fixes which reading is right."))
     out.append(compare("58", "u2 closed form (bracket corrected) vs the exact law", u2_fix, ex["u2"],
                        section=sec, show_printed=pr("u2_58_bracket_product").expr, condition={xi1e: 0, xi2e: 0, u1r: 0, sp.Symbol("u1r_d", real=True): 0},
                        condition_text="xi1e = xi2e = 0 and theta_r'' = theta_r''' = 0",
