@@ -159,20 +159,28 @@ def _sweeps(s):
              f"position error <= {100 * g['pos_tol']:g} cm and the heading error <= "
              f"{g['theta_tol_deg']:g} deg. Status: not reached and a non-zero controller status "
              "at some sample (e.g. WMR_E_SINGULAR, torque 0). Data: `build/sweep/posture.json`.",
+             " Ever reached: the tolerance was met at some time on a 0.1 s grid, even if "
+             "it was lost again before the end.",
              "", "| controller | reached | not reached | status code | diverged | reached % "
-             "| reached, with a status code on the way |", "|---|---|---|---|---|---|---|"]
+             "| reached, with a status code on the way | ever reached % |",
+             "|---|---|---|---|---|---|---|---|"]
     for c, r in pg["controllers"].items():
         k = r["counts"]
         lines.append(f"| {c} | {k['reached']} | {k['not_reached']} | {k['status']} | "
                      f"{k['diverged']} | {100 * r['success_rate']:.1f} | "
-                     f"{r['reached_with_status']} |")
+                     f"{r['reached_with_status']} | {100 * r['ever_reached_rate']:.1f} |")
     st = mm["setup"]
     lines += ["", "For `paper` and `exact`, D = theta_r' - k1 (theta - theta_r) = -k1 theta for "
               "posture, so the law (62) is singular at the goal heading itself: as theta -> 0, "
               "|D| drops below WMR_D_MIN, the controller returns WMR_E_SINGULAR with zero torque "
-              "(status) or the torques grow without bound before that (diverged). Only starts "
-              "at the origin (pure rotation) reach the tolerance reliably. This matches the "
-              "forward/parallel parking runs of `make sim` (docs/results.md).",
+              "(status) or the torques grow without bound before that (diverged). The `exact` "
+              f"variant does meet the tolerance at some time from "
+              f"{100 * pg['controllers']['exact']['ever_reached_rate']:.1f} % of the starts, but "
+              "it cannot stay there: near theta = 0 every sample either returns the singular "
+              "status (zero torque, the frictionless robot coasts) or, once |D| is back above "
+              "the threshold, answers with a large correction. Only starts at the origin (pure "
+              "rotation) end within the tolerance reliably. This matches the forward/parallel "
+              "parking runs of `make sim` (docs/results.md).",
               "", "![posture sweep](figures/sweep_posture.png)", "",
               "### Tracking with model mismatch", "",
               f"{st['scenario']}, {st['t_end']:.1f} s. The controller's "

@@ -39,6 +39,7 @@ POS_TOL = 0.01                 # m
 TH_TOL = math.radians(1.0)     # rad
 TRACK_TOL = 0.05               # m, final position error of a successful tracking run
 OUTCOMES = ("reached", "not_reached", "status", "diverged")
+EVER_EVERY = 100               # CSV row every 100 steps (0.1 s) to see whether the goal was ever met
 MISMATCH_PARAMS = ("m", "I", "d", "r", "L")
 
 
@@ -59,13 +60,20 @@ def _classify(final, meta):
 
 
 def _last_row(csv):
+    return _rows(csv)[-1]
+
+
+def _rows(csv):
     with open(csv) as fh:
         header = fh.readline().strip().split(",")
-        last = None
-        for line in fh:
-            if line.strip():
-                last = line
-    return dict(zip(header, (float(v) for v in last.split(","))))
+        return [dict(zip(header, (float(v) for v in line.split(","))))
+                for line in fh if line.strip()]
+
+
+def _ever_reached(rows):
+    """Whether the tolerance was met at some sampled time (not necessarily kept)."""
+    return any(math.hypot(r["x_e"], r["y_e"]) <= POS_TOL and abs(r["theta_e"]) <= TH_TOL
+               for r in rows)
 
 
 def posture_map(nxy=13, nth=12, jobs=2, t_end=30.0, controllers=("paper", "exact", "aicardi"),
@@ -89,19 +97,21 @@ def posture_map(nxy=13, nth=12, jobs=2, t_end=30.0, controllers=("paper", "exact
         x, y, th = starts[i]
         over = {k_: v for k_, v in (("p", p), ("k", k)) if v is not None}
         sc = scenario("forward_parking", ctrl, x0=(x, y, th, 0.0, 0.0), t_end=t_end,
-                      out_every=10**9, **over)
+                      out_every=EVER_EVERY, **over)
         csv = work / f"{ctrl}_{i}.csv"
         scn = csim.write_scenario_file(sc, csv.with_suffix(".scn"), csv.name)
         res = subprocess.run([str(exe), scn.name], cwd=work, capture_output=True, text=True)
         if res.returncode not in (0, 3):
             raise common.BenchError(f"wmr_sim failed on {scn}: {res.stderr}")
         meta = json.loads(pathlib.Path(str(csv) + ".meta.json").read_text())
-        final = _last_row(csv)
+        rows = _rows(csv)
+        final = rows[-1]
         for f in (csv, scn, pathlib.Path(str(csv) + ".meta.json")):
             f.unlink()
         with lock:
             bar.step()
         return item, {"outcome": _classify(final, meta), "worst_status": meta["worst_status"],
+                      "ever_reached": _ever_reached(rows),
                       "final_position_error": math.hypot(final["x_e"], final["y_e"]),
                       "final_theta_error": abs(final["theta_e"]), "t_stop": meta["t_stop"]}
     with ThreadPoolExecutor(max_workers=jobs) as pool:
@@ -118,6 +128,7 @@ def posture_map(nxy=13, nth=12, jobs=2, t_end=30.0, controllers=("paper", "exact
             "counts": counts, "success_rate": counts["reached"] / len(rows),
             "reached_with_status": sum(r["outcome"] == "reached" and r["worst_status"] != 0
                                        for r in rows),
+            "ever_reached_rate": sum(r["ever_reached"] for r in rows) / len(rows),
             "outcome": [r["outcome"] for r in rows],
             "final_position_error": [r["final_position_error"] for r in rows],
             "worst_status": [r["worst_status"] for r in rows]}
@@ -319,7 +330,8 @@ def main(nxy=13, nth=12, draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2,
     summary = {"posture": {"grid": post["grid"],
                            "controllers": {c: {k: v for k, v in r.items()
                                                if k in ("counts", "success_rate",
-                                                        "reached_with_status")}
+                                                        "reached_with_status",
+                                                        "ever_reached_rate")}
                                            for c, r in post["controllers"].items()}},
                "mismatch": {"setup": mm["setup"],
                             "configs": {n: {k: v for k, v in r.items()
@@ -330,7 +342,8 @@ def main(nxy=13, nth=12, draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2,
                                                      "rmse_pos_percentiles")}
                                         for n, r in mm["configs"].items()}}}
     for c, r in summary["posture"]["controllers"].items():
-        log(f"sweep: posture {c:8s} reached {100 * r['success_rate']:.1f} % {r['counts']}")
+        log(f"sweep: posture {c:8s} reached {100 * r['success_rate']:.1f} % "
+            f"(ever {100 * r['ever_reached_rate']:.1f} %) {r['counts']}")
     for n, r in summary["mismatch"]["configs"].items():
         log(f"sweep: mismatch {n:12s} success {100 * r['success_rate']:.1f} % "
             f"diverged {r['diverged']} status {r['status_nonzero']}")
