@@ -139,7 +139,8 @@ def _build_mismatch_driver(outdir=common.BUILD):
     outdir.mkdir(parents=True, exist_ok=True)
     exe = outdir / "sweep_mismatch"
     from harness.csim import CFLAGS
-    common.run([common.cc(), *CFLAGS, f"-I{common.GENERATED}", "-o", exe,
+    common.run([common.cc(), *CFLAGS, f"-I{common.GENERATED}",
+                f"-I{common.ROOT / 'harness' / 'c'}", "-o", exe,
                 common.BENCH_C / "sweep_mismatch.c", *common.generated_sources("double"), "-lm"])
     return exe
 

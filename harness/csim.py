@@ -54,7 +54,8 @@ def build(cc=None):
         raise BuildError(f"no generated C sources in {gdir}")
     cc = cc or os.environ.get("CC", "cc")
     h = hashlib.sha256()
-    for p in [SIM_SOURCE, header, *sorted(gdir.glob("*.h")), *sources]:
+    for p in [SIM_SOURCE, *sorted(SIM_SOURCE.parent.glob("*.h")), header, *sorted(gdir.glob("*.h")),
+              *sources]:
         h.update(p.name.encode())
         h.update(p.read_bytes())
     h.update(" ".join((cc, *CFLAGS)).encode())

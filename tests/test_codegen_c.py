@@ -9,22 +9,8 @@ from codegen import clib, sampling
 from codegen.mcu import FLOAT_TOL
 from codegen.registry import cfunction
 
-from derive.model import build_model
 
-N_POINTS = 1000
-REL_DOUBLE = 1e-12
-
-
-def model():
-    return build_model()
-
-
-def spec_names():
-    return [f.name for f in build_model().functions]
-
-
-def sympy_eval(name, inputs):
-    return sampling.sympy_eval(build_model().function(name), inputs)
+from _codegen_common import N_POINTS, REL_DOUBLE, model, spec_names, sympy_eval  # noqa: F401
 
 WMR_OK, E_NONFINITE_IN, E_SINGULAR, E_NONFINITE_OUT, E_BAD_PARAM = 0, 1, 2, 3, 4
 D_MIN = 1e-6

@@ -8,22 +8,8 @@ from codegen import sampling
 from codegen.registry import cfunction
 from codegen.sx import UnsupportedExpression, casadi_functions, function_to_casadi, to_sx
 
-from derive.model import build_model
 
-N_POINTS = 1000
-REL_DOUBLE = 1e-12
-
-
-def model():
-    return build_model()
-
-
-def spec_names():
-    return [f.name for f in build_model().functions]
-
-
-def sympy_eval(name, inputs):
-    return sampling.sympy_eval(build_model().function(name), inputs)
+from _codegen_common import N_POINTS, REL_DOUBLE, model, spec_names, sympy_eval  # noqa: F401
 
 
 @pytest.mark.parametrize("name", spec_names())

@@ -49,6 +49,7 @@
 #include <string.h>
 
 #include "wmr.h"
+#include "wmr_rk4.h"
 
 #define MAXPATH 1024
 #define NSTATUS 5
@@ -278,19 +279,6 @@ static void reference(const Scenario *sc, double t, double ref[WMR_NREF])
     else wmr_ref_lemniscate(&t, sc->rp, ref);
 }
 
-static void rk4(double x[WMR_NX], const double tau[2], const double p[WMR_NP], double h)
-{
-    double k1[WMR_NX], k2[WMR_NX], k3[WMR_NX], k4[WMR_NX], xt[WMR_NX];
-    int i;
-    wmr_plant(x, tau, p, k1);
-    for (i = 0; i < WMR_NX; i++) xt[i] = x[i] + 0.5 * h * k1[i];
-    wmr_plant(xt, tau, p, k2);
-    for (i = 0; i < WMR_NX; i++) xt[i] = x[i] + 0.5 * h * k2[i];
-    wmr_plant(xt, tau, p, k3);
-    for (i = 0; i < WMR_NX; i++) xt[i] = x[i] + h * k3[i];
-    wmr_plant(xt, tau, p, k4);
-    for (i = 0; i < WMR_NX; i++) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-}
 
 /* Inner loop of the baselines: (v, w) command -> wheel torques by inverse dynamics. */
 static int inner_loop(const Scenario *sc, const double xm[WMR_NX], double v, double w,
