@@ -29,7 +29,10 @@ MATH_FLOAT = {"sin": "sinf", "cos": "cosf", "tan": "tanf", "sqrt": "sqrtf", "fab
               "copysign": "copysignf", "erf": "erff", "expm1": "expm1f", "log1p": "log1pf"}
 
 #: CasADi runtime helpers whose definition is a pure scalar expression (kept, made static).
-HELPERS = ("casadi_sq", "casadi_sign", "casadi_fmin", "casadi_fmax")
+HELPERS = ("casadi_sq", "casadi_sign")
+#: CasADi runtime helpers that are a libm function under another name (their definitions
+#: carry C89 fallbacks behind preprocessor tests): calls are renamed, definitions dropped.
+LIBM_ALIASES = {"casadi_fabs": "fabs", "casadi_fmin": "fmin", "casadi_fmax": "fmax"}
 
 _FLOAT_LIT = re.compile(
     r"(?<![\w.])((?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)(?![\w.])")
@@ -75,6 +78,8 @@ def extract_kernels(src):
     helpers = []
     for mt in _HELPER_DEF.finditer(src):
         name = mt.group(1)
+        if name in LIBM_ALIASES:
+            continue
         if name not in HELPERS:
             raise UnexpectedCasadiOutput(f"unknown CasADi runtime helper {name}")
         helpers.append((name, _block(src, mt.start())))
@@ -172,6 +177,7 @@ def kernel_source(src, names, prefix, real, cint="int"):
     mapping = {h: prefix + h[len("casadi"):] for h, _ in helpers}
     mapping.update({b: n for (b, _), n in zip(bodies, names)})
     mapping.update({"casadi_real": real, "casadi_int": cint})
+    mapping.update(LIBM_ALIASES)
     parts = []
     for _, text in helpers:
         parts.append("static " + text)

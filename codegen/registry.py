@@ -17,6 +17,7 @@ Layout of one generated C file ``wmr_<name>[_f].c``:
 """
 from __future__ import annotations
 
+import dataclasses
 import pathlib
 import string
 import tempfile
@@ -31,6 +32,8 @@ from .sx import function_to_casadi
 TEMPLATES = pathlib.Path(__file__).with_name("c")
 PRECISIONS = {"double": "", "float": "_f"}
 HEADER = "wmr.h"
+#: the hand-written context/state file (wmr_init, wmr_set_goal, wmr_set_park, wmr_state_init)
+CTX = "ctx"
 #: ports whose entries are physical parameters or gains, checked before evaluation.
 CHECKED_PORTS = ("p", "k")
 #: entries of the checked ports that may be zero (all others must be > 0).
@@ -94,9 +97,21 @@ class CFunction:
         return self.cname(real) + ".c"
 
     def prototype(self, real):
+        if self.spec.kind == "posture":
+            sfx = PRECISIONS[real]
+            return (f"int wmr_posture_step{sfx}(const wmr_ctx{sfx} *ctx, wmr_state{sfx} *st, "
+                    f"const {real} x[{self.spec.inputs[0].size}], {real} tau[2], {real} *diag)")
         args = [f"const {real} {p.name}[{p.size}]" for p in self.spec.inputs]
         args += [f"{real} {p.name}[{p.size}]" for p in self.spec.outputs]
         return f"int {self.cname(real)}({', '.join(args)})"
+
+    def step_prototype(self, real):
+        """``wmr_<name>_step``: the per-period call on an initialised context."""
+        sfx = PRECISIONS[real]
+        x, ref = self.spec.inputs[0], self.spec.inputs[1]
+        return (f"int wmr_{self.name}_step{sfx}(const wmr_ctx{sfx} *ctx, const {real} "
+                f"{x.name}[{x.size}], const {real} {ref.name}[{ref.size}], {real} tau[2], "
+                f"{real} *diag)")
 
 
 def cfunction(spec):
@@ -112,8 +127,15 @@ def cfunction(spec):
         raise ValueError(f"{spec.name}: no output named {spec.singular_denominator}")
     if len(spec.outputs) != 2 or j != 1:
         raise ValueError(f"{spec.name}: a guarded function must have outputs (u, diag)")
-    ins = fun.sx_in()
-    den = ca.Function(f"{spec.name}_den", ins, [fun.call(ins)[j][i]], fun.name_in(), ["den"])
+    # the denominator D and the numerator N of the guarded quotient, alone
+    from derive.model import Port
+    ext = dataclasses.replace(spec, outputs=spec.outputs + (
+        Port("num", (spec.singular_numerator,), ("N",), ("-",), "numerator"),))
+    full = function_to_casadi(ext)
+    ins = full.sx_in()
+    outs = full.call(ins)
+    den = ca.Function(f"{spec.name}_den", ins, [ca.vertcat(outs[j][i], outs[-1][0])],
+                      fun.name_in(), ["den"])
     return CFunction(spec, fun, den, j, i)
 
 
@@ -142,6 +164,8 @@ class GenerateContext:
     def render(self):
         """Every generated file as ``{filename: text}`` (sorted by name)."""
         files = {HEADER: self._header()}
+        for real, sfx in PRECISIONS.items():
+            files[f"wmr_{CTX}{sfx}.c"] = self._ctx_source(real)
         for cf in self.functions:
             for real in PRECISIONS:
                 files[cf.filename(real)] = self._source(cf, real)
@@ -170,12 +194,73 @@ class GenerateContext:
         return written
 
     # ------------------------------------------------------------------ header
+    def _param_conds(self, real):
+        """The generated parameter conditions (checked ports of the first controller)."""
+        for cf in self.functions:
+            if cf.spec.kind == "controller":
+                return _conditions(cf.spec)
+        return ["1"]
+
+    def _ctx_source(self, real):
+        sfx = PRECISIONS[real]
+        prec = "double" if real == "double" else "single-precision (float only)"
+        conds = [c.replace("p[", "p[").replace("k[", "k[") for c in self._param_conds(real)]
+        return _template("ctx.c.in").substitute(
+            banner=banner(), prec=prec, sfx=sfx, real=real, pfx=f"wmr_ctx{sfx}_",
+            NP=len(self._ctrl_port("p")), NK=len(self._ctrl_port("k")),
+            param_conds=" &&\n        ".join(conds))
+
+    def _ctrl_port(self, name):
+        for cf in self.functions:
+            if cf.spec.kind == "controller":
+                for p in cf.spec.inputs:
+                    if p.name == name:
+                        return p.entries
+        raise KeyError(name)
+
+    def _types(self):
+        """The context and state structs of both builds, and their functions."""
+        out = []
+        for real, sfx in PRECISIONS.items():
+            out.append(
+                f"/* context of the {real} build: wmr_init{sfx} validates (r, L, m, I, d) and the\n"
+                " * gains once; wmr_set_goal / wmr_set_park change the posture mode's goal and\n"
+                " * terminal-mode parameters (validated; the context is unchanged on error). */\n"
+                "typedef struct {\n"
+                "  unsigned int valid;          /* WMR_CTX_VALID after a successful init */\n"
+                f"  {real} p[WMR_NP];             /* (r, L, m, I, d) the controller uses */\n"
+                f"  {real} k[WMR_NK];             /* gains k1..k5 */\n"
+                f"  {real} goal[3];               /* posture goal (x_g, y_g, theta_g), default 0 */\n"
+                f"  {real} park[WMR_NPARK];       /* terminal mode, WMR_PARK_* indices */\n"
+                f"}} wmr_ctx{sfx};\n\n"
+                f"/* caller-owned controller state of the {real} build (one per robot / run) */\n"
+                "typedef struct {\n"
+                "  unsigned int valid;          /* WMR_STATE_VALID after wmr_state_init */\n"
+                "  int mode;                    /* WMR_MODE_LAW or WMR_MODE_PARKED */\n"
+                f"}} wmr_state{sfx};\n")
+        for real, sfx in PRECISIONS.items():
+            out.append(
+                f"int wmr_init{sfx}(wmr_ctx{sfx} *ctx, const {real} p[WMR_NP], const {real} k[WMR_NK]);\n"
+                f"int wmr_set_goal{sfx}(wmr_ctx{sfx} *ctx, const {real} goal[3]);\n"
+                f"int wmr_set_park{sfx}(wmr_ctx{sfx} *ctx, const {real} park[WMR_NPARK]);\n"
+                f"int wmr_state_init{sfx}(const wmr_ctx{sfx} *ctx, wmr_state{sfx} *st);")
+        doc = ("/* ---- wmr_init: WMR_OK, or WMR_E_BAD_PARAM (parameters/gains non-finite or out of\n"
+               " *      range, or p/k NULL; the context is then left invalid, every step refuses it),\n"
+               " *      WMR_E_BAD_CTX (ctx NULL).\n"
+               " *      wmr_set_goal: WMR_E_NONFINITE_INPUT for a non-finite goal; wmr_set_park:\n"
+               " *      WMR_E_BAD_PARAM unless finite, 0 <= in < out, w_in >= 0, k_d > 0; both\n"
+               " *      WMR_E_BAD_CTX on an uninitialised context or NULL. wmr_state_init: sets the\n"
+               " *      state to WMR_MODE_LAW; WMR_E_BAD_CTX on an uninitialised context. */\n")
+        return "\n".join(out[:2]) + "\n" + doc + "\n".join(out[2:]) + "\n"
+
     def _header(self):
-        head = _template("wmr_head.h.in").substitute(banner=banner())
+        head = _template("wmr_head.h.in").substitute(banner=banner(), types=self._types())
         blocks = [head]
         for cf in self.functions:
-            blocks.append(_doc_block(cf) + "\n" + cf.prototype("double") + ";\n"
-                          + cf.prototype("float") + ";\n")
+            protos = [cf.prototype("double"), cf.prototype("float")]
+            if cf.spec.kind == "controller":
+                protos += [cf.step_prototype("double"), cf.step_prototype("float")]
+            blocks.append(_doc_block(cf) + "\n" + ";\n".join(protos) + ";\n")
         return "\n".join(blocks) + (TEMPLATES / "wmr_tail.h.in").read_text()
 
     # ------------------------------------------------------------------ C source
@@ -205,12 +290,7 @@ class GenerateContext:
                  "SZ_IW": max([1] + [f.sz_iw() for f in funs if uses_iw]),
                  "SZ_W": max([1] + [f.sz_w() for f in funs if uses_w])}
         fin_in = " && ".join(f"{pfx}all_finite({p.name}, {p.size})" for p in spec.inputs)
-        conds = []
-        for p in spec.inputs:
-            if p.name in CHECKED_PORTS:
-                for i, n in enumerate(p.names):
-                    op = ">=" if (p.name, n) in NONNEGATIVE else ">"
-                    conds.append(f"{p.name}[{i}] {op} 0")
+        conds = _conditions(spec) if any(p.name in CHECKED_PORTS for p in spec.inputs) else []
         param_branch = ""
         if conds:
             param_branch = ("  } else if (!(" + " &&\n               ".join(conds) + ")) {\n"
@@ -221,11 +301,20 @@ class GenerateContext:
         fields = dict(proto=cf.prototype(real), real=real, pfx=pfx, kernel=names[0],
                       arg_setup=arg_setup.rstrip("\n"), finite_inputs=fin_in,
                       param_branch=param_branch, **sizes)
-        if cf.den is not None:
+        arg_rest = "".join(f"    arg[{i}] = 0;\n"
+                           for i in range(len(spec.inputs), sizes["SZ_ARG"]))
+        fields["arg_rest"] = arg_rest.rstrip("\n")
+        if spec.kind == "posture":
+            fields.update(step="wmr_ctrl_exact_step" + PRECISIONS[real])
+            entry = _template("posture.c.in").substitute(fields)
+        elif cf.den is not None:
             tau, diag = spec.outputs
             fields.update(kernel_den=names[1], NTAU=tau.size, NDIAG=diag.size,
                           out_tau=tau.name, out_diag=diag.name, DIAG_DEN=cf.den_index,
-                          fabs="fabs" if real == "double" else "fabsf")
+                          fabs="fabs" if real == "double" else "fabsf",
+                          step_proto=cf.step_prototype(real), NX=spec.inputs[0].size,
+                          NREF=spec.inputs[1].size)
+            fields["arg_rest"] = fields["arg_rest"].replace("    arg", "  arg")
             entry = _template("ctrl.c.in").substitute(fields)
         else:
             outs = spec.outputs
@@ -251,8 +340,47 @@ class GenerateContext:
         return head + kern_head + kern + "\n" + common + "\n" + entry
 
 
+def _conditions(spec):
+    """C conditions on the checked ports (parameters > 0, or >= 0 where allowed)."""
+    conds = []
+    for p in spec.inputs:
+        if p.name in CHECKED_PORTS:
+            for i, n in enumerate(p.names):
+                op = ">=" if (p.name, n) in NONNEGATIVE else ">"
+                conds.append(f"{p.name}[{i}] {op} 0")
+    return conds
+
+
+def _posture_doc(cf):
+    spec = cf.spec
+    return "\n".join([
+        f"/* ---- wmr_posture_step / wmr_posture_step_f: {spec.doc}",
+        f" * Equations: {spec.equations}.",
+        " * Per control period: x[5] = (x0, y0, theta, omega_r, omega_l) as measured; the goal",
+        " * ctx->goal and the terminal-mode parameters ctx->park (WMR_PARK_*) come from the",
+        " * context, the mode from the caller-owned state st (wmr_state_init first).",
+        " *   LAW:    tau = wmr_ctrl_exact_step on the state in the goal frame with the zero",
+        " *           reference (the paper's posture law with exact derivatives);",
+        " *   PARKED: tau = -k_d (omega_r, omega_l), wheel-speed damping to rest.",
+        " *   LAW -> PARKED when the distance to the goal <= pos_in, abs heading error <= th_in",
+        " *   and both abs wheel speeds <= w_in, or when the law refuses (singular or non-finite)",
+        " *   within the outer tolerances; PARKED -> LAW when the distance > pos_out or the",
+        " *   abs heading error > th_out (hysteresis).",
+        " * Outputs: tau[2] [N*m]; diag (may be NULL) WMR_NDIAG_POSTURE entries: the controller",
+        " *   diagnostics of the goal-frame law (zeros while parked), then diag[WMR_DIAG_MODE] =",
+        " *   the mode after this step (also st->mode).",
+        " * Status: WMR_OK (both modes), WMR_E_BAD_CTX (context or state not initialised or",
+        " *   corrupted, or ctx/st/x/tau NULL), WMR_E_NONFINITE_INPUT, WMR_E_SINGULAR (the law",
+        " *   is undefined and the robot is outside the outer tolerances, e.g. a lateral offset",
+        " *   with theta = theta_g), WMR_E_NONFINITE_OUTPUT.  On error tau = 0, diag = 0 except",
+        " *   diag[WMR_DIAG_D] and diag[WMR_DIAG_MODE]; the mode is kept.",
+        " */"])
+
+
 def _doc_block(cf):
     spec = cf.spec
+    if spec.kind == "posture":
+        return _posture_doc(cf)
     lines = [f"/* ---- {cf.cname('double')} / {cf.cname('float')}: {spec.doc}",
              f" * Equations: {spec.equations}.", " * Inputs:"]
 
@@ -285,5 +413,10 @@ def _doc_block(cf):
                      "computed (finite inputs, valid parameters).")
     else:
         lines.append(" *   On error every output entry is 0.")
+    if spec.kind == "controller":
+        lines += [f" * {cf.step_prototype('double').split('(')[0][4:]}: the same law on an "
+                  "initialised context (wmr_init): p and k",
+                  " *   come from ctx and are not re-checked; diag may be NULL. Extra status",
+                  " *   WMR_E_BAD_CTX (ctx not initialised, or ctx/x/ref/tau NULL)."]
     lines.append(" */")
     return "\n".join(lines)

@@ -54,6 +54,12 @@ def to_sx(expr, table):
             out = ca.sqrt(b)
         else:
             out = ca.power(b, to_sx(ex, table))
+    elif expr.func in (sp.Max, sp.Min):
+        args = [to_sx(a, table) for a in expr.args]
+        op = ca.fmax if expr.func is sp.Max else ca.fmin
+        out = args[0]
+        for a in args[1:]:
+            out = op(out, a)
     elif expr.func in _FUNCS:
         out = _FUNCS[expr.func](*[to_sx(a, table) for a in expr.args])
     else:

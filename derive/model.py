@@ -40,6 +40,11 @@ class FunctionSpec:
     equations: str
     doc: str
     singular_denominator: str | None = None   # name of the diagnostic entry to guard
+    #: numerator N of the guarded quotient -N / D (phi2 of (43)), weighed against D
+    singular_numerator: object = None
+    #: how the entry points are rendered: "generic", "controller" (init/step + pure),
+    #: "posture" (the terminal-mode state machine around ctrl_exact)
+    kind: str = "generic"
 
 
 @dataclass(frozen=True)
@@ -97,7 +102,28 @@ def _controller_spec(variant):
            "exact": "Backstepping controller with exact total time derivatives of phi1, phi2, "
                     "phi3 along the closed loop and the reference (tracking and posture)."}[variant]
     return FunctionSpec(f"ctrl_{variant}", (_in_state(), _in_ref(), _in_params(), _in_gains()),
-                        (tau, diag), eqs, doc, singular_denominator="D")
+                        (tau, diag), eqs, doc, singular_denominator="D",
+                        singular_numerator=c["phi2_num"], kind="controller")
+
+
+def _posture_spec():
+    """Goal frame, parking distances and hold torque of the posture mode (our extension)."""
+    from . import sec5_posture as s5
+    goal = Port("goal", s5.GOAL, ("x_g", "y_g", "theta_g"), ("m", "m", "rad"),
+                "goal pose (x_g, y_g, theta_g)")
+    park = Port("park", s5.PARK, s5.PARK_NAMES, s5.PARK_UNITS,
+                "terminal mode: tolerances (pos_in, pos_out, th_in, th_out, w_in) and damping k_d")
+    xg = Port("xg", tuple(s5.goal_frame_state()), S.STATE_NAMES, S.STATE_UNITS,
+              "state in the goal frame")
+    err = Port("err", tuple(s5.park_errors()), ("e_pos", "e_theta", "w_abs"),
+               ("m", "rad", "rad/s"), "position error, abs heading error, max abs wheel speed")
+    hold = Port("tau_hold", tuple(s5.hold_torque()), ("tau_r", "tau_l"), ("N*m", "N*m"),
+                "parked-mode torque -k_d omega")
+    return FunctionSpec("posture", (_in_state(), goal, park), (xg, err, hold),
+                        "eq. (62), (69) in the goal frame; terminal mode (extension)",
+                        "Posture mode: the exact law (62)/(69) in the frame of a goal pose, with a "
+                        "terminal (parked) mode near the goal (extension, not in the paper).",
+                        kind="posture")
 
 
 @functools.lru_cache(maxsize=None)
@@ -129,8 +155,16 @@ def build_model() -> WMRModel:
         (Port("vw", tuple(vw), ("v", "omega"), ("m/s", "rad/s"),
               "linear and angular velocity, eq. (7)"),),
         "eq. (7)", "Body velocities (v, omega) from the wheel speeds (Figs. 4, 6, 8, 10).")
-    fns = (_controller_spec("paper"), _controller_spec("exact"), plant, Tmap, Tinv, body,
-           *_reference_specs())
+    from . import sec5_posture as s5
+    goal_frame = FunctionSpec(
+        "goal_frame", (_in_state(), Port("goal", s5.GOAL, ("x_g", "y_g", "theta_g"),
+                                         ("m", "m", "rad"), "goal pose (x_g, y_g, theta_g)")),
+        (Port("xg", tuple(s5.goal_frame_state()), S.STATE_NAMES, S.STATE_UNITS,
+              "state in the goal frame, heading error wrapped into (-pi, pi]"),),
+        "posture in the goal frame (extension)",
+        "The state in the frame of a goal pose (rigid motion; the plant (13) is invariant).")
+    fns = (_controller_spec("paper"), _controller_spec("exact"), _posture_spec(), goal_frame,
+           plant, Tmap, Tinv, body, *_reference_specs())
     return WMRModel(functions=fns, notes={
         "sigma": sec2_model.SIGMA,
         "reference_feasibility_residual": str(trk.reference_feasibility_residual()),

@@ -663,11 +663,43 @@ def section6():
     return out
 
 
+# ============================================================================ extensions
+def section_parking():
+    """Our additions around the posture law (not claims of the paper)."""
+    sec = "P"
+    out = []
+    resid, _ = s5.plant_goal_frame_residual()
+    out.append(compare("P1", "extension: the plant (13) is invariant under the goal-frame map "
+                       "(x0, y0) -> R(-theta_g)(x0 - x_g, y0 - y_g), theta -> theta - theta_g",
+                       sp.zeros(5, 1), resid, section=sec, identity=True,
+                       note="So the posture law with the zero reference, applied to the state in "
+                            "the goal frame, parks at (x_g, y_g, theta_g); the normal coordinates "
+                            "(27) are not invariant, hence the state is moved, not the reference."))
+    Mbar, Cbar, Bbar = s2.reduced_matrices()
+    w = sp.Matrix([omega_r, omega_l])
+    tau_h = sp.Matrix(s5.hold_torque())
+    # M wdot = B tau - C w  =>  d/dt (w^T M w / 2) = w^T B tau - w^T C w + w^T Mdot w / 2
+    wdot = Mbar.inv() * (Bbar * tau_h - Cbar * w)
+    Mdot = Mbar.diff(theta) * _thetadot()[0]
+    Tdot = sp.simplify((w.T * Mbar * wdot)[0] + (w.T * Mdot * w)[0] / 2)
+    k_d = s5.PARK[5]
+    out.append(compare("P2", "extension: parked-mode torque tau = -k_d omega gives "
+                       "d/dt (omega^T M omega / 2) = -k_d |omega|^2 (damping to rest)",
+                       -k_d * (omega_r**2 + omega_l**2), Tdot, section=sec,
+                       identity=True,
+                       note=f"B-bar = {sp.latex(Bbar)} (eq. (12)); the Coriolis terms do no work. "
+                            "The kinetic energy decreases while the wheels turn, so the robot "
+                            "comes to rest (LaSalle) wherever the mode is entered."))
+    return out
+
+
 SECTIONS = (("2", "Sec. 2 - kinematic and dynamic model", section2),
             ("3", "Sec. 3 - feedback linearization and normal form", section3),
             ("4", "Sec. 4 - trajectory tracking", section4),
             ("5", "Sec. 5 - posture stabilization", section5),
-            ("6", "Sec. 6 - simulation references", section6))
+            ("6", "Sec. 6 - simulation references", section6),
+            ("P", "Extension (ours, not the paper's) - parking at any goal, terminal mode",
+             section_parking))
 
 
 def all_records():

@@ -216,7 +216,7 @@ def controller(variant):
     -------
     dict
         ``tau`` (2x1, eq. (23)), ``u`` (2x1), and the scalars ``D``, ``xi1e``, ``z1``, ``z2``,
-        ``z3``, ``eta_e``, ``V`` as functions of (x, reference jet, parameters, gains).
+        ``z3``, ``eta_e``, ``V`` and ``phi2_num`` (phi2 = -phi2_num / D) as functions of (x, reference jet, parameters, gains).
 
     Notes
     -----
@@ -230,6 +230,8 @@ def controller(variant):
     tau = beta.inv() * (u - alpha)
     diag = {"D": law["D"], "xi1e": s.xi1e, "z1": law["z1"], "z2": law["z2"], "z3": law["z3"],
             "eta_e": s.eta_e, "V": law["V"]}
+    # numerator N of phi2 = -N / D (43): what the singularity test weighs against D
+    diag["phi2_num"] = sp.cancel(-law["phi2"] * law["D"])
     diag = {k: sp.sympify(v).subs(to_x, simultaneous=True) for k, v in diag.items()}
     return {"tau": tau, "u": u, **diag}
 

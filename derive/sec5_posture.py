@@ -109,3 +109,91 @@ def to_z_coordinates(expr, variant="exact"):
     phi3 = sp.sympify(law["phi3"]).subs(sub)
     sub[xi4] = z3 + phi3
     return sp.sympify(expr).subs(sub)
+
+
+# --------------------------------------------------------------------------- extension: parking
+# Not in the paper: what the shipped posture mode adds around the law (62)/(69).
+x_g, y_g, theta_g = sp.symbols("x_g y_g theta_g", real=True)
+#: Goal pose (x_g, y_g, theta_g) of the posture mode.
+GOAL = (x_g, y_g, theta_g)
+#: Terminal-mode parameters (pos_in, pos_out, th_in, th_out, w_in, k_d): inner/outer position
+#: tolerance [m], inner/outer heading tolerance [rad], wheel-speed entry bound [rad/s] and
+#: wheel-speed damping gain [N m s/rad].
+PARK = sp.symbols("pos_in pos_out th_in th_out w_in k_d", real=True)
+PARK_NAMES = ("pos_in", "pos_out", "th_in", "th_out", "w_in", "k_d")
+PARK_UNITS = ("m", "m", "rad", "rad", "rad/s", "N*m*s/rad")
+
+
+def goal_frame_state(wrap=True):
+    """The state x expressed in the frame of the goal pose.
+
+    Parameters
+    ----------
+    wrap : bool
+        Wrap the heading error into (-pi, pi] (as the generated code does); without it the
+        heading is theta - theta_g (the same pose, used for the invariance proof).
+
+    Returns
+    -------
+    tuple of sympy.Expr
+        (x0', y0', theta', omega_r, omega_l).
+
+    Notes
+    -----
+    :math:`(x_0', y_0') = R(-\\theta_g)\\,(x_0 - x_g, y_0 - y_g)`,
+    :math:`\\theta' = \\mathrm{atan2}(\\sin(\\theta-\\theta_g), \\cos(\\theta-\\theta_g))`;
+    the wheel speeds are frame-independent.  The plant (13) is invariant under this rigid
+    motion (:func:`plant_goal_frame_residual`), so the posture law (62)/(69) with the zero
+    reference, applied to x', parks the robot at the goal.  The normal coordinates (27)
+    themselves are not invariant (eta and xi3 depend on the world frame), which is why the
+    state is moved, not the reference.
+    """
+    from .symbols import omega_l, omega_r, theta, x0, y0
+    c, s = sp.cos(theta_g), sp.sin(theta_g)
+    dx, dy = x0 - x_g, y0 - y_g
+    dth = theta - theta_g
+    th = sp.atan2(sp.sin(dth), sp.cos(dth)) if wrap else dth
+    return (c * dx + s * dy, -s * dx + c * dy, th, omega_r, omega_l)
+
+
+def plant_goal_frame_residual():
+    """d/dt G(x) - f(G(x), tau) along the plant, for the goal-frame map G (no wrap).
+
+    Zero means: the state in the goal frame obeys the very same model (13), for every goal.
+    """
+    from . import sec2_model
+    from .symbols import STATE, TAU
+    G = sp.Matrix(goal_frame_state(wrap=False))
+    f = sp.Matrix(sec2_model.xdot())
+    Gdot = G.jacobian(STATE) * f
+    fG = f.subs(dict(zip(STATE, G)), simultaneous=True)
+    return sp.simplify(Gdot - fG), TAU
+
+
+def park_errors():
+    """Distances the terminal mode compares with its tolerances.
+
+    Returns
+    -------
+    tuple of sympy.Expr
+        (position error [m], absolute heading error [rad], largest absolute wheel speed
+        [rad/s]), all in the goal frame.
+    """
+    from .symbols import x0, y0
+    xg = goal_frame_state()
+    return (sp.sqrt((x0 - x_g) ** 2 + (y0 - y_g) ** 2), sp.Abs(xg[2]),
+            sp.Max(sp.Abs(xg[3]), sp.Abs(xg[4])))
+
+
+def hold_torque():
+    """Torque of the parked mode: wheel-speed damping to rest.
+
+    Notes
+    -----
+    :math:`\\tau = -k_d\\,(\\omega_r, \\omega_l)`.  With the plant (12) the kinetic energy
+    :math:`T = \\tfrac12 \\omega^T M \\omega` then obeys :math:`\\dot T = -k_d |\\omega|^2 \\le 0`
+    (the Coriolis term does no work), so the robot comes to rest and stays there.
+    """
+    from .symbols import omega_l, omega_r
+    k_d = PARK[5]
+    return (-k_d * omega_r, -k_d * omega_l)

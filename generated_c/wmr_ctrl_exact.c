@@ -511,15 +511,35 @@ static int wmr_ctrl_exact_kernel(const double** arg, double** res, int* iw, doub
 
 static int wmr_ctrl_exact_kernel_den(const double** arg, double** res, int* iw, double* w, int mem) {
   (void)iw; (void)w; (void)mem;
-  double a0, a1, a2, a3;
+  double a0, a1, a2, a3, a4;
   a0=arg[1][7];
   a1=arg[3][0];
   a2=arg[0][2];
   a3=arg[1][6];
-  a2=(a2-a3);
-  a1=(a1*a2);
+  a4=(a2-a3);
+  a1=(a1*a4);
   a0=(a0-a1);
   res[0][0]=a0;
+  a0=arg[3][2];
+  a1=arg[0][0];
+  a4=sin(a2);
+  a1=(a1*a4);
+  a4=arg[0][1];
+  a2=cos(a2);
+  a4=(a4*a2);
+  a1=(a1-a4);
+  a1=(a0*a1);
+  a4=arg[1][3];
+  a4=(a4*a0);
+  a2=cos(a3);
+  a4=(a4*a2);
+  a1=(a1+a4);
+  a4=arg[1][0];
+  a4=(a4*a0);
+  a3=sin(a3);
+  a4=(a4*a3);
+  a1=(a1-a4);
+  res[0][1]=a1;
   return 0;
 }
 
@@ -544,7 +564,71 @@ static void wmr_ctrl_exact_put(double *dst, const double *src, int n, int ok)
   }
 }
 
-/* ---- entry point (hand-written template codegen/c/ctrl.c.in; no formulas) */
+/* ---- entry points (hand-written template codegen/c/ctrl.c.in; no formulas) */
+
+/* The law with its singularity test, for checked x, ref and an initialised p, k.
+ * Refuses (WMR_E_SINGULAR) only where phi2 = -N / D of (43) is undefined or beyond
+ * WMR_PHI2_MAX: D not finite, |N| > WMR_PHI2_MAX |D| (no division; includes D = 0 with
+ * N != 0), or D = N = 0 (0/0).  Outputs written only on success; den = D when computed. */
+static int wmr_ctrl_exact_eval(const double *x, const double *ref, const double *p, const double *k,
+                      double out_tau[2], double out_diag[7], double *den)
+{
+  const double *arg[4];
+  double *res[2];
+  int iw[1] = {0};
+  double w[1] = {0};
+  double dn[2] = {0, 0};
+  arg[0] = x;
+  arg[1] = ref;
+  arg[2] = p;
+  arg[3] = k;
+
+  /* the denominator D and the numerator N of phi2 alone, before anything divides by D */
+  res[0] = dn;
+  res[1] = 0;
+  (void)wmr_ctrl_exact_kernel_den(arg, res, iw, w, 0);
+  *den = isfinite(dn[0]) ? dn[0] : 0;
+  if (!isfinite(dn[0]) || !isfinite(dn[1])) {
+    return WMR_E_SINGULAR;
+  }
+  if (fabs(dn[1]) > (double)(WMR_PHI2_MAX) * fabs(dn[0])
+      || (dn[0] == 0 && dn[1] == 0)) {
+    return WMR_E_SINGULAR;
+  }
+  res[0] = out_tau;
+  res[1] = out_diag;
+  (void)wmr_ctrl_exact_kernel(arg, res, iw, w, 0);
+  if (!wmr_ctrl_exact_all_finite(out_tau, 2) || !wmr_ctrl_exact_all_finite(out_diag, 7)) {
+    return WMR_E_NONFINITE_OUTPUT;
+  }
+  return WMR_OK;
+}
+
+int wmr_ctrl_exact_step(const wmr_ctx *ctx, const double x[5], const double ref[10], double tau[2], double *diag)
+{
+  double out_tau[2] = {0};
+  double out_diag[7] = {0};
+  double den = 0;
+  int status;
+  if (ctx == 0 || ctx->valid != WMR_CTX_VALID || x == 0 || ref == 0 || tau == 0) {
+    status = WMR_E_BAD_CTX;
+  } else if (!(wmr_ctrl_exact_all_finite(x, 5) && wmr_ctrl_exact_all_finite(ref, 10))) {
+    status = WMR_E_NONFINITE_INPUT;
+  } else {
+    status = wmr_ctrl_exact_eval(x, ref, ctx->p, ctx->k, out_tau, out_diag, &den);
+  }
+  if (tau != 0) {
+    wmr_ctrl_exact_put(tau, out_tau, 2, status == WMR_OK);
+  }
+  if (diag != 0) {
+    wmr_ctrl_exact_put(diag, out_diag, 7, status == WMR_OK);
+    if (status != WMR_OK) {
+      diag[0] = den;
+    }
+  }
+  return status;
+}
+
 int wmr_ctrl_exact(const double x[5], const double ref[10], const double p[5], const double k[5], double tau[2], double diag[7])
 {
   double out_tau[2] = {0};
@@ -565,31 +649,7 @@ int wmr_ctrl_exact(const double x[5], const double ref[10], const double p[5], c
                k[4] > 0)) {
     status = WMR_E_BAD_PARAM;
   } else {
-    const double *arg[4];
-    double *res[2];
-    int iw[1] = {0};
-    double w[1] = {0};
-    arg[0] = x;
-    arg[1] = ref;
-    arg[2] = p;
-    arg[3] = k;
-    /* the singular denominator alone, before anything divides by it */
-    res[0] = &den;
-    res[1] = 0;
-    (void)wmr_ctrl_exact_kernel_den(arg, res, iw, w, 0);
-    if (!isfinite(den)) {
-      den = 0;
-      status = WMR_E_SINGULAR;
-    } else if (fabs(den) < (double)(WMR_D_MIN)) {
-      status = WMR_E_SINGULAR;
-    } else {
-      res[0] = out_tau;
-      res[1] = out_diag;
-      (void)wmr_ctrl_exact_kernel(arg, res, iw, w, 0);
-      if (!wmr_ctrl_exact_all_finite(out_tau, 2) || !wmr_ctrl_exact_all_finite(out_diag, 7)) {
-        status = WMR_E_NONFINITE_OUTPUT;
-      }
-    }
+    status = wmr_ctrl_exact_eval(x, ref, p, k, out_tau, out_diag, &den);
   }
   wmr_ctrl_exact_put(tau, out_tau, 2, status == WMR_OK);
   wmr_ctrl_exact_put(diag, out_diag, 7, status == WMR_OK);

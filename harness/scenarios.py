@@ -53,6 +53,7 @@ CONTROLLERS = ("paper", "exact", "kanayama", "aicardi")
 BASELINE = {"circle": "kanayama", "lemniscate": "kanayama",
             "forward_parking": "aicardi", "parallel_parking": "aicardi"}
 PRECISIONS = ("double", "float")
+POSTURE_MODES = ("park", "raw")
 
 POSTURE_HORIZON = 30.0          # s
 DT = 1e-3                       # s, RK4 step
@@ -97,6 +98,19 @@ class Scenario:
         Gains k1..k5 (used by paper/exact).
     rp : tuple of float
         Reference parameters (A, w, theta_r0, theta_r_rate); unused for posture.
+    posture_mode : str
+        ``park`` (the library's posture mode ``wmr_posture_step``: the exact law in the goal
+        frame with the terminal mode; the default of the ``exact`` posture scenarios) or
+        ``raw`` (the law (62)/(69) alone on the state in the goal frame, for the
+        reproduction and for ``paper``).
+    goal : tuple of float
+        Posture goal pose (x_g, y_g, theta_g); the world origin by default.
+    park : tuple of float
+        Terminal-mode parameters (pos_in, pos_out, th_in, th_out, w_in, k_d); empty: the
+        library's defaults (``WMR_PARK_DEFAULT_*`` of ``generated_c/wmr.h``).
+    d_min : float
+        > 0 emulates, in the harness, an absolute threshold ``|D| < d_min`` on top of the
+        library's singularity test (zero torque, status 2); 0 = off.
     """
 
     name: str
@@ -120,6 +134,10 @@ class Scenario:
     baseline_gains: dict = field(default_factory=dict)
     inner_kw: float = INNER_KW
     forced: bool = False
+    posture_mode: str = "raw"
+    goal: tuple = (0.0, 0.0, 0.0)
+    park: tuple = ()
+    d_min: float = 0.0
 
     @property
     def task(self):
@@ -143,7 +161,10 @@ class Scenario:
                  f"noise_dt={self.noise_dt!r}", f"seed={int(self.seed)}",
                  f"out_every={int(self.out_every)}", f"bound_pos={self.bound_pos!r}",
                  f"bound_omega={self.bound_omega!r}", f"inner_kw={self.inner_kw!r}",
-                 f"forced={int(bool(self.forced))}"]
+                 f"forced={int(bool(self.forced))}", f"posture_mode={self.posture_mode}",
+                 f"goal={vec(self.goal)}", f"d_min={self.d_min!r}"]
+        if self.park:
+            lines.append(f"park={vec(self.park)}")
         lines += [f"{k}={float(v)!r}" for k, v in sorted(self.baseline_gains.items())]
         lines.append(f"out={out}")
         return lines
@@ -198,9 +219,10 @@ def scenario(name, controller, precision="double", **overrides):
         t_end = POSTURE_HORIZON
         reference = "posture"
         bg = dict(AICARDI_GAINS) if controller == "aicardi" else {}
+    mode = "park" if (reference == "posture" and controller == "exact") else "raw"
     sc = Scenario(name=name, controller=controller, reference=reference, x0=x0, p=p, k=k,
                   rp=rp, precision=precision, t_end=t_end, noise_power=NOISE_POWER[name],
-                  baseline_gains=bg)
+                  baseline_gains=bg, posture_mode=mode)
     return sc.with_(**overrides) if overrides else sc
 
 
@@ -257,10 +279,11 @@ def problems(sc: Scenario):
             out.append(f"gains violate condition C1 of Theorem 3: (k1+k2)^2 - 4(1+k1 k2) = "
                        f"{gains.theorem3_c1():.6g} <= 0")
         if gains is not None and len(sc.x0) == 5 and all(finite(v) for v in sc.x0):
-            if sc.reference == "posture":
-                if sc.x0[2] == 0.0:
-                    out.append("posture start with theta(0) = 0: D = -k1 theta(0) = 0, the "
-                               "control (62) is singular (Theorem 3, C2)")
+            if sc.reference == "posture" and len(sc.goal) == 3:
+                dth = math.atan2(math.sin(sc.x0[2] - sc.goal[2]), math.cos(sc.x0[2] - sc.goal[2]))
+                if dth == 0.0:
+                    out.append("posture start with theta(0) = theta_g: D = -k1 (theta(0) - "
+                               "theta_g) = 0, the control (62) is singular (Theorem 3, C2)")
             elif len(sc.rp) == 4 and all(finite(v) for v in sc.rp):
                 lhs = abs(sc.rp[3])
                 rhs = gains.k1 * abs(sc.x0[2] - sc.rp[2])
@@ -275,6 +298,41 @@ def problems(sc: Scenario):
         out.append("the baselines run in double only")
     if sc.reference != "posture" and (len(sc.rp) != 4 or not all(finite(v) for v in sc.rp)):
         out.append(f"rp={sc.rp!r} must be 4 finite numbers")
+    if sc.posture_mode not in POSTURE_MODES:
+        out.append(f"unknown posture_mode {sc.posture_mode!r} (expected park, raw)")
+    elif sc.posture_mode == "park" and not (sc.controller == "exact"
+                                            and sc.reference == "posture"):
+        out.append("posture_mode=park needs controller exact and the posture reference")
+    if len(sc.goal) != 3 or not all(finite(v) for v in sc.goal):
+        out.append(f"goal={sc.goal!r} must be 3 finite numbers x_g,y_g,theta_g")
+    out.extend(park_problems(sc.park))
+    if not finite(sc.d_min) or sc.d_min < 0:
+        out.append(f"d_min={sc.d_min!r} must be >= 0 (0 = off)")
+    return out
+
+
+def park_problems(park):
+    """Why the terminal-mode parameters ``park`` are invalid (empty: valid or defaults).
+
+    Notes
+    -----
+    The rule of ``wmr_set_park``: six finite numbers (pos_in, pos_out, th_in, th_out, w_in,
+    k_d) with 0 <= pos_in < pos_out, 0 <= th_in < th_out, w_in >= 0, k_d > 0.
+    """
+    if not park:
+        return []
+    if len(park) != 6 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in park):
+        return [f"park={park!r} must be 6 finite numbers pos_in,pos_out,th_in,th_out,w_in,k_d"]
+    pin, pout, tin, tout, win, kd = park
+    out = []
+    if not 0 <= pin < pout:
+        out.append(f"park: need 0 <= pos_in < pos_out, got {pin!r}, {pout!r}")
+    if not 0 <= tin < tout:
+        out.append(f"park: need 0 <= th_in < th_out, got {tin!r}, {tout!r}")
+    if not win >= 0:
+        out.append(f"park: need w_in >= 0, got {win!r}")
+    if not kd > 0:
+        out.append(f"park: need k_d > 0, got {kd!r}")
     return out
 
 
@@ -293,11 +351,11 @@ def check(sc: Scenario, force=False):
     return sc.with_(forced=True) if errs else sc
 
 
-_VEC_KEYS = {"x0": 5, "p": 5, "k": 5, "rp": 4}
+_VEC_KEYS = {"x0": 5, "p": 5, "k": 5, "rp": 4, "goal": 3, "park": 6}
 _FLOAT_KEYS = ("dt", "dt_ctrl", "t_end", "tau_max", "noise_dt", "bound_pos", "bound_omega",
-               "inner_kw")
+               "inner_kw", "d_min")
 _INT_KEYS = ("seed", "out_every")
-_STR_KEYS = ("controller", "reference", "precision", "name")
+_STR_KEYS = ("controller", "reference", "precision", "name", "posture_mode")
 
 
 def parse_assignments(lines, base: Scenario | None = None, where="<command line>"):

@@ -52,15 +52,15 @@
 #include "wmr_rk4.h"
 
 #define MAXPATH 1024
-#define NSTATUS 5
+#define NSTATUS 6
 #define WMR_SIM_PI 3.14159265358979323846
 
 enum { C_PAPER, C_EXACT, C_KANAYAMA, C_AICARDI };
 enum { R_CIRCLE, R_LEMNISCATE, R_POSTURE };
 
 typedef struct {
-    int controller, precision_float, reference, forced;
-    double rp[WMR_NRP], p[WMR_NP], k[WMR_NK], x0[WMR_NX];
+    int controller, precision_float, reference, forced, park_mode, have_park;
+    double rp[WMR_NRP], p[WMR_NP], k[WMR_NK], x0[WMR_NX], goal[3], park[WMR_NPARK], d_min;
     int have_rp, have_p, have_k, have_x0, have_ctrl, have_ref, have_out;
     double dt, dt_ctrl, t_end, tau_max;
     long out_every;
@@ -141,6 +141,14 @@ static void set_key(Scenario *sc, char *key, char *val)
     else if (!strcmp(key, "p")) { parse_vec(key, val, sc->p, WMR_NP); sc->have_p = 1; }
     else if (!strcmp(key, "k")) { parse_vec(key, val, sc->k, WMR_NK); sc->have_k = 1; }
     else if (!strcmp(key, "x0")) { parse_vec(key, val, sc->x0, WMR_NX); sc->have_x0 = 1; }
+    else if (!strcmp(key, "goal")) parse_vec(key, val, sc->goal, 3);
+    else if (!strcmp(key, "park")) { parse_vec(key, val, sc->park, WMR_NPARK); sc->have_park = 1; }
+    else if (!strcmp(key, "d_min")) sc->d_min = parse_num(key, val);
+    else if (!strcmp(key, "posture_mode")) {
+        if (!strcmp(val, "park")) sc->park_mode = 1;
+        else if (!strcmp(val, "raw")) sc->park_mode = 0;
+        else die("unknown posture_mode (park, raw)", val);
+    }
     else if (!strcmp(key, "dt")) sc->dt = parse_num(key, val);
     else if (!strcmp(key, "dt_ctrl")) sc->dt_ctrl = parse_num(key, val);
     else if (!strcmp(key, "t_end")) sc->t_end = parse_num(key, val);
@@ -238,6 +246,16 @@ static void validate(Scenario *sc)
         if (sc->precision_float) die("the baselines run in double only", NULL);
     }
     if (!(sc->bound_pos > 0) || !(sc->bound_omega > 0)) die("divergence bounds must be > 0", NULL);
+    if (sc->d_min < 0) die("d_min must be >= 0 (0 = off)", NULL);
+    if (sc->park_mode && !(sc->controller == C_EXACT && sc->reference == R_POSTURE))
+        die("posture_mode=park needs controller=exact and reference=posture", NULL);
+    if (sc->have_park) {
+        /* the library validates the tolerances; ask it before anything runs */
+        wmr_ctx c;
+        if (wmr_init(&c, sc->p, sc->k) != WMR_OK || wmr_set_park(&c, sc->park) != WMR_OK)
+            die("park needs 6 numbers pos_in,pos_out,th_in,th_out,w_in,k_d with "
+                "0 <= pos_in < pos_out, 0 <= th_in < th_out, w_in >= 0, k_d > 0", NULL);
+    }
 }
 
 /* ---------------------------------------------------------------- noise: splitmix64 + Box-Muller */
@@ -274,7 +292,13 @@ static double wrap(double a) { return atan2(sin(a), cos(a)); }
 static void reference(const Scenario *sc, double t, double ref[WMR_NREF])
 {
     int i;
-    if (sc->reference == R_POSTURE) { for (i = 0; i < WMR_NREF; i++) ref[i] = 0.0; return; }
+    if (sc->reference == R_POSTURE) {
+        /* the goal pose in the reference's slots (for the CSV errors); the law itself gets
+         * the state in the goal frame and the zero reference, see backstepping() */
+        for (i = 0; i < WMR_NREF; i++) ref[i] = 0.0;
+        ref[0] = sc->goal[0]; ref[3] = sc->goal[1]; ref[6] = sc->goal[2];
+        return;
+    }
     if (sc->reference == R_CIRCLE) wmr_ref_circle(&t, sc->rp, ref);
     else wmr_ref_lemniscate(&t, sc->rp, ref);
 }
@@ -340,37 +364,92 @@ static int aicardi(const Scenario *sc, const double xm[WMR_NX], double tau[2], d
     return inner_loop(sc, xm, cmd[0], cmd[1], tau);
 }
 
-static int backstepping(const Scenario *sc, const double xm[WMR_NX], const double ref[WMR_NREF],
-                        double tau[2], double diag[WMR_NDIAG])
+/* Controller instance of a run: the library's context and state (both builds). */
+typedef struct {
+    wmr_ctx c; wmr_state st; wmr_ctx_f cf; wmr_state_f stf;
+} Ctrl;
+
+static void ctrl_init(const Scenario *sc, Ctrl *cs)
 {
+    int i, ok;
+    float pf[WMR_NP], kf[WMR_NK], gf[3], parkf[WMR_NPARK];
+    for (i = 0; i < WMR_NP; i++) pf[i] = (float)sc->p[i];
+    for (i = 0; i < WMR_NK; i++) kf[i] = (float)sc->k[i];
+    for (i = 0; i < 3; i++) gf[i] = (float)sc->goal[i];
+    for (i = 0; i < WMR_NPARK; i++) parkf[i] = (float)sc->park[i];
+    ok = wmr_init(&cs->c, sc->p, sc->k) == WMR_OK && wmr_init_f(&cs->cf, pf, kf) == WMR_OK
+         && wmr_set_goal(&cs->c, sc->goal) == WMR_OK && wmr_set_goal_f(&cs->cf, gf) == WMR_OK;
+    if (ok && sc->have_park)
+        ok = wmr_set_park(&cs->c, sc->park) == WMR_OK && wmr_set_park_f(&cs->cf, parkf) == WMR_OK;
+    ok = ok && wmr_state_init(&cs->c, &cs->st) == WMR_OK
+         && wmr_state_init_f(&cs->cf, &cs->stf) == WMR_OK;
+    if (!ok) die("the controller refused its parameters (wmr_init)", NULL);
+}
+
+/* The backstepping controllers: tracking with the reference jet; posture either through the
+ * library's posture mode (posture_mode=park) or as the raw law (62)/(69) on the state in the
+ * goal frame with the zero reference (posture_mode=raw).  d_min > 0 emulates an absolute
+ * threshold |D| < d_min (zero torque, status WMR_E_SINGULAR) on top of the library. */
+static int backstepping(const Scenario *sc, Ctrl *cs, const double xm[WMR_NX],
+                        const double ref_in[WMR_NREF], double tau[2], double diag[WMR_NDIAG],
+                        int *mode)
+{
+    static const double zero_ref[WMR_NREF] = {0};
+    double xg[WMR_NX], dp[WMR_NDIAG_POSTURE];
+    const double *xin = xm, *ref = ref_in;
     int i, st;
+    *mode = -1;
+    if (sc->reference == R_POSTURE && !sc->park_mode) {
+        if (wmr_goal_frame(xm, sc->goal, xg) != WMR_OK) {
+            tau[0] = tau[1] = 0.0;
+            return WMR_E_NONFINITE_OUTPUT;
+        }
+        xin = xg;
+        ref = zero_ref;
+    }
     if (!sc->precision_float) {
-        return sc->controller == C_PAPER ? wmr_ctrl_paper(xm, ref, sc->p, sc->k, tau, diag)
-                                         : wmr_ctrl_exact(xm, ref, sc->p, sc->k, tau, diag);
+        if (sc->park_mode) {
+            st = wmr_posture_step(&cs->c, &cs->st, xm, tau, dp);
+            for (i = 0; i < WMR_NDIAG; i++) diag[i] = dp[i];
+            *mode = (int)dp[WMR_DIAG_MODE];
+        } else {
+            st = sc->controller == C_PAPER ? wmr_ctrl_paper_step(&cs->c, xin, ref, tau, diag)
+                                           : wmr_ctrl_exact_step(&cs->c, xin, ref, tau, diag);
+        }
     } else {
-        float xf[WMR_NX], rf[WMR_NREF], pf[WMR_NP], kf[WMR_NK], tf[2], df[WMR_NDIAG];
-        for (i = 0; i < WMR_NX; i++) xf[i] = (float)xm[i];
+        float xf[WMR_NX], rf[WMR_NREF], tf[2], df[WMR_NDIAG_POSTURE];
+        for (i = 0; i < WMR_NX; i++) xf[i] = (float)(sc->park_mode ? xm[i] : xin[i]);
         for (i = 0; i < WMR_NREF; i++) rf[i] = (float)ref[i];
-        for (i = 0; i < WMR_NP; i++) pf[i] = (float)sc->p[i];
-        for (i = 0; i < WMR_NK; i++) kf[i] = (float)sc->k[i];
-        st = sc->controller == C_PAPER ? wmr_ctrl_paper_f(xf, rf, pf, kf, tf, df)
-                                       : wmr_ctrl_exact_f(xf, rf, pf, kf, tf, df);
+        if (sc->park_mode) {
+            st = wmr_posture_step_f(&cs->cf, &cs->stf, xf, tf, df);
+            *mode = (int)df[WMR_DIAG_MODE];
+        } else {
+            st = sc->controller == C_PAPER ? wmr_ctrl_paper_step_f(&cs->cf, xf, rf, tf, df)
+                                           : wmr_ctrl_exact_step_f(&cs->cf, xf, rf, tf, df);
+        }
         for (i = 0; i < 2; i++) tau[i] = tf[i];
         for (i = 0; i < WMR_NDIAG; i++) diag[i] = df[i];
-        return st;
     }
+    if (sc->d_min > 0 && st == WMR_OK && *mode != WMR_MODE_PARKED && !(fabs(diag[WMR_DIAG_D]) >= sc->d_min)) {
+        double D = diag[WMR_DIAG_D];
+        for (i = 0; i < WMR_NDIAG; i++) diag[i] = 0.0;
+        diag[WMR_DIAG_D] = D;
+        tau[0] = tau[1] = 0.0;
+        st = WMR_E_SINGULAR;
+    }
+    return st;
 }
 
 static const char *CSV_HEADER =
     "t,x0,y0,theta,omega_r,omega_l,x_r,y_r,theta_r,x_e,y_e,theta_e,tau_r,tau_l,"
     "D,xi1e,z1,z2,z3,eta_e,V,status,v,omega,omega_r_meas,omega_l_meas,v_cmd,omega_cmd,"
-    "tau_abs_max_win,status_worst_win,tau_sq_int\n";
+    "tau_abs_max_win,status_worst_win,tau_sq_int,mode\n";
 
 static void write_row(FILE *out, const Scenario *sc, double t, const double x[WMR_NX],
                       const double ref[WMR_NREF], double th_ref, const double tau[2],
                       const double diag[WMR_NDIAG], int status, const double xm[WMR_NX],
                       const double cmd[2], double tau_abs_max_win, int status_worst_win,
-                      double tau_sq_int)
+                      double tau_sq_int, int mode)
 {
     double vw[2];
     int j;
@@ -383,7 +462,7 @@ static void write_row(FILE *out, const Scenario *sc, double t, const double x[WM
     for (j = 0; j < WMR_NDIAG; j++) fprintf(out, ",%.17g", diag[j]);
     fprintf(out, ",%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", status, vw[0], vw[1],
             xm[3], xm[4], cmd[0], cmd[1]);
-    fprintf(out, ",%.17g,%d,%.17g\n", tau_abs_max_win, status_worst_win, tau_sq_int);
+    fprintf(out, ",%.17g,%d,%.17g,%d\n", tau_abs_max_win, status_worst_win, tau_sq_int, mode);
 }
 
 int main(int argc, char **argv)
@@ -395,7 +474,9 @@ int main(int argc, char **argv)
     double noise[2] = {0, 0}, sigma[2], th_ref = 0.0, tau_sq_int = 0.0, tau_abs_max_win = 0.0;
     double t = 0.0, t_stop = 0.0;
     long nsub, nsteps, i, ctrl_idx = 0, noise_idx = -1, rows = 0, status_count[NSTATUS + 1];
-    int j, status = 0, status_worst_win = 0, worst = 0, diverged = 0;
+    int j, status = 0, status_worst_win = 0, worst = 0, diverged = 0, mode = -1;
+    long parked_samples = 0;
+    Ctrl cs;
     const char *reason = "";
     Rng rng[2];
 
@@ -403,6 +484,7 @@ int main(int argc, char **argv)
     sc.dt = 1e-3; sc.dt_ctrl = 1e-3; sc.t_end = 10.0; sc.out_every = 10;
     sc.noise_dt = 0.0; sc.seed = 1; sc.kw = 50.0;
     sc.bound_pos = 100.0; sc.bound_omega = 1e4;
+    sc.park_mode = 0;
     if (argc < 2) {
         fprintf(stderr, "usage: wmr_sim SCENARIO_FILE [key=value ...]\n");
         return 2;
@@ -415,6 +497,8 @@ int main(int argc, char **argv)
         set_line(&sc, buf, argv[j]);
     }
     validate(&sc);
+    memset(&cs, 0, sizeof cs);
+    if (sc.controller == C_PAPER || sc.controller == C_EXACT) ctrl_init(&sc, &cs);
 
     nsub = (long)floor(sc.dt_ctrl / sc.dt + 0.5);
     nsteps = (long)floor(sc.t_end / sc.dt + 0.5);
@@ -449,12 +533,13 @@ int main(int argc, char **argv)
             cmd[0] = cmd[1] = 0.0;
             th_ref = ref[6];
             switch (sc.controller) {
-            case C_PAPER: case C_EXACT: status = backstepping(&sc, xm, ref, tau, diag); break;
+            case C_PAPER: case C_EXACT: status = backstepping(&sc, &cs, xm, ref, tau, diag, &mode); break;
             case C_KANAYAMA: status = kanayama(&sc, xm, ref, tau, &th_ref, cmd); break;
             default: status = aicardi(&sc, xm, tau, cmd); break;
             }
             if (status < 0 || status >= NSTATUS) status = NSTATUS;   /* unknown code */
             status_count[status]++;
+            if (mode == WMR_MODE_PARKED) parked_samples++;
             if (status > worst) worst = status;
             if (status > status_worst_win) status_worst_win = status;
             if (sc.tau_max > 0)
@@ -466,7 +551,7 @@ int main(int argc, char **argv)
                 if (fabs(tau[j]) > tau_abs_max_win) tau_abs_max_win = fabs(tau[j]);
             if (ctrl_idx % sc.out_every == 0 || i == nsteps) {
                 write_row(out, &sc, t, x, ref, th_ref, tau, diag, status, xm, cmd,
-                          tau_abs_max_win, status_worst_win, tau_sq_int);
+                          tau_abs_max_win, status_worst_win, tau_sq_int, mode);
                 rows++;
                 tau_abs_max_win = 0.0;
                 status_worst_win = 0;
@@ -491,7 +576,7 @@ int main(int argc, char **argv)
     if (diverged) {
         /* last row: the last finite state at t_stop, marked by the meta file */
         write_row(out, &sc, t_stop, x, ref, th_ref, tau, diag, status, xm, cmd,
-                  tau_abs_max_win, status_worst_win, tau_sq_int);
+                  tau_abs_max_win, status_worst_win, tau_sq_int, mode);
         rows++;
     }
     if (fclose(out) != 0) die("error writing", sc.out);
@@ -501,11 +586,12 @@ int main(int argc, char **argv)
     if (!meta) die("cannot write", meta_path);
     fprintf(meta, "{\"diverged\": %s, \"reason\": \"%s\", \"t_stop\": %.17g, \"t_end\": %.17g, "
             "\"forced\": %s, \"rows\": %ld, \"control_samples\": %ld, \"worst_status\": %d, "
-            "\"status_counts\": [%ld, %ld, %ld, %ld, %ld, %ld], \"bound_pos\": %.17g, "
-            "\"bound_omega\": %.17g}\n",
+            "\"status_counts\": [%ld, %ld, %ld, %ld, %ld, %ld, %ld], \"bound_pos\": %.17g, "
+            "\"bound_omega\": %.17g, \"posture_mode\": \"%s\", \"parked_samples\": %ld}\n",
             diverged ? "true" : "false", reason, t_stop, sc.t_end, sc.forced ? "true" : "false",
             rows, ctrl_idx, worst, status_count[0], status_count[1], status_count[2],
-            status_count[3], status_count[4], status_count[5], sc.bound_pos, sc.bound_omega);
+            status_count[3], status_count[4], status_count[5], status_count[6], sc.bound_pos,
+            sc.bound_omega, sc.park_mode ? "park" : "raw", parked_samples);
     fclose(meta);
     if (diverged) {
         fprintf(stderr, "wmr_sim: diverged at t=%.6g s (%s); output stops at the last finite state\n",
