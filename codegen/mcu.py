@@ -49,6 +49,8 @@ CFLAGS = ARCH + ("-O2", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic",
 FLOAT_TOL = 1e-4
 #: Budget of the controller (exact variant, float build).
 BUDGET = {"function": "ctrl_exact", "text": 8192, "stack": 512}
+#: text the posture mode may add on top of the controller (reported, see docs/benchmarks.md)
+MODE_TEXT_BUDGET = 300
 #: Symbols a float object must not reference (double-precision helpers and libm calls).
 FORBIDDEN = re.compile(r"^(__aeabi_d\w*|__aeabi_f2d|__aeabi_[il]2d|__\w+df\d?|"
                        r"sin|cos|tan|sqrt|fabs|exp|log|pow|atan2|floor|ceil|fmin|fmax|"
@@ -162,6 +164,8 @@ def golden_vectors(model, host_lib):
     out = {}
     for i, cf in enumerate(ctx.functions):
         spec = cf.spec
+        if spec.kind == "posture":      # context API: run by the closed-loop firmware test
+            continue
         n = N_GOLDEN.get(spec.name, N_GOLDEN_DEFAULT)
         ins = sampling.sample_inputs(spec, n, SEED + i)
         ins = [a.astype(np.float32).astype(np.float64) for a in ins]
@@ -199,6 +203,8 @@ def golden_source(model, vectors):
              "  mcu_put_uint(used);", "  mcu_puts(\")\\n\");", "}", ""]
     runners = []
     for spec in model.functions:
+        if spec.name not in vectors:
+            continue
         ins, st, outs = vectors[spec.name]
         n = len(st)
         nin = sum(p.size for p in spec.inputs)
@@ -280,17 +286,20 @@ def build(outdir, corrupt_golden=False):
     report = {"target": "cortex-m4f (" + " ".join(ARCH) + " -O2)", "float_tol": FLOAT_TOL,
               "budget": BUDGET, "functions": {}}
     objs = []
-    for spec in model.functions:
-        src = ROOT / "generated_c" / f"wmr_{spec.name}_f.c"
-        obj = outdir / "obj" / f"wmr_{spec.name}_f.o"
+    units = [(spec.name, "wmr_posture_step_f" if spec.kind == "posture" else
+              f"wmr_{spec.name}_f") for spec in model.functions]
+    units.append(("ctx", "wmr_init_f"))     # the context/state functions (no kernel)
+    for name, symbol in units:
+        src = ROOT / "generated_c" / f"wmr_{name}_f.c"
+        obj = outdir / "obj" / f"wmr_{name}_f.o"
         cross_compile(src, obj)
         objs.append(obj)
         bad = [s for s in undefined_symbols(obj) if FORBIDDEN.match(s)]
         if bad:
             problems.append(f"{obj.name} references {bad}")
         text, data, bss = sizes(obj)
-        stack, ext = static_stack(obj.with_suffix(".ci"), f"wmr_{spec.name}_f")
-        report["functions"][spec.name] = {
+        stack, ext = static_stack(obj.with_suffix(".ci"), symbol)
+        report["functions"][name] = {
             "text": text, "data": data, "bss": bss, "stack_static": stack,
             "stack_static_excludes": ext, "undefined": undefined_symbols(obj)}
     with tempfile.TemporaryDirectory() as tmp:
@@ -333,12 +342,23 @@ def build(outdir, corrupt_golden=False):
     report["budget_ok"] = within
     if not within:
         problems.append(f"budget exceeded for {BUDGET['function']}: {ctrl}")
+    # the posture mode: controller + mode + context within the controller's budget, and the
+    # mode itself (goal frame, distances, hold torque, state machine) small
+    fns = report["functions"]
+    mode_text = fns["posture"]["text"]
+    total = fns["ctrl_exact"]["text"] + mode_text + fns["ctx"]["text"]
+    report["posture_mode"] = {"mode_text": mode_text, "ctrl_mode_ctx_text": total,
+                              "mode_text_budget": MODE_TEXT_BUDGET,
+                              "stack_measured": fns["posture"].get("stack_measured")}
+    if total > BUDGET["text"] or fns["posture"]["stack_static"] > BUDGET["stack"]:
+        problems.append(f"posture mode exceeds the controller budget: {report['posture_mode']}")
     (outdir / "size.json").write_text(json.dumps(report, indent=2, sort_keys=True) + "\n")
     print(out.strip())
     for name, r in report["functions"].items():
         print(f"mcu: {name:15s} text {r['text']:5d} data {r['data']} bss {r['bss']} "
               f"stack {r['stack_static']} (own code) / {r.get('stack_measured', '?')} "
-              f"(measured, with libm), float error {r.get('float_err_max_target', '?'):.2g}")
+              f"(measured, with libm), float error "
+              + (f"{r['float_err_max_target']:.2g}" if "float_err_max_target" in r else "-"))
     for p in problems:
         print("mcu: ERROR " + p, file=sys.stderr)
     return 1 if problems else 0

@@ -232,25 +232,36 @@ class GenerateContext:
                 f"  {real} k[WMR_NK];             /* gains k1..k5 */\n"
                 f"  {real} goal[3];               /* posture goal (x_g, y_g, theta_g), default 0 */\n"
                 f"  {real} park[WMR_NPARK];       /* terminal mode, WMR_PARK_* indices */\n"
+                f"  {real} dt;                    /* control period for the wheel-speed estimate"
+                " from\n                                  successive poses [s]; 0 = off"
+                " (default) */\n"
                 f"}} wmr_ctx{sfx};\n\n"
                 f"/* caller-owned controller state of the {real} build (one per robot / run) */\n"
                 "typedef struct {\n"
                 "  unsigned int valid;          /* WMR_STATE_VALID after wmr_state_init */\n"
                 "  int mode;                    /* WMR_MODE_LAW or WMR_MODE_PARKED */\n"
+                "  int have_prev;               /* prev holds the pose of the previous step */\n"
+                f"  {real} prev[3];               /* (x0, y0, theta) at the previous step */\n"
                 f"}} wmr_state{sfx};\n")
         for real, sfx in PRECISIONS.items():
             out.append(
                 f"int wmr_init{sfx}(wmr_ctx{sfx} *ctx, const {real} p[WMR_NP], const {real} k[WMR_NK]);\n"
                 f"int wmr_set_goal{sfx}(wmr_ctx{sfx} *ctx, const {real} goal[3]);\n"
                 f"int wmr_set_park{sfx}(wmr_ctx{sfx} *ctx, const {real} park[WMR_NPARK]);\n"
+                f"int wmr_set_period{sfx}(wmr_ctx{sfx} *ctx, {real} dt);\n"
                 f"int wmr_state_init{sfx}(const wmr_ctx{sfx} *ctx, wmr_state{sfx} *st);")
         doc = ("/* ---- wmr_init: WMR_OK, or WMR_E_BAD_PARAM (parameters/gains non-finite or out of\n"
                " *      range, or p/k NULL; the context is then left invalid, every step refuses it),\n"
                " *      WMR_E_BAD_CTX (ctx NULL).\n"
                " *      wmr_set_goal: WMR_E_NONFINITE_INPUT for a non-finite goal; wmr_set_park:\n"
                " *      WMR_E_BAD_PARAM unless finite, 0 <= in < out, w_in >= 0, k_d > 0; both\n"
-               " *      WMR_E_BAD_CTX on an uninitialised context or NULL. wmr_state_init: sets the\n"
-               " *      state to WMR_MODE_LAW; WMR_E_BAD_CTX on an uninitialised context. */\n")
+               " *      WMR_E_BAD_CTX on an uninitialised context or NULL. wmr_set_period: dt > 0\n"
+               " *      makes the posture mode estimate the wheel speeds from the poses of\n"
+               " *      successive steps (wmr_wheel_speeds; use it when the pose is measured much\n"
+               " *      better than the wheel speeds, and call the step exactly every dt), dt = 0\n"
+               " *      uses the measured wheel speeds (default); WMR_E_BAD_PARAM for dt < 0 or\n"
+               " *      non-finite. wmr_state_init: sets the state to WMR_MODE_LAW, no previous\n"
+               " *      pose; WMR_E_BAD_CTX on an uninitialised context. */\n")
         return "\n".join(out[:2]) + "\n" + doc + "\n".join(out[2:]) + "\n"
 
     def _header(self):
@@ -305,7 +316,9 @@ class GenerateContext:
                            for i in range(len(spec.inputs), sizes["SZ_ARG"]))
         fields["arg_rest"] = arg_rest.rstrip("\n")
         if spec.kind == "posture":
-            fields.update(step="wmr_ctrl_exact_step" + PRECISIONS[real])
+            fields.update(step="wmr_ctrl_exact_step" + PRECISIONS[real],
+                          goal_frame="wmr_goal_frame" + PRECISIONS[real],
+                          wheel_speeds="wmr_wheel_speeds" + PRECISIONS[real])
             entry = _template("posture.c.in").substitute(fields)
         elif cf.den is not None:
             tau, diag = spec.outputs
@@ -327,7 +340,8 @@ class GenerateContext:
                 puts="\n".join(f"  {pfx}put({p.name}, out{j}, {p.size}, status == WMR_OK);"
                                for j, p in enumerate(outs)))
             entry = _template("generic.c.in").substitute(fields)
-        common = _template("common.c.in").substitute(pfx=pfx, real=real)
+        common = ("" if spec.kind == "posture"
+                  else _template("common.c.in").substitute(pfx=pfx, real=real))
         prec = "double" if real == "double" else "single precision (float only)"
         head = (f"/* {banner()}\n *\n * {cf.cname(real)}: {spec.doc}\n"
                 f" * Equations: {spec.equations}.\n * Precision: {prec}.\n"

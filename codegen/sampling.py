@@ -14,7 +14,9 @@ Domain (uniform unless noted; every entry is drawn by its port and entry name):
 * torques in [-5, 5] N m; normal coordinates eta, xi3 in [-2, 2], xi1 in [-pi, pi],
   xi2 in [-5, 5], xi4 in [-2, 2];
 * reference generators: t in [0, 200] s, A in [0.5, 2] m, w in [0.01, 0.2] rad/s,
-  theta_r0 in [-pi, pi], theta_r_rate in [-5, 5] rad/s.
+  theta_r0 in [-pi, pi], theta_r_rate in [-5, 5] rad/s;
+* goal pose: x_g, y_g in [-5, 5] m, theta_g in [-pi, pi]; terminal mode: pos_in, th_in in
+  [0, 0.01], pos_out, th_out in [0.02, 0.05], w_in in [0, 1] rad/s, k_d in [0.1, 2].
 
 For a function with a singular denominator (the controllers) points with
 ``|D| < d_floor`` are redrawn; :data:`D_FLOOR` is the default floor.
@@ -44,6 +46,10 @@ _RANGES = {
     ("t", "t"): (0, 200),
     ("rp", "A"): (0.5, 2), ("rp", "w"): (0.01, 0.2), ("rp", "theta_r0"): (-math.pi, math.pi),
     ("rp", "theta_r_rate"): (-5, 5),
+    ("goal", "x_g"): (-5, 5), ("goal", "y_g"): (-5, 5), ("goal", "theta_g"): (-math.pi, math.pi),
+    ("park", "pos_in"): (0, 0.01), ("park", "pos_out"): (0.02, 0.05),
+    ("park", "th_in"): (0, 0.01), ("park", "th_out"): (0.02, 0.05),
+    ("park", "w_in"): (0, 1), ("park", "k_d"): (0.1, 2),
 }
 _LOG_RANGES = {("k", f"k{i}"): (0.5, 60) for i in range(1, 6)}
 
@@ -76,7 +82,7 @@ def denominator(spec, inputs):
     CasADi, so nothing is retyped here.
     """
     fm = _den_function(spec).map(inputs[0].shape[0])
-    return np.asarray(fm(*[a.T for a in inputs])).ravel()
+    return np.asarray(fm(*[a.T for a in inputs]))[0].ravel()
 
 
 def sample_inputs(spec, n, seed, d_floor=D_FLOOR):

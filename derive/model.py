@@ -107,19 +107,17 @@ def _controller_spec(variant):
 
 
 def _posture_spec():
-    """Goal frame, parking distances and hold torque of the posture mode (our extension)."""
+    """Parking distances and hold torque of the posture mode (our extension), on the state
+    in the goal frame (``goal_frame``)."""
     from . import sec5_posture as s5
-    goal = Port("goal", s5.GOAL, ("x_g", "y_g", "theta_g"), ("m", "m", "rad"),
-                "goal pose (x_g, y_g, theta_g)")
+    xg = Port("xg", S.STATE, S.STATE_NAMES, S.STATE_UNITS, "state in the goal frame")
     park = Port("park", s5.PARK, s5.PARK_NAMES, s5.PARK_UNITS,
                 "terminal mode: tolerances (pos_in, pos_out, th_in, th_out, w_in) and damping k_d")
-    xg = Port("xg", tuple(s5.goal_frame_state()), S.STATE_NAMES, S.STATE_UNITS,
-              "state in the goal frame")
     err = Port("err", tuple(s5.park_errors()), ("e_pos", "e_theta", "w_abs"),
                ("m", "rad", "rad/s"), "position error, abs heading error, max abs wheel speed")
     hold = Port("tau_hold", tuple(s5.hold_torque()), ("tau_r", "tau_l"), ("N*m", "N*m"),
                 "parked-mode torque -k_d omega")
-    return FunctionSpec("posture", (_in_state(), goal, park), (xg, err, hold),
+    return FunctionSpec("posture", (xg, park), (err, hold),
                         "eq. (62), (69) in the goal frame; terminal mode (extension)",
                         "Posture mode: the exact law (62)/(69) in the frame of a goal pose, with a "
                         "terminal (parked) mode near the goal (extension, not in the paper).",
@@ -163,8 +161,17 @@ def build_model() -> WMRModel:
               "state in the goal frame, heading error wrapped into (-pi, pi]"),),
         "posture in the goal frame (extension)",
         "The state in the frame of a goal pose (rigid motion; the plant (13) is invariant).")
+    wheel_speeds = FunctionSpec(
+        "wheel_speeds", (_in_state(), Port("pose_prev", s5.POSE_PREV, ("x_p", "y_p", "theta_p"),
+                                           ("m", "m", "rad"), "pose at the previous sample"),
+                         Port("dt", (s5.dt_s,), ("dt",), ("s",), "sample period"),
+                         _in_params()),
+        (Port("w", tuple(s5.wheel_speeds_from_pose()), ("omega_r", "omega_l"),
+              ("rad/s", "rad/s"), "mean wheel speeds over the last period"),),
+        "eq. (7) inverted on the pose increment (extension)",
+        "Wheel speeds from two successive poses (the posture mode's noise-free estimate).")
     fns = (_controller_spec("paper"), _controller_spec("exact"), _posture_spec(), goal_frame,
-           plant, Tmap, Tinv, body, *_reference_specs())
+           wheel_speeds, plant, Tmap, Tinv, body, *_reference_specs())
     return WMRModel(functions=fns, notes={
         "sigma": sec2_model.SIGMA,
         "reference_feasibility_residual": str(trk.reference_feasibility_residual()),

@@ -690,6 +690,13 @@ def section_parking():
                        note=f"B-bar = {sp.latex(Bbar)} (eq. (12)); the Coriolis terms do no work. "
                             "The kinetic energy decreases while the wheels turn, so the robot "
                             "comes to rest (LaSalle) wherever the mode is entered."))
+    est, exact = s5.arc_estimate()
+    out.append(compare("P3", "extension: wheel speeds from two successive poses; on a circular "
+                       "arc the estimate is (v sin(u)/u, omega), u = omega dt/2",
+                       exact, est, section=sec, identity=True,
+                       note="So omega is exact and v is low by (omega dt)^2/24 (4e-8 at 1 rad/s, "
+                            "1 ms); the estimate carries none of the wheel-speed noise, at the "
+                            "price of half a period of lag for a changing speed."))
     return out
 
 

@@ -176,13 +176,17 @@ def park_errors():
     Returns
     -------
     tuple of sympy.Expr
-        (position error [m], absolute heading error [rad], largest absolute wheel speed
-        [rad/s]), all in the goal frame.
+        In the state symbols, to be evaluated on the state in the goal frame
+        (:func:`goal_frame_state`): (distance to the goal [m], absolute heading error
+        [rad], largest absolute wheel speed [rad/s]).
+
+    Notes
+    -----
+    :math:`e_p = \sqrt{x_0'^2 + y_0'^2}`, :math:`e_\theta = |\theta'|`,
+    :math:`w = \max(|\omega_r|, |\omega_l|)`.
     """
-    from .symbols import x0, y0
-    xg = goal_frame_state()
-    return (sp.sqrt((x0 - x_g) ** 2 + (y0 - y_g) ** 2), sp.Abs(xg[2]),
-            sp.Max(sp.Abs(xg[3]), sp.Abs(xg[4])))
+    from .symbols import omega_l, omega_r, theta, x0, y0
+    return (sp.sqrt(x0 ** 2 + y0 ** 2), sp.Abs(theta), sp.Max(sp.Abs(omega_r), sp.Abs(omega_l)))
 
 
 def hold_torque():
@@ -197,3 +201,60 @@ def hold_torque():
     from .symbols import omega_l, omega_r
     k_d = PARK[5]
     return (-k_d * omega_r, -k_d * omega_l)
+
+
+x_p, y_p, theta_p = sp.symbols("x_p y_p theta_p", real=True)
+#: Pose at the previous control sample (x_p, y_p, theta_p).
+POSE_PREV = (x_p, y_p, theta_p)
+dt_s = sp.Symbol("dt", positive=True)
+
+
+def wheel_speeds_from_pose():
+    """Mean wheel speeds over the last control period, from two successive poses.
+
+    Returns
+    -------
+    tuple of sympy.Expr
+        (omega_r, omega_l) estimates in the pose symbols of the state, :data:`POSE_PREV`
+        and the period ``dt``.
+
+    Notes
+    -----
+    :math:`\\Delta\\theta = \\mathrm{atan2}(\\sin(\\theta-\\theta_p), \\cos(\\theta-\\theta_p))`,
+    :math:`\\theta_m = \\theta_p + \\Delta\\theta/2`,
+    :math:`\\Delta s = (x_0 - x_p)\\cos\\theta_m + (y_0 - y_p)\\sin\\theta_m`, then the inverse
+    of the wheel-to-body map (7) applied to :math:`(\\Delta s, \\Delta\\theta)/dt`.  On a circular
+    arc (constant v, omega over the period) this returns omega exactly and
+    :math:`v\\,\\sin(u)/u`, :math:`u = \\omega\\,dt/2` (:func:`arc_estimate`): a relative error
+    :math:`(\\omega\\,dt)^2/24`, 4e-8 at 1 rad/s and 1 ms.  Used by the posture mode when the
+    pose is measured much better than the wheel speeds (the paper's noise model: noise on the
+    wheel speeds only).
+    """
+    from . import sec2_model
+    from .symbols import theta, x0, y0
+    dth = sp.atan2(sp.sin(theta - theta_p), sp.cos(theta - theta_p))
+    thm = theta_p + dth / 2
+    ds = (x0 - x_p) * sp.cos(thm) + (y0 - y_p) * sp.sin(thm)
+    W = sec2_model.wheel_to_body()
+    w = W.inv() * sp.Matrix([ds / dt_s, dth / dt_s])
+    return tuple(sp.simplify(e) for e in w)
+
+
+def arc_estimate():
+    """The estimate of :func:`wheel_speeds_from_pose` on an exact circular arc.
+
+    Returns ``(estimate, exact)`` as body velocities (v, omega), with the arc's v, omega and
+    the start pose symbolic, for |omega dt| < pi (no wrap of the heading increment).
+    """
+    from . import sec2_model
+    from .symbols import theta, x0, y0
+    v, w = sp.symbols("v omega", positive=True)
+    th1 = theta_p + w * dt_s
+    arc = {x0: x_p + v / w * (sp.sin(th1) - sp.sin(theta_p)),
+           y0: y_p - v / w * (sp.cos(th1) - sp.cos(theta_p)), theta: th1}
+    est = (sec2_model.wheel_to_body() * sp.Matrix(wheel_speeds_from_pose())).subs(
+        arc, simultaneous=True)
+    # |omega dt| < pi: atan2(sin(omega dt), cos(omega dt)) = omega dt
+    est = est.replace(sp.atan2(sp.sin(w * dt_s), sp.cos(w * dt_s)), w * dt_s)
+    u = w * dt_s / 2
+    return est, sp.Matrix([v * sp.sin(u) / u, w])

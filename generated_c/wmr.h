@@ -106,12 +106,16 @@ typedef struct {
   double k[WMR_NK];             /* gains k1..k5 */
   double goal[3];               /* posture goal (x_g, y_g, theta_g), default 0 */
   double park[WMR_NPARK];       /* terminal mode, WMR_PARK_* indices */
+  double dt;                    /* control period for the wheel-speed estimate from
+                                  successive poses [s]; 0 = off (default) */
 } wmr_ctx;
 
 /* caller-owned controller state of the double build (one per robot / run) */
 typedef struct {
   unsigned int valid;          /* WMR_STATE_VALID after wmr_state_init */
   int mode;                    /* WMR_MODE_LAW or WMR_MODE_PARKED */
+  int have_prev;               /* prev holds the pose of the previous step */
+  double prev[3];               /* (x0, y0, theta) at the previous step */
 } wmr_state;
 
 /* context of the float build: wmr_init_f validates (r, L, m, I, d) and the
@@ -123,12 +127,16 @@ typedef struct {
   float k[WMR_NK];             /* gains k1..k5 */
   float goal[3];               /* posture goal (x_g, y_g, theta_g), default 0 */
   float park[WMR_NPARK];       /* terminal mode, WMR_PARK_* indices */
+  float dt;                    /* control period for the wheel-speed estimate from
+                                  successive poses [s]; 0 = off (default) */
 } wmr_ctx_f;
 
 /* caller-owned controller state of the float build (one per robot / run) */
 typedef struct {
   unsigned int valid;          /* WMR_STATE_VALID after wmr_state_init */
   int mode;                    /* WMR_MODE_LAW or WMR_MODE_PARKED */
+  int have_prev;               /* prev holds the pose of the previous step */
+  float prev[3];               /* (x0, y0, theta) at the previous step */
 } wmr_state_f;
 
 /* ---- wmr_init: WMR_OK, or WMR_E_BAD_PARAM (parameters/gains non-finite or out of
@@ -136,15 +144,22 @@ typedef struct {
  *      WMR_E_BAD_CTX (ctx NULL).
  *      wmr_set_goal: WMR_E_NONFINITE_INPUT for a non-finite goal; wmr_set_park:
  *      WMR_E_BAD_PARAM unless finite, 0 <= in < out, w_in >= 0, k_d > 0; both
- *      WMR_E_BAD_CTX on an uninitialised context or NULL. wmr_state_init: sets the
- *      state to WMR_MODE_LAW; WMR_E_BAD_CTX on an uninitialised context. */
+ *      WMR_E_BAD_CTX on an uninitialised context or NULL. wmr_set_period: dt > 0
+ *      makes the posture mode estimate the wheel speeds from the poses of
+ *      successive steps (wmr_wheel_speeds; use it when the pose is measured much
+ *      better than the wheel speeds, and call the step exactly every dt), dt = 0
+ *      uses the measured wheel speeds (default); WMR_E_BAD_PARAM for dt < 0 or
+ *      non-finite. wmr_state_init: sets the state to WMR_MODE_LAW, no previous
+ *      pose; WMR_E_BAD_CTX on an uninitialised context. */
 int wmr_init(wmr_ctx *ctx, const double p[WMR_NP], const double k[WMR_NK]);
 int wmr_set_goal(wmr_ctx *ctx, const double goal[3]);
 int wmr_set_park(wmr_ctx *ctx, const double park[WMR_NPARK]);
+int wmr_set_period(wmr_ctx *ctx, double dt);
 int wmr_state_init(const wmr_ctx *ctx, wmr_state *st);
 int wmr_init_f(wmr_ctx_f *ctx, const float p[WMR_NP], const float k[WMR_NK]);
 int wmr_set_goal_f(wmr_ctx_f *ctx, const float goal[3]);
 int wmr_set_park_f(wmr_ctx_f *ctx, const float park[WMR_NPARK]);
+int wmr_set_period_f(wmr_ctx_f *ctx, float dt);
 int wmr_state_init_f(const wmr_ctx_f *ctx, wmr_state_f *st);
 
 
@@ -308,6 +323,39 @@ int wmr_posture_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], 
  */
 int wmr_goal_frame(const double x[5], const double goal[3], double xg[5]);
 int wmr_goal_frame_f(const float x[5], const float goal[3], float xg[5]);
+
+/* ---- wmr_wheel_speeds / wmr_wheel_speeds_f: Wheel speeds from two successive poses (the posture mode's noise-free estimate).
+ * Equations: eq. (7) inverted on the pose increment (extension).
+ * Inputs:
+ *   x[5]: state x = (x0, y0, theta, omega_r, omega_l), eq. (13)
+ *     [0] x0 [m]
+ *     [1] y0 [m]
+ *     [2] theta [rad]
+ *     [3] omega_r [rad/s]
+ *     [4] omega_l [rad/s]
+ *     not used by this function (still checked like every input): omega_r, omega_l
+ *   pose_prev[3]: pose at the previous sample
+ *     [0] x_p [m]
+ *     [1] y_p [m]
+ *     [2] theta_p [rad]
+ *   dt[1]: sample period
+ *     [0] dt [s]
+ *   p[5]: physical parameters (r, L, m, I, d), Table 1; L is half the track
+ *     [0] r [m]
+ *     [1] L [m]
+ *     [2] m [kg]
+ *     [3] I [kg*m^2]
+ *     [4] d [m]
+ *     not used by this function (still checked like every input): m, I, d
+ * Outputs:
+ *   w[2]: mean wheel speeds over the last period
+ *     [0] omega_r [rad/s]
+ *     [1] omega_l [rad/s]
+ * Status: WMR_OK, WMR_E_NONFINITE_INPUT, WMR_E_BAD_PARAM, WMR_E_NONFINITE_OUTPUT.
+ *   On error every output entry is 0.
+ */
+int wmr_wheel_speeds(const double x[5], const double pose_prev[3], const double dt[1], const double p[5], double w[2]);
+int wmr_wheel_speeds_f(const float x[5], const float pose_prev[3], const float dt[1], const float p[5], float w[2]);
 
 /* ---- wmr_plant / wmr_plant_f: Plant of the WMR: kinematics (8) cascaded with dynamics (12).
  * Equations: eq. (8), (12), (13).

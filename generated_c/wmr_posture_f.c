@@ -3,7 +3,7 @@
  * wmr_posture_f: Posture mode: the exact law (62)/(69) in the frame of a goal pose, with a terminal (parked) mode near the goal (extension, not in the paper).
  * Equations: eq. (62), (69) in the goal frame; terminal mode (extension).
  * Precision: single precision (float only).
- * CasADi work sizes: sz_arg 3, sz_res 3, sz_iw 0, sz_w 7; 45 SX instructions.
+ * CasADi work sizes: sz_arg 2, sz_res 2, sz_iw 0, sz_w 4; 23 SX instructions.
  */
 #include <math.h>
 
@@ -14,75 +14,33 @@ static float wmr_posture_f_sq(float x) { return x*x;}
 
 static int wmr_posture_f_kernel(const float** arg, float** res, int* iw, float* w, int mem) {
   (void)iw; (void)w; (void)mem;
-  float a0, a1, a2, a3, a4, a5, a6;
+  float a0, a1, a2, a3;
   a0=arg[0][0];
-  a1=arg[1][0];
-  a0=(a0-a1);
-  a1=arg[1][2];
-  a2=cosf(a1);
-  a3=(a0*a2);
-  a4=arg[0][1];
-  a5=arg[1][1];
-  a4=(a4-a5);
-  a5=sinf(a1);
-  a6=(a4*a5);
-  a3=(a3+a6);
-  res[0][0]=a3;
-  a2=(a4*a2);
-  a5=(a0*a5);
-  a2=(a2-a5);
-  res[0][1]=a2;
-  a2=arg[0][2];
-  a2=(a2-a1);
-  a1=sinf(a2);
-  a2=cosf(a2);
-  a1=atan2f(a1,a2);
-  res[0][2]=a1;
-  a2=arg[0][3];
-  res[0][3]=a2;
-  a5=arg[0][4];
-  res[0][4]=a5;
   a0=wmr_posture_f_sq(a0);
-  a4=wmr_posture_f_sq(a4);
-  a0=(a0+a4);
+  a1=arg[0][1];
+  a1=wmr_posture_f_sq(a1);
+  a0=(a0+a1);
   a0=sqrtf(a0);
-  res[1][0]=a0;
-  a1=fabsf(a1);
-  res[1][1]=a1;
-  a1=fabsf(a5);
-  a0=fabsf(a2);
-  a1=fmaxf(a1,a0);
-  res[1][2]=a1;
-  a1=arg[2][5];
+  res[0][0]=a0;
+  a0=arg[0][2];
+  a0=fabsf(a0);
+  res[0][1]=a0;
+  a0=arg[0][4];
+  a1=fabsf(a0);
+  a2=arg[0][3];
+  a3=fabsf(a2);
+  a1=fmaxf(a1,a3);
+  res[0][2]=a1;
+  a1=arg[1][5];
   a2=(a1*a2);
   a2=(-a2);
-  res[2][0]=a2;
-  a1=(a1*a5);
+  res[1][0]=a2;
+  a1=(a1*a0);
   a1=(-a1);
-  res[2][1]=a1;
+  res[1][1]=a1;
   return 0;
 }
 
-/* ---- status helpers (hand-written template codegen/c/common.c.in; no formulas) */
-static int wmr_posture_f_all_finite(const float *v, int n)
-{
-  int i;
-  for (i = 0; i < n; ++i) {
-    if (!isfinite(v[i])) {
-      return 0;
-    }
-  }
-  return 1;
-}
-
-/* dst = src when ok, else dst = 0 */
-static void wmr_posture_f_put(float *dst, const float *src, int n, int ok)
-{
-  int i;
-  for (i = 0; i < n; ++i) {
-    dst[i] = ok ? src[i] : 0;
-  }
-}
 
 /* ---- entry point (hand-written template codegen/c/posture.c.in; no formulas) */
 /* Terminal-mode state machine around the exact law (62)/(69) in the goal frame:
@@ -94,38 +52,51 @@ static void wmr_posture_f_put(float *dst, const float *src, int n, int ok)
 int wmr_posture_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], float tau[2], float *diag)
 {
   static const float zero_ref[WMR_NREF] = {0};
-  float xg[WMR_NX] = {0};
-  float err[3] = {0, 0, 0};
-  float hold[WMR_NTAU] = {0, 0};
-  float out_tau[WMR_NTAU] = {0, 0};
-  float out_diag[WMR_NDIAG_POSTURE] = {0};
-  int status = WMR_OK;
-  int mode = WMR_MODE_LAW;
+  const float *arg[2];
+  float *res[2];
+  int iw[1] = {0};
+  float w[1] = {0};
+  float xg[WMR_NX];
+  float err[3];
+  float hold[WMR_NTAU];
+  int status, mode, i, ran = 0;
   if (ctx == 0 || ctx->valid != WMR_CTX_VALID || st == 0 || st->valid != WMR_STATE_VALID
       || (st->mode != WMR_MODE_LAW && st->mode != WMR_MODE_PARKED) || x == 0 || tau == 0) {
     status = WMR_E_BAD_CTX;
-  } else if (!wmr_posture_f_all_finite(x, WMR_NX)) {
-    status = WMR_E_NONFINITE_INPUT;
-    mode = st->mode;
+    mode = WMR_MODE_LAW;
   } else {
-    const float *arg[3];
-    float *res[3];
-    int iw[1] = {0};
-    float w[1] = {0};
     const float *park = ctx->park;
-    arg[0] = x;
-    arg[1] = ctx->goal;
-    arg[2] = ctx->park;
-
-    res[0] = xg;
-    res[1] = err;
-    res[2] = hold;
-    (void)wmr_posture_f_kernel(arg, res, iw, w, 0);
+    float xw[WMR_NX];
     mode = st->mode;
-    if (!wmr_posture_f_all_finite(xg, WMR_NX) || !wmr_posture_f_all_finite(err, 3)
-        || !wmr_posture_f_all_finite(hold, WMR_NTAU)) {
-      status = WMR_E_NONFINITE_OUTPUT;
-    } else {
+    for (i = 0; i < WMR_NX; ++i) xw[i] = x[i];
+    status = WMR_OK;
+    if (ctx->dt > 0 && st->have_prev) {
+      /* wheel speeds from this pose and the previous one (x checked there) */
+      status = wmr_wheel_speeds_f(x, st->prev, &ctx->dt, ctx->p, &xw[3]);
+    }
+    if (status == WMR_OK) {
+      /* x checked there: WMR_E_NONFINITE_INPUT */
+      status = wmr_goal_frame_f(xw, ctx->goal, xg);
+    }
+    if (status == WMR_OK && ctx->dt > 0) {
+      st->prev[0] = x[0];
+      st->prev[1] = x[1];
+      st->prev[2] = x[2];
+      st->have_prev = 1;
+    }
+    if (status == WMR_OK) {
+      arg[0] = xg;
+      arg[1] = park;
+
+      res[0] = err;
+      res[1] = hold;
+      (void)wmr_posture_f_kernel(arg, res, iw, w, 0);
+      /* err may be +inf for huge x (never within a tolerance); hold must be finite */
+      if (!isfinite(hold[0]) || !isfinite(hold[1])) {
+        status = WMR_E_NONFINITE_OUTPUT;
+      }
+    }
+    if (status == WMR_OK) {
       int within_outer = err[0] <= park[WMR_PARK_POS_OUT] && err[1] <= park[WMR_PARK_TH_OUT];
       if (mode == WMR_MODE_LAW && err[0] <= park[WMR_PARK_POS_IN]
           && err[1] <= park[WMR_PARK_TH_IN] && err[2] <= park[WMR_PARK_W_IN]) {
@@ -134,31 +105,36 @@ int wmr_posture_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], 
         mode = WMR_MODE_LAW;
       }
       if (mode == WMR_MODE_LAW) {
-        status = wmr_ctrl_exact_step_f(ctx, xg, zero_ref, out_tau, out_diag);
+        /* writes tau and diag[0..WMR_NDIAG-1] (zeros and D on error) */
+        status = wmr_ctrl_exact_step_f(ctx, xg, zero_ref, tau, diag);
+        ran = 1;
         if ((status == WMR_E_SINGULAR || status == WMR_E_NONFINITE_OUTPUT) && within_outer) {
           mode = WMR_MODE_PARKED;
         }
       }
       if (mode == WMR_MODE_PARKED) {
-        int i;
-        for (i = 0; i < WMR_NDIAG; ++i) out_diag[i] = 0;
-        out_tau[0] = hold[0];
-        out_tau[1] = hold[1];
         status = WMR_OK;
+        tau[0] = hold[0];
+        tau[1] = hold[1];
+        if (diag != 0) {
+          for (i = 0; i < WMR_NDIAG; ++i) diag[i] = 0;
+        }
       }
+      st->mode = mode;
     }
-    st->mode = mode;
   }
-  out_diag[WMR_DIAG_MODE] = (float)mode;
-  if (tau != 0) {
-    wmr_posture_f_put(tau, out_tau, WMR_NTAU, status == WMR_OK);
+  if (status != WMR_OK && !ran) {
+    /* refused before the law ran: safe output */
+    if (tau != 0) {
+      tau[0] = 0;
+      tau[1] = 0;
+    }
+    if (diag != 0) {
+      for (i = 0; i < WMR_NDIAG; ++i) diag[i] = 0;
+    }
   }
   if (diag != 0) {
-    wmr_posture_f_put(diag, out_diag, WMR_NDIAG_POSTURE, status == WMR_OK);
     diag[WMR_DIAG_MODE] = (float)mode;
-    if (status != WMR_OK && status != WMR_E_BAD_CTX) {
-      diag[WMR_DIAG_D] = out_diag[WMR_DIAG_D];
-    }
   }
   return status;
 }

@@ -54,6 +54,7 @@ BASELINE = {"circle": "kanayama", "lemniscate": "kanayama",
             "forward_parking": "aicardi", "parallel_parking": "aicardi"}
 PRECISIONS = ("double", "float")
 POSTURE_MODES = ("park", "raw")
+SPEED_ESTIMATES = ("pose", "measured")
 
 POSTURE_HORIZON = 30.0          # s
 DT = 1e-3                       # s, RK4 step
@@ -108,6 +109,10 @@ class Scenario:
     park : tuple of float
         Terminal-mode parameters (pos_in, pos_out, th_in, th_out, w_in, k_d); empty: the
         library's defaults (``WMR_PARK_DEFAULT_*`` of ``generated_c/wmr.h``).
+    speed_estimate : str
+        ``pose`` (the posture mode estimates the wheel speeds from successive poses,
+        ``wmr_set_period``; the default with ``posture_mode=park``) or ``measured`` (the
+        noisy wheel-speed readings go to the law).
     d_min : float
         > 0 emulates, in the harness, an absolute threshold ``|D| < d_min`` on top of the
         library's singularity test (zero torque, status 2); 0 = off.
@@ -138,6 +143,7 @@ class Scenario:
     goal: tuple = (0.0, 0.0, 0.0)
     park: tuple = ()
     d_min: float = 0.0
+    speed_estimate: str = "measured"
 
     @property
     def task(self):
@@ -162,7 +168,8 @@ class Scenario:
                  f"out_every={int(self.out_every)}", f"bound_pos={self.bound_pos!r}",
                  f"bound_omega={self.bound_omega!r}", f"inner_kw={self.inner_kw!r}",
                  f"forced={int(bool(self.forced))}", f"posture_mode={self.posture_mode}",
-                 f"goal={vec(self.goal)}", f"d_min={self.d_min!r}"]
+                 f"goal={vec(self.goal)}", f"d_min={self.d_min!r}",
+                 f"speed_estimate={self.speed_estimate}"]
         if self.park:
             lines.append(f"park={vec(self.park)}")
         lines += [f"{k}={float(v)!r}" for k, v in sorted(self.baseline_gains.items())]
@@ -222,7 +229,8 @@ def scenario(name, controller, precision="double", **overrides):
     mode = "park" if (reference == "posture" and controller == "exact") else "raw"
     sc = Scenario(name=name, controller=controller, reference=reference, x0=x0, p=p, k=k,
                   rp=rp, precision=precision, t_end=t_end, noise_power=NOISE_POWER[name],
-                  baseline_gains=bg, posture_mode=mode)
+                  baseline_gains=bg, posture_mode=mode,
+                  speed_estimate="pose" if mode == "park" else "measured")
     return sc.with_(**overrides) if overrides else sc
 
 
@@ -303,6 +311,11 @@ def problems(sc: Scenario):
     elif sc.posture_mode == "park" and not (sc.controller == "exact"
                                             and sc.reference == "posture"):
         out.append("posture_mode=park needs controller exact and the posture reference")
+    if sc.speed_estimate not in SPEED_ESTIMATES:
+        out.append(f"unknown speed_estimate {sc.speed_estimate!r} (expected pose, measured)")
+    elif sc.speed_estimate == "pose" and sc.posture_mode != "park":
+        out.append("speed_estimate=pose needs posture_mode=park (the posture mode estimates "
+                   "the wheel speeds)")
     if len(sc.goal) != 3 or not all(finite(v) for v in sc.goal):
         out.append(f"goal={sc.goal!r} must be 3 finite numbers x_g,y_g,theta_g")
     out.extend(park_problems(sc.park))
@@ -355,7 +368,7 @@ _VEC_KEYS = {"x0": 5, "p": 5, "k": 5, "rp": 4, "goal": 3, "park": 6}
 _FLOAT_KEYS = ("dt", "dt_ctrl", "t_end", "tau_max", "noise_dt", "bound_pos", "bound_omega",
                "inner_kw", "d_min")
 _INT_KEYS = ("seed", "out_every")
-_STR_KEYS = ("controller", "reference", "precision", "name", "posture_mode")
+_STR_KEYS = ("controller", "reference", "precision", "name", "posture_mode", "speed_estimate")
 
 
 def parse_assignments(lines, base: Scenario | None = None, where="<command line>"):

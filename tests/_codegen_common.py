@@ -11,7 +11,8 @@ def model():
 
 
 def spec_names():
-    return [f.name for f in build_model().functions]
+    """Functions with the plain-array signature (the posture mode has a context API)."""
+    return [f.name for f in build_model().functions if f.kind != "posture"]
 
 
 def sympy_eval(name, inputs):

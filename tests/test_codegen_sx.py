@@ -12,7 +12,7 @@ from codegen.sx import UnsupportedExpression, casadi_functions, function_to_casa
 from _codegen_common import N_POINTS, REL_DOUBLE, model, spec_names, sympy_eval  # noqa: F401
 
 
-@pytest.mark.parametrize("name", spec_names())
+@pytest.mark.parametrize("name", [f.name for f in model().functions])
 def test_sympy_and_casadi_agree(name):
     spec = model().function(name)
     ins = sampling.sample_inputs(spec, N_POINTS, seed=11)
@@ -27,7 +27,7 @@ def test_sympy_and_casadi_agree(name):
 
 def test_casadi_functions_cover_the_model():
     fs = casadi_functions(model())
-    assert list(fs) == spec_names()
+    assert list(fs) == [f.name for f in model().functions]
     for spec in model().functions:
         f = fs[spec.name]
         assert f.name_in() == [p.name for p in spec.inputs]

@@ -59,7 +59,7 @@ enum { C_PAPER, C_EXACT, C_KANAYAMA, C_AICARDI };
 enum { R_CIRCLE, R_LEMNISCATE, R_POSTURE };
 
 typedef struct {
-    int controller, precision_float, reference, forced, park_mode, have_park;
+    int controller, precision_float, reference, forced, park_mode, have_park, speed_pose;
     double rp[WMR_NRP], p[WMR_NP], k[WMR_NK], x0[WMR_NX], goal[3], park[WMR_NPARK], d_min;
     int have_rp, have_p, have_k, have_x0, have_ctrl, have_ref, have_out;
     double dt, dt_ctrl, t_end, tau_max;
@@ -144,6 +144,11 @@ static void set_key(Scenario *sc, char *key, char *val)
     else if (!strcmp(key, "goal")) parse_vec(key, val, sc->goal, 3);
     else if (!strcmp(key, "park")) { parse_vec(key, val, sc->park, WMR_NPARK); sc->have_park = 1; }
     else if (!strcmp(key, "d_min")) sc->d_min = parse_num(key, val);
+    else if (!strcmp(key, "speed_estimate")) {
+        if (!strcmp(val, "pose")) sc->speed_pose = 1;
+        else if (!strcmp(val, "measured")) sc->speed_pose = 0;
+        else die("unknown speed_estimate (pose, measured)", val);
+    }
     else if (!strcmp(key, "posture_mode")) {
         if (!strcmp(val, "park")) sc->park_mode = 1;
         else if (!strcmp(val, "raw")) sc->park_mode = 0;
@@ -249,6 +254,8 @@ static void validate(Scenario *sc)
     if (sc->d_min < 0) die("d_min must be >= 0 (0 = off)", NULL);
     if (sc->park_mode && !(sc->controller == C_EXACT && sc->reference == R_POSTURE))
         die("posture_mode=park needs controller=exact and reference=posture", NULL);
+    if (sc->speed_pose && !sc->park_mode)
+        die("speed_estimate=pose needs posture_mode=park (the posture mode estimates them)", NULL);
     if (sc->have_park) {
         /* the library validates the tolerances; ask it before anything runs */
         wmr_ctx c;
@@ -381,6 +388,9 @@ static void ctrl_init(const Scenario *sc, Ctrl *cs)
          && wmr_set_goal(&cs->c, sc->goal) == WMR_OK && wmr_set_goal_f(&cs->cf, gf) == WMR_OK;
     if (ok && sc->have_park)
         ok = wmr_set_park(&cs->c, sc->park) == WMR_OK && wmr_set_park_f(&cs->cf, parkf) == WMR_OK;
+    if (ok && sc->speed_pose)
+        ok = wmr_set_period(&cs->c, sc->dt_ctrl) == WMR_OK
+             && wmr_set_period_f(&cs->cf, (float)sc->dt_ctrl) == WMR_OK;
     ok = ok && wmr_state_init(&cs->c, &cs->st) == WMR_OK
          && wmr_state_init_f(&cs->cf, &cs->stf) == WMR_OK;
     if (!ok) die("the controller refused its parameters (wmr_init)", NULL);
