@@ -516,8 +516,12 @@ def section5():
                        sp.Matrix([R[eta], R[xi3], R[xi4]]), section=sec))
     out.append(compare("61", "phi1", pr("phi1_61").expr, ex["phi1"], section=sec))
     out.append(compare("62", "phi2 = k3 eta / (k1 xi1)", pr("phi2_62").expr, ex["phi2"], section=sec,
-                       note="D = -k1 xi1: the law is singular at theta = 0, i.e. at the very posture it "
-                            "stabilizes; Theorem 3 needs xi1(t) != 0 for all t (C2)."))
+                       note="D = -k1 xi1: the law is undefined at theta = 0, the goal heading; Theorem 3 "
+                            "needs xi1(t) != 0 for all t (C2). Along the closed loop from rest xi1 "
+                            "decays exponentially without crossing 0 (record of Thm 3 below) and "
+                            "phi2 = k3 eta/(k1 xi1) stays bounded in our runs, so the law is usable "
+                            "all the way in; only the limit itself (and float underflow of xi1) needs "
+                            "the terminal mode of the posture mode (extension section)."))
     out.append(compare("63", "phi3 = phi2_dot - k4 z2 (exact phi2_dot)",
                        pr("phi3_63").expr.subs(P.phi2_dot, ex["phi2_dot"]).subs(z2, ex["z2"]),
                        ex["phi3"], section=sec))

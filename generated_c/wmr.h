@@ -86,11 +86,11 @@ extern "C" {
 #define WMR_PARK_W_IN 4      /* enter only when both abs wheel speeds are below this [rad/s] */
 #define WMR_PARK_K_D 5       /* damping gain of the parked mode, tau = -k_d omega [N m s/rad] */
 /* defaults set by wmr_init (valid: 0 <= in < out for position and heading, w_in >= 0, k_d > 0) */
-#define WMR_PARK_DEFAULT_POS_IN 0.005
-#define WMR_PARK_DEFAULT_POS_OUT 0.015
-#define WMR_PARK_DEFAULT_TH_IN 0.00872664625997164788   /* 0.5 deg */
-#define WMR_PARK_DEFAULT_TH_OUT 0.0261799387799149436   /* 1.5 deg */
-#define WMR_PARK_DEFAULT_W_IN 0.5
+#define WMR_PARK_DEFAULT_POS_IN 0.002
+#define WMR_PARK_DEFAULT_POS_OUT 0.01
+#define WMR_PARK_DEFAULT_TH_IN 0.00436332312998582394   /* 0.25 deg */
+#define WMR_PARK_DEFAULT_TH_OUT 0.0174532925199432958   /* 1 deg */
+#define WMR_PARK_DEFAULT_W_IN 0.2
 #define WMR_PARK_DEFAULT_K_D 0.5
 #define WMR_MODE_LAW 0       /* the exact law (62)/(69) runs */
 #define WMR_MODE_PARKED 1    /* terminal mode: damping to rest at the goal */
