@@ -16,10 +16,11 @@ Domain (uniform unless noted; every entry is drawn by its port and entry name):
 * reference generators: t in [0, 200] s, A in [0.5, 2] m, w in [0.01, 0.2] rad/s,
   theta_r0 in [-pi, pi], theta_r_rate in [-5, 5] rad/s;
 * goal pose: x_g, y_g in [-5, 5] m, theta_g in [-pi, pi]; terminal mode: pos_in, th_in in
-  [0, 0.01], pos_out, th_out in [0.02, 0.05], w_in in [0, 1] rad/s, k_d in [0.1, 2].
+  [0, 0.01], pos_out, th_out in [0.02, 0.05], w_in in [0, 1] rad/s, k_d in [0.1, 2];
+* previous pose: x_p, y_p in [-2, 2] m, theta_p in [-pi, pi]; period dt in [1e-4, 1e-2] s.
 
 For a function with a singular denominator (the controllers) points with
-``|D| < d_floor`` are redrawn; :data:`D_FLOOR` is the default floor.
+``|D| < d_floor`` (:data:`D_FLOOR` by default) or ``|phi2| > PHI2_CEIL`` are redrawn.
 """
 from __future__ import annotations
 
@@ -30,6 +31,9 @@ import numpy as np
 
 #: Default lower bound of |D| for "valid" controller samples [rad/s].
 D_FLOOR = 0.05
+#: Upper bound of |phi2| = |N / D| for "valid" controller samples [m] (well inside the
+#: controllers' WMR_PHI2_MAX = 1e3 m).
+PHI2_CEIL = 100.0
 
 _RANGES = {
     ("x", "x0"): (-2, 2), ("x", "y0"): (-2, 2), ("x", "theta"): (-math.pi, math.pi),
@@ -50,7 +54,11 @@ _RANGES = {
     ("park", "pos_in"): (0, 0.01), ("park", "pos_out"): (0.02, 0.05),
     ("park", "th_in"): (0, 0.01), ("park", "th_out"): (0.02, 0.05),
     ("park", "w_in"): (0, 1), ("park", "k_d"): (0.1, 2),
+    ("pose_prev", "x_p"): (-2, 2), ("pose_prev", "y_p"): (-2, 2),
+    ("pose_prev", "theta_p"): (-math.pi, math.pi), ("dt", "dt"): (1e-4, 1e-2),
 }
+_RANGES.update({("xg", n): _RANGES[("x", n)]
+                for n in ("x0", "y0", "theta", "omega_r", "omega_l")})   # state in the goal frame
 _LOG_RANGES = {("k", f"k{i}"): (0.5, 60) for i in range(1, 6)}
 
 
@@ -75,14 +83,16 @@ def _den_function(spec):
     return cfunction(spec).den
 
 
-def denominator(spec, inputs):
+def denominator(spec, inputs, numerator=False):
     """D = theta_r' - k1 (theta - theta_r) for each row of the controller's inputs.
 
     Evaluated from the model's own expression (the ``singular_denominator`` output), via
-    CasADi, so nothing is retyped here.
+    CasADi, so nothing is retyped here.  With ``numerator``, returns ``(D, N)`` where
+    phi2 = -N / D (43).
     """
     fm = _den_function(spec).map(inputs[0].shape[0])
-    return np.asarray(fm(*[a.T for a in inputs]))[0].ravel()
+    out = np.asarray(fm(*[a.T for a in inputs]))
+    return (out[0].ravel(), out[1].ravel()) if numerator else out[0].ravel()
 
 
 def sample_inputs(spec, n, seed, d_floor=D_FLOOR):
@@ -102,7 +112,8 @@ def sample_inputs(spec, n, seed, d_floor=D_FLOOR):
     if spec.singular_denominator is None:
         return ins
     for _ in range(100):
-        bad = np.abs(denominator(spec, ins)) < d_floor
+        D, N = denominator(spec, ins, numerator=True)
+        bad = (np.abs(D) < d_floor) | (np.abs(N) > PHI2_CEIL * np.abs(D))
         if not bad.any():
             return ins
         fresh = [_draw(rng, p, int(bad.sum())) for p in spec.inputs]

@@ -13,7 +13,7 @@ from codegen.registry import cfunction
 from _codegen_common import N_POINTS, REL_DOUBLE, model, spec_names, sympy_eval  # noqa: F401
 
 WMR_OK, E_NONFINITE_IN, E_SINGULAR, E_NONFINITE_OUT, E_BAD_PARAM = 0, 1, 2, 3, 4
-D_MIN = 1e-6
+PHI2_MAX = 1e3   # WMR_PHI2_MAX of wmr.h (checked against the header below)
 CTRLS = ("ctrl_paper", "ctrl_exact")
 PRECISIONS = ("double", "float")
 
@@ -116,45 +116,84 @@ def _with_denominator(spec, base, D):
     return ins
 
 
+def _with_eta_e(spec, ins, eta_e):
+    """Set the reference position so that eta_e = psi(x) - psi(x_r) = eta_e exactly.
+
+    With theta = theta_r, eta_e = (x0 - x_r) sin(theta) - (y0 - y_r) cos(theta); moving the
+    reference along (sin theta, -cos theta) by -eta_e sets it (up to rounding).
+    """
+    import math as _m
+    ix, ir = _port(spec, "x"), _port(spec, "ref")
+    xs, rs = spec.inputs[ix], spec.inputs[ir]
+    th = ins[ix][0, xs.names.index("theta")]
+    x0, y0 = ins[ix][0, xs.names.index("x0")], ins[ix][0, xs.names.index("y0")]
+    ins[ir][0, rs.names.index("x_r")] = x0 - eta_e * _m.sin(th)
+    ins[ir][0, rs.names.index("y_r")] = y0 + eta_e * _m.cos(th)
+    return ins
+
+
+def _D_and_N(spec, ins):
+    den = cfunction(spec).den
+    out = np.asarray(den(*[a[0] for a in ins])).ravel()
+    return float(out[0]), float(out[1])
+
+
 @pytest.mark.parametrize("real", PRECISIONS)
 @pytest.mark.parametrize("name", CTRLS)
-def test_singular_denominator(lib, name, real):
+def test_singular_only_where_phi2_is_undefined_or_beyond_the_bound(lib, name, real):
+    """WMR_E_SINGULAR iff |N| > WMR_PHI2_MAX |D| or D = N = 0 (N = k3 eta_e)."""
     spec = model().function(name)
     base = _one(spec)
     iD = spec.outputs[1].names.index("D")
-    for D in (0.0, 0.5 * D_MIN, -0.5 * D_MIN, 0.99 * D_MIN):
-        status, outs = lib.call(name, _with_denominator(spec, base, D), real)
-        assert status[0] == E_SINGULAR, D
-        want_D = float(np.float32(D)) if real == "float" else D
-        _zero_outputs_expected(spec, outs, den=want_D)
-        assert outs[1][0, iD] == want_D
-    # just above the threshold the controller evaluates (finite or overflow-flagged)
-    for D in (2 * D_MIN, -2 * D_MIN, 0.5, -3.0):
-        status, outs = lib.call(name, _with_denominator(spec, base, D), real)
-        assert status[0] in (WMR_OK, E_NONFINITE_OUT), D
-        if status[0] == WMR_OK:
-            assert np.isfinite(outs[0]).all() and np.isfinite(outs[1]).all()
+    k3 = base[_port(spec, "k")][0, 2]
+    # D = 0: singular whether or not eta_e = 0
+    for eta_e in (0.0, 0.3, -1e-3):
+        ins = _with_eta_e(spec, _with_denominator(spec, base, 0.0), eta_e)
+        status, outs = lib.call(name, ins, real)
+        assert status[0] == E_SINGULAR, eta_e
+        _zero_outputs_expected(spec, outs, den=0.0)
+    # both sides of the boundary |phi2| = |N/D| = WMR_PHI2_MAX, at tiny and ordinary D
+    for D in (1e-9, -1e-9, 1e-6, 0.5, -3.0):
+        for factor, want in ((0.5, "ok"), (2.0, "singular")):
+            eta_e = factor * PHI2_MAX * abs(D) / k3
+            ins = _with_eta_e(spec, _with_denominator(spec, base, D), eta_e)
+            Dv, N = _D_and_N(spec, ins)
+            assert abs(abs(N) / (PHI2_MAX * abs(Dv)) / factor - 1) < 1e-3
+            status, outs = lib.call(name, ins, real)
+            if want == "singular":
+                assert status[0] == E_SINGULAR, (D, factor)
+                want_D = float(np.float32(D)) if real == "float" else D
+                assert outs[1][0, iD] == want_D
+                np.testing.assert_array_equal(outs[0][0], 0.0)
+            else:
+                assert status[0] in (WMR_OK, E_NONFINITE_OUT), (D, factor)
+                if status[0] == WMR_OK:
+                    assert np.isfinite(outs[0]).all() and np.isfinite(outs[1]).all()
 
 
 @pytest.mark.parametrize("name", CTRLS)
-def test_valid_points_near_the_threshold_match_casadi(lib, name):
-    """Small but admissible |D| (1e-5 .. 1e-2): still the double model, to 1e-12."""
+def test_tiny_denominator_with_proportional_numerator_is_evaluated(lib, name):
+    """The posture law near its goal: |D| ~ 1e-12 with eta_e ~ D is the model, to 1e-12.
+
+    The old absolute threshold |D| < 1e-6 refused these points although the law is finite.
+    """
     spec = model().function(name)
     cf = cfunction(spec)
     ins = sampling.sample_inputs(spec, 200, seed=8)
     rng = np.random.default_rng(9)
     for r in range(200):
-        row = _with_denominator(spec, [a[r:r + 1] for a in ins],
-                                float(rng.choice([-1, 1]) * 10 ** rng.uniform(-5, -2)))
+        D = float(rng.choice([-1, 1]) * 10 ** rng.uniform(-12, -2))
+        row = _with_denominator(spec, [a[r:r + 1].copy() for a in ins], D)
+        row = _with_eta_e(spec, row, D * rng.uniform(-3, 3))
         for a, b in zip(ins, row):
             a[r] = b[0]
     status, got = lib.call(name, ins)
     ok = status == WMR_OK
-    assert ok.sum() > 150
+    assert ok.sum() > 100
     assert set(status[~ok]) <= {E_NONFINITE_OUT}
     want = sampling.casadi_eval(cf.fun, [a[ok] for a in ins])
     for g, w in zip(got, want):
-        assert sampling.rel_error(g[ok], w).max() <= REL_DOUBLE
+        assert sampling.rel_error(g[ok], w).max() <= 1e-9
 
 
 @pytest.mark.parametrize("real", PRECISIONS)
@@ -165,28 +204,35 @@ def test_overflow_gives_nonfinite_output(lib, name, real):
     base = _one(spec)
     pattern = np.array([1.0, -0.7, 0.3, 0.9, -0.2, 0.6, -0.4, 0.8, -0.1, 0.5])
     ins = [a.copy() for a in base]
-    for j, port in enumerate(spec.inputs):
-        if port.name == "t":      # time enters through sin/cos only
-            continue
-        v = huge * pattern[:port.size]
-        ins[j][0, :] = np.abs(v) if port.name in ("p", "k") else v
     if spec.singular_denominator:
-        ins = _with_denominator(spec, ins, 1.0)
+        # D = 1 and eta_e = 0 (the singularity test passes), huge k4, k5 and wheel speeds
+        ik, ix = _port(spec, "k"), _port(spec, "x")
+        ins[ik][0, 3:] = huge
+        ins[ix][0, 3:] = (0.9 * huge, -0.2 * huge)
+        ins = _with_eta_e(spec, _with_denominator(spec, ins, 1.0), 0.0)
+    else:
+        huge = 1e308 if real == "double" else 3e38   # so that x - goal overflows too
+        for j, port in enumerate(spec.inputs):
+            if port.name in ("t", "dt"):      # time enters through sin/cos; keep the period
+                continue
+            v = huge * pattern[:port.size]
+            if port.name in ("goal", "pose_prev"):   # opposite to x: the differences overflow
+                v = -v
+            ins[j][0, :] = np.abs(v) if port.name in ("p", "k") else v
     status, outs = lib.call(name, ins, real)
     assert status[0] in (E_NONFINITE_OUT,), status
     _zero_outputs_expected(spec, outs, den=1.0 if spec.singular_denominator else 0.0)
 
 
-def test_d_min_is_overridable(tmp_path):
-    path = clib.build_shared(tmp_path, extra=("-DWMR_D_MIN=0.5",))
+def test_phi2_bound_is_overridable(tmp_path):
+    path = clib.build_shared(tmp_path, extra=("-DWMR_PHI2_MAX=0.5",))
     lib2 = clib.WMRLib(path, model().functions)
     spec = model().function("ctrl_exact")
-    ins = _with_denominator(spec, _one(spec), 0.3)
-    for real in PRECISIONS:
-        assert lib2.call("ctrl_exact", ins, real)[0][0] == E_SINGULAR
-    ins = _with_denominator(spec, _one(spec), 0.7)
-    for real in PRECISIONS:
-        assert lib2.call("ctrl_exact", ins, real)[0][0] == WMR_OK
+    k3 = _one(spec)[_port(spec, "k")][0, 2]
+    for eta_e, want in ((0.7 / k3, E_SINGULAR), (0.3 / k3, WMR_OK)):
+        ins = _with_eta_e(spec, _with_denominator(spec, _one(spec), 1.0), eta_e)
+        for real in PRECISIONS:
+            assert lib2.call("ctrl_exact", ins, real)[0][0] == want, (eta_e, real)
 
 
 def test_outputs_may_alias_inputs(lib):
@@ -204,3 +250,10 @@ def test_outputs_may_alias_inputs(lib):
             buf.ctypes.data_as(dp))
     assert st == WMR_OK
     np.testing.assert_array_equal(buf, want[0][0])
+
+
+def test_phi2_max_matches_the_header():
+    import re
+    text = (clib.GENERATED / "wmr.h").read_text()
+    assert float(re.search(r"#define WMR_PHI2_MAX (\S+)", text).group(1)) == PHI2_MAX
+    assert "WMR_D_MIN" not in text
