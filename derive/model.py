@@ -166,7 +166,7 @@ def build_model() -> WMRModel:
                                            ("m", "m", "rad"), "pose at the previous sample"),
                          Port("dt", (s5.dt_s,), ("dt",), ("s",), "sample period"),
                          _in_params()),
-        (Port("w", tuple(s5.wheel_speeds_from_pose()), ("omega_r", "omega_l"),
+        (Port("omega", tuple(s5.wheel_speeds_from_pose()), ("omega_r", "omega_l"),
               ("rad/s", "rad/s"), "mean wheel speeds over the last period"),),
         "eq. (7) inverted on the pose increment (extension)",
         "Wheel speeds from two successive poses (the posture mode's noise-free estimate).")

@@ -57,10 +57,10 @@ extern "C" {
  * D = theta_r' - k1 (theta - theta_r) (diag[WMR_DIAG_D]) and N = k3 eta_e.  The controller
  * refuses, with WMR_E_SINGULAR and zero torque, only where the law is undefined or its
  * virtual control unusable:
- *   - D not finite (or N not finite),
+ *   - D or N not finite,
  *   - |N| > WMR_PHI2_MAX |D|, i.e. |phi2| > WMR_PHI2_MAX metres (compared without dividing,
- *     so no overflow or underflow in either build; this includes D = 0 with N != 0),
- *   - D = 0 and N = 0 (0/0).
+ *     so no overflow or underflow in either build),
+ *   - D = 0 (N / 0, or 0 / 0 when also N = 0).
  * A tiny |D| with a proportionally tiny N (the posture law near its goal) is evaluated; if a
  * result then overflows the status is WMR_E_NONFINITE_OUTPUT.  The same rule and bound hold
  * in the double and the float build (the float build compares in float; its products
@@ -348,14 +348,14 @@ int wmr_goal_frame_f(const float x[5], const float goal[3], float xg[5]);
  *     [4] d [m]
  *     not used by this function (still checked like every input): m, I, d
  * Outputs:
- *   w[2]: mean wheel speeds over the last period
+ *   omega[2]: mean wheel speeds over the last period
  *     [0] omega_r [rad/s]
  *     [1] omega_l [rad/s]
  * Status: WMR_OK, WMR_E_NONFINITE_INPUT, WMR_E_BAD_PARAM, WMR_E_NONFINITE_OUTPUT.
  *   On error every output entry is 0.
  */
-int wmr_wheel_speeds(const double x[5], const double pose_prev[3], const double dt[1], const double p[5], double w[2]);
-int wmr_wheel_speeds_f(const float x[5], const float pose_prev[3], const float dt[1], const float p[5], float w[2]);
+int wmr_wheel_speeds(const double x[5], const double pose_prev[3], const double dt[1], const double p[5], double omega[2]);
+int wmr_wheel_speeds_f(const float x[5], const float pose_prev[3], const float dt[1], const float p[5], float omega[2]);
 
 /* ---- wmr_plant / wmr_plant_f: Plant of the WMR: kinematics (8) cascaded with dynamics (12).
  * Equations: eq. (8), (12), (13).

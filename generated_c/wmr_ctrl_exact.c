@@ -568,8 +568,8 @@ static void wmr_ctrl_exact_put(double *dst, const double *src, int n, int ok)
 
 /* The law with its singularity test, for checked x, ref and an initialised p, k.
  * Refuses (WMR_E_SINGULAR) only where phi2 = -N / D of (43) is undefined or beyond
- * WMR_PHI2_MAX: D not finite, |N| > WMR_PHI2_MAX |D| (no division; includes D = 0 with
- * N != 0), or D = N = 0 (0/0).  Outputs written only on success; den = D when computed. */
+ * WMR_PHI2_MAX: D or N not finite, |N| > WMR_PHI2_MAX |D| (no division), or D = 0
+ * (N/0 or 0/0).  Outputs written only on success; den = D when computed. */
 static int wmr_ctrl_exact_eval(const double *x, const double *ref, const double *p, const double *k,
                       double out_tau[2], double out_diag[7], double *den)
 {
@@ -591,8 +591,8 @@ static int wmr_ctrl_exact_eval(const double *x, const double *ref, const double 
   if (!isfinite(dn[0]) || !isfinite(dn[1])) {
     return WMR_E_SINGULAR;
   }
-  if (fabs(dn[1]) > (double)(WMR_PHI2_MAX) * fabs(dn[0])
-      || (dn[0] == 0 && dn[1] == 0)) {
+  /* D = 0: phi2 = N/0 or 0/0 */
+  if (fabs(dn[1]) > (double)(WMR_PHI2_MAX) * fabs(dn[0]) || !(fabs(dn[0]) > 0)) {
     return WMR_E_SINGULAR;
   }
   res[0] = out_tau;

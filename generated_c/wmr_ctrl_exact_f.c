@@ -568,8 +568,8 @@ static void wmr_ctrl_exact_f_put(float *dst, const float *src, int n, int ok)
 
 /* The law with its singularity test, for checked x, ref and an initialised p, k.
  * Refuses (WMR_E_SINGULAR) only where phi2 = -N / D of (43) is undefined or beyond
- * WMR_PHI2_MAX: D not finite, |N| > WMR_PHI2_MAX |D| (no division; includes D = 0 with
- * N != 0), or D = N = 0 (0/0).  Outputs written only on success; den = D when computed. */
+ * WMR_PHI2_MAX: D or N not finite, |N| > WMR_PHI2_MAX |D| (no division), or D = 0
+ * (N/0 or 0/0).  Outputs written only on success; den = D when computed. */
 static int wmr_ctrl_exact_f_eval(const float *x, const float *ref, const float *p, const float *k,
                       float out_tau[2], float out_diag[7], float *den)
 {
@@ -591,8 +591,8 @@ static int wmr_ctrl_exact_f_eval(const float *x, const float *ref, const float *
   if (!isfinite(dn[0]) || !isfinite(dn[1])) {
     return WMR_E_SINGULAR;
   }
-  if (fabsf(dn[1]) > (float)(WMR_PHI2_MAX) * fabsf(dn[0])
-      || (dn[0] == 0 && dn[1] == 0)) {
+  /* D = 0: phi2 = N/0 or 0/0 */
+  if (fabsf(dn[1]) > (float)(WMR_PHI2_MAX) * fabsf(dn[0]) || !(fabsf(dn[0]) > 0)) {
     return WMR_E_SINGULAR;
   }
   res[0] = out_tau;

@@ -52,13 +52,9 @@ static int wmr_posture_kernel(const double** arg, double** res, int* iw, double*
 int wmr_posture_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], double tau[2], double *diag)
 {
   static const double zero_ref[WMR_NREF] = {0};
-  const double *arg[2];
-  double *res[2];
-  int iw[1] = {0};
-  double w[1] = {0};
   double xg[WMR_NX];
-  double err[3];
-  double hold[WMR_NTAU];
+  double err[3] = {0, 0, 0};
+  double hold[WMR_NTAU] = {0, 0};
   int status, mode, i, ran = 0;
   if (ctx == 0 || ctx->valid != WMR_CTX_VALID || st == 0 || st->valid != WMR_STATE_VALID
       || (st->mode != WMR_MODE_LAW && st->mode != WMR_MODE_PARKED) || x == 0 || tau == 0) {
@@ -85,6 +81,10 @@ int wmr_posture_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], doubl
       st->have_prev = 1;
     }
     if (status == WMR_OK) {
+      const double *arg[2];
+      double *res[2];
+      int iw[1] = {0};
+      double w[1] = {0};
       arg[0] = xg;
       arg[1] = park;
 

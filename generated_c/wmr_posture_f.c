@@ -52,13 +52,9 @@ static int wmr_posture_f_kernel(const float** arg, float** res, int* iw, float* 
 int wmr_posture_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], float tau[2], float *diag)
 {
   static const float zero_ref[WMR_NREF] = {0};
-  const float *arg[2];
-  float *res[2];
-  int iw[1] = {0};
-  float w[1] = {0};
   float xg[WMR_NX];
-  float err[3];
-  float hold[WMR_NTAU];
+  float err[3] = {0, 0, 0};
+  float hold[WMR_NTAU] = {0, 0};
   int status, mode, i, ran = 0;
   if (ctx == 0 || ctx->valid != WMR_CTX_VALID || st == 0 || st->valid != WMR_STATE_VALID
       || (st->mode != WMR_MODE_LAW && st->mode != WMR_MODE_PARKED) || x == 0 || tau == 0) {
@@ -85,6 +81,10 @@ int wmr_posture_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], 
       st->have_prev = 1;
     }
     if (status == WMR_OK) {
+      const float *arg[2];
+      float *res[2];
+      int iw[1] = {0};
+      float w[1] = {0};
       arg[0] = xg;
       arg[1] = park;
 

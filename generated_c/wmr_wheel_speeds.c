@@ -71,7 +71,7 @@ static void wmr_wheel_speeds_put(double *dst, const double *src, int n, int ok)
 }
 
 /* ---- entry point (hand-written template codegen/c/generic.c.in; no formulas) */
-int wmr_wheel_speeds(const double x[5], const double pose_prev[3], const double dt[1], const double p[5], double w[2])
+int wmr_wheel_speeds(const double x[5], const double pose_prev[3], const double dt[1], const double p[5], double omega[2])
 {
   double out0[2] = {0};
   int status = WMR_OK;
@@ -98,6 +98,6 @@ int wmr_wheel_speeds(const double x[5], const double pose_prev[3], const double 
       status = WMR_E_NONFINITE_OUTPUT;
     }
   }
-  wmr_wheel_speeds_put(w, out0, 2, status == WMR_OK);
+  wmr_wheel_speeds_put(omega, out0, 2, status == WMR_OK);
   return status;
 }

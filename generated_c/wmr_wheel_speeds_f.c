@@ -71,7 +71,7 @@ static void wmr_wheel_speeds_f_put(float *dst, const float *src, int n, int ok)
 }
 
 /* ---- entry point (hand-written template codegen/c/generic.c.in; no formulas) */
-int wmr_wheel_speeds_f(const float x[5], const float pose_prev[3], const float dt[1], const float p[5], float w[2])
+int wmr_wheel_speeds_f(const float x[5], const float pose_prev[3], const float dt[1], const float p[5], float omega[2])
 {
   float out0[2] = {0};
   int status = WMR_OK;
@@ -98,6 +98,6 @@ int wmr_wheel_speeds_f(const float x[5], const float pose_prev[3], const float d
       status = WMR_E_NONFINITE_OUTPUT;
     }
   }
-  wmr_wheel_speeds_f_put(w, out0, 2, status == WMR_OK);
+  wmr_wheel_speeds_f_put(omega, out0, 2, status == WMR_OK);
   return status;
 }

@@ -39,13 +39,40 @@ int wmr_Tinv(const double z[5], const double p[5], double x[5]);
 int wmr_body_vel(const double x[5], const double p[5], double vw[2]);
 int wmr_ref_circle(const double t[1], const double rp[4], double ref[10]);
 int wmr_ref_lemniscate(const double t[1], const double rp[4], double ref[10]);
+int wmr_ctrl_paper_step(const wmr_ctx *ctx, const double x[5], const double ref[10], double tau[2], double *diag);
+int wmr_ctrl_exact_step(const wmr_ctx *ctx, const double x[5], const double ref[10], double tau[2], double *diag);
+int wmr_posture_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], double tau[2], double *diag);
+int wmr_init(wmr_ctx *ctx, const double p[WMR_NP], const double k[WMR_NK]);
+int wmr_set_goal(wmr_ctx *ctx, const double goal[3]);
+int wmr_set_park(wmr_ctx *ctx, const double park[WMR_NPARK]);
+int wmr_set_period(wmr_ctx *ctx, double dt);
+int wmr_state_init(const wmr_ctx *ctx, wmr_state *st);
+int wmr_goal_frame(const double x[5], const double goal[3], double xg[5]);
+int wmr_wheel_speeds(const double x[5], const double pose_prev[3], const double dt[1], const double p[5], double omega[2]);
 """
+#: the functions of the context file (no kernel of their own)
+CTX_API = ("wmr_init", "wmr_set_goal", "wmr_set_park", "wmr_set_period", "wmr_state_init")
 MACROS = {"WMR_NX": "5", "WMR_NREF": "10", "WMR_NP": "5", "WMR_NK": "5", "WMR_NTAU": "2",
           "WMR_NDIAG": "7", "WMR_NZ": "5", "WMR_NRP": "4", "WMR_DIAG_D": "0",
           "WMR_DIAG_XI1E": "1", "WMR_DIAG_Z1": "2", "WMR_DIAG_Z2": "3", "WMR_DIAG_Z3": "4",
           "WMR_DIAG_ETA_E": "5", "WMR_DIAG_V": "6", "WMR_OK": "0", "WMR_E_NONFINITE_INPUT": "1",
           "WMR_E_SINGULAR": "2", "WMR_E_NONFINITE_OUTPUT": "3", "WMR_E_BAD_PARAM": "4",
-          "WMR_D_MIN": "1e-6"}
+          "WMR_E_BAD_CTX": "5", "WMR_PHI2_MAX": "1e3", "WMR_NPARK": "6",
+          "WMR_NDIAG_POSTURE": "8", "WMR_DIAG_MODE": "7", "WMR_MODE_LAW": "0",
+          "WMR_MODE_PARKED": "1"}
+
+
+def exported_api():
+    """Every public symbol the library must export, double and float."""
+    names = set(CTX_API)
+    for f in model().functions:
+        if f.kind == "posture":
+            names.add("wmr_posture_step")
+            continue
+        names.add(f"wmr_{f.name}")
+        if f.kind == "controller":
+            names.add(f"wmr_{f.name}_step")
+    return {n + s for n in names for s in ("", "_f")}
 
 
 def _compile(cc, srcs, flags, outdir):
@@ -97,12 +124,16 @@ def test_no_mutable_globals_and_only_api_exported(host_objects):
             if kind == "T":
                 exported.add(sym)
             if kind == "U":
-                assert re.fullmatch(r"(sin|cos|sincos|sqrt|fabs|tan)f?|memset|memcpy", sym), line
+                if sym.startswith("wmr_"):          # the posture mode calls the library
+                    assert sym in exported_api(), line
+                    assert sym.endswith("_f") == obj.stem.endswith("_f"), (obj.name, sym)
+                    continue
+                assert re.fullmatch(r"(sin|cos|sincos|sqrt|fabs|tan|atan2|fmax|fmin)f?"
+                                    r"|memset|memcpy", sym), line
                 if obj.stem.endswith("_f"):
                     assert sym in ("sinf", "cosf", "sincosf", "sqrtf", "fabsf", "tanf",
-                                   "memset", "memcpy"), (obj.name, sym)
-    api = {f"wmr_{f.name}{s}" for f in model().functions for s in ("", "_f")}
-    assert exported == api
+                                   "atan2f", "fmaxf", "fminf", "memset", "memcpy"), (obj.name, sym)
+    assert exported == exported_api()
 
 
 @pytest.mark.parametrize("opt", ["-O2", "-Os", "-O0"])
@@ -118,7 +149,8 @@ def test_float_objects_are_single_precision_on_cortex_m4f(opt, tmp_path):
         bad = [s for s in syms if FORBIDDEN.match(s) or s.startswith("__aeabi_d")
                or s in ("__aeabi_f2d", "__muldf3", "sin", "cos")]
         assert not bad, (obj.name, bad)
-        assert any(s in ("sinf", "cosf") for s in syms) or "body_vel" in obj.name
+        assert any(s in ("sinf", "cosf") for s in syms) or any(
+            n in obj.name for n in ("body_vel", "ctx", "posture"))
 
 
 def test_header_api_is_fixed():
@@ -126,6 +158,8 @@ def test_header_api_is_fixed():
     for line in API.strip().splitlines():
         assert line in header, line
         fl = line.replace("double", "float").replace("(", "_f(", 1)
+        for t in ("wmr_ctx", "wmr_state"):
+            fl = fl.replace(f"{t} *", f"{t}_f *")
         assert fl in header, fl
     for name, val in MACROS.items():
         assert re.search(rf"#define {name} {re.escape(val)}\b", header), name

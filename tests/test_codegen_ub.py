@@ -1,7 +1,7 @@
 """No undefined behaviour in the generated C (UBSan, valgrind).
 
-* Valid inputs (the sampling domain, |D| >= 0.05, and small admissible |D| down to
-  2 WMR_D_MIN) and every rejected input (NaN, +-Inf, zero or negative parameters, D = 0):
+* Valid inputs (the sampling domain, |D| >= 0.05, and small |D| down to 2e-6) and every
+  rejected input (NaN, +-Inf, zero or negative parameters, D = 0):
   no UBSan report at all, including ``float-divide-by-zero`` (the guards run before anything
   divides).
 * Absurd but finite inputs (1e+-300): allowed to divide by an underflowed quantity, which
@@ -25,10 +25,11 @@ from codegen import clib, sampling
 from derive.model import build_model
 m = build_model()
 lib = clib.WMRLib(sys.argv[1], m.functions)
+FUNCS = [f for f in m.functions if f.kind != "posture"]   # plain-array signatures
 def phase(name):
     sys.stderr.write("@@phase " + name + "\n"); sys.stderr.flush()
 phase("valid")
-for spec in m.functions:
+for spec in FUNCS:
     for real in ("double", "float"):
         ins = sampling.sample_inputs(spec, 200, 1)
         st, _ = lib.call(spec.name, ins, real)
@@ -49,7 +50,7 @@ for spec in m.functions:
                 b[j][:, :] = val
                 lib.call(spec.name, b, real)
 phase("extreme")
-for spec in m.functions:
+for spec in FUNCS:
     ins = sampling.sample_inputs(spec, 3, 3)
     for real in ("double", "float"):
         for j, port in enumerate(spec.inputs):
