@@ -182,8 +182,8 @@ def park_errors():
 
     Notes
     -----
-    :math:`e_p = \sqrt{x_0'^2 + y_0'^2}`, :math:`e_\theta = |\theta'|`,
-    :math:`w = \max(|\omega_r|, |\omega_l|)`.
+    :math:`e_p = \\sqrt{x_0'^2 + y_0'^2}`, :math:`e_\\theta = |\\theta'|`,
+    :math:`w = \\max(|\\omega_r|, |\\omega_l|)`.
     """
     from .symbols import omega_l, omega_r, theta, x0, y0
     return (sp.sqrt(x0 ** 2 + y0 ** 2), sp.Abs(theta), sp.Max(sp.Abs(omega_r), sp.Abs(omega_l)))
