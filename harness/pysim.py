@@ -19,6 +19,7 @@ from .scenarios import Scenario
 
 MASK = (1 << 64) - 1
 STATUS_OK, STATUS_NONFINITE_INPUT, STATUS_SINGULAR, STATUS_NONFINITE_OUTPUT, STATUS_BAD_PARAM = range(5)
+MODE_LAW, MODE_PARKED = 0, 1
 
 
 @functools.lru_cache(maxsize=None)
@@ -29,15 +30,25 @@ def functions():
     return casadi_functions(build_model())
 
 
-def d_min():
-    """WMR_D_MIN as the generated header defines it (1e-6 if it cannot be read)."""
+@functools.lru_cache(maxsize=None)
+def denominators():
+    """(D, N) of each controller, phi2 = -N / D, from the model (the C's guard kernel)."""
+    from codegen.registry import cfunction
+    from derive.model import build_model
+    return {f.name: cfunction(f).den for f in build_model().functions if f.kind == "controller"}
+
+
+def header_constant(name):
+    """A numeric ``#define`` of the generated header (WMR_PHI2_MAX, WMR_PARK_DEFAULT_*)."""
     from .csim import generated_dir
-    try:
-        text = (generated_dir() / "wmr.h").read_text()
-    except OSError:
-        return 1e-6
-    m = re.search(r"#\s*define\s+WMR_D_MIN\s+\(?\s*([0-9.eE+-]+)", text)
-    return float(m.group(1)) if m else 1e-6
+    text = (generated_dir() / "wmr.h").read_text()
+    m = re.search(rf"#\s*define\s+{name}\s+\(?\s*([0-9.eE+-]+)", text)
+    if not m:
+        raise KeyError(f"{name} is not defined in wmr.h")
+    return float(m.group(1))
+
+
+PARK_KEYS = ("POS_IN", "POS_OUT", "TH_IN", "TH_OUT", "W_IN", "K_D")
 
 
 class Rng:
@@ -79,7 +90,12 @@ class _Loop:
         self.p = np.array(sc.p, float)
         self.k = np.array(sc.k, float)
         self.rp = np.array(sc.rp, float)
-        self.dmin = d_min()
+        self.phi2_max = header_constant("WMR_PHI2_MAX")
+        self.goal = np.array(sc.goal, float)
+        self.park = (np.array(sc.park, float) if sc.park else
+                     np.array([header_constant(f"WMR_PARK_DEFAULT_{k}") for k in PARK_KEYS]))
+        self.mode = MODE_LAW
+        self.prev = None
 
     def plant(self, x, tau):
         return np.array(self.F["plant"](x, tau, self.p)).ravel()
@@ -89,16 +105,63 @@ class _Loop:
             return np.zeros(10)
         return np.array(self.F["ref_" + self.sc.reference](t, self.rp)).ravel()
 
-    def backstepping(self, xm, ref):
+    def law(self, name, xm, ref):
+        """One controller call with the library's singularity test (phi2 = -N/D)."""
         if not (np.all(np.isfinite(xm)) and np.all(np.isfinite(ref))):
             return np.zeros(2), np.zeros(7), STATUS_NONFINITE_INPUT
-        tau, diag = self.F["ctrl_" + self.sc.controller](xm, ref, self.p, self.k)
-        tau, diag = np.array(tau).ravel(), np.array(diag).ravel()
-        if not (abs(diag[0]) >= self.dmin):   # |D| < WMR_D_MIN or D not finite
+        D, N = np.array(denominators()[name](xm, ref, self.p, self.k)).ravel()
+        if not (math.isfinite(D) and math.isfinite(N)) or abs(N) > self.phi2_max * abs(D) \
+                or not abs(D) > 0:
+            diag = np.zeros(7)
+            diag[0] = D if math.isfinite(D) else 0.0
             return np.zeros(2), diag, STATUS_SINGULAR
-        if not np.all(np.isfinite(tau)):
-            return np.zeros(2), diag, STATUS_NONFINITE_OUTPUT
+        tau, diag = self.F[name](xm, ref, self.p, self.k)
+        tau, diag = np.array(tau).ravel(), np.array(diag).ravel()
+        if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(diag))):
+            return np.zeros(2), np.zeros(7), STATUS_NONFINITE_OUTPUT
         return tau, diag, STATUS_OK
+
+    def posture_mode(self, xm):
+        """The terminal-mode state machine of ``wmr_posture_step``, re-implemented."""
+        xw = np.array(xm, float)
+        if self.sc.speed_estimate == "pose" and self.prev is not None:
+            xw[3:5] = np.array(self.F["wheel_speeds"](xm, self.prev, self.sc.dt_ctrl,
+                                                      self.p)).ravel()
+        if self.sc.speed_estimate == "pose":
+            self.prev = np.array(xm[:3], float)
+        xg = np.array(self.F["goal_frame"](xw, self.goal)).ravel()
+        err, hold = (np.array(v).ravel() for v in self.F["posture"](xg, self.park))
+        pin, pout, tin, tout, win, _ = self.park
+        within_outer = err[0] <= pout and err[1] <= tout
+        if self.mode == MODE_LAW and err[0] <= pin and err[1] <= tin and err[2] <= win:
+            self.mode = MODE_PARKED
+        elif self.mode == MODE_PARKED and not within_outer:
+            self.mode = MODE_LAW
+        tau, diag, st = np.zeros(2), np.zeros(7), STATUS_OK
+        if self.mode == MODE_LAW:
+            tau, diag, st = self.law("ctrl_exact", xg, np.zeros(10))
+            if st in (STATUS_SINGULAR, STATUS_NONFINITE_OUTPUT) and within_outer:
+                self.mode = MODE_PARKED
+        if self.mode == MODE_PARKED:
+            tau, diag, st = hold, np.zeros(7), STATUS_OK
+        return tau, diag, st
+
+    def backstepping(self, xm, ref):
+        name = "ctrl_" + self.sc.controller
+        if self.sc.reference == "posture":
+            if self.sc.posture_mode == "park":
+                tau, diag, st = self.posture_mode(xm)
+            else:
+                xg = (np.array(self.F["goal_frame"](xm, self.goal)).ravel()
+                      if np.any(self.goal != 0) else xm)
+                tau, diag, st = self.law(name, xg, np.zeros(10))
+        else:
+            tau, diag, st = self.law(name, xm, ref)
+        if self.sc.d_min > 0 and st == STATUS_OK and not (
+                self.sc.posture_mode == "park" and self.mode == MODE_PARKED) \
+                and not abs(diag[0]) >= self.sc.d_min:
+            return np.zeros(2), diag, STATUS_SINGULAR
+        return tau, diag, st
 
     def inner(self, xm, v, w):
         F, p = self.F, self.p

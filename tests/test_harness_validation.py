@@ -57,7 +57,10 @@ def test_prop5_c1_violation():
 
 def test_posture_theta0_zero():
     sc = scenario("forward_parking", "paper", x0=(-5.0, -5.0, 0.0, 0.0, 0.0))
-    with pytest.raises(InvalidScenario, match=r"theta\(0\) = 0"):
+    with pytest.raises(InvalidScenario, match=r"theta\(0\) = theta_g"):
+        check(sc)
+    sc = scenario("forward_parking", "exact", x0=(-5.0, -5.0, 1.0, 0.0, 0.0), goal=(1, 2, 1.0))
+    with pytest.raises(InvalidScenario, match=r"theta\(0\) = theta_g"):
         check(sc)
 
 
@@ -66,7 +69,7 @@ def test_cli_refuses_before_running(tmp_path, capsys):
     rc = cli(["run", "--scenario", "forward_parking", "--controller", "exact", "--out", str(out),
               "theta0_deg=0"])
     assert rc == 2
-    assert "theta(0) = 0" in capsys.readouterr().err
+    assert "theta(0) = theta_g" in capsys.readouterr().err
     assert not out.exists()
     rc = cli(["run", "--scenario", "nope", "--out", str(out)])
     assert rc == 2 and not out.exists()
@@ -137,15 +140,46 @@ def test_divergence_is_marked_not_nan(tmp_path):
     assert d["t"][-1] == pytest.approx(meta["t_stop"])
 
 
-def test_singular_status_is_reported(tmp_path):
-    """The exact posture controller reaches |D| < WMR_D_MIN and says so (status 2, tau = 0)."""
-    meta = csim.run(scenario("forward_parking", "exact", t_end=8.0), tmp_path / "s.csv")
+def test_old_absolute_threshold_is_reproduced_by_d_min(tmp_path):
+    """d_min=1e-6 emulates the former |D| < 1e-6 guard: status 2 with zero torque there."""
+    meta = csim.run(scenario("forward_parking", "exact", t_end=8.0, posture_mode="raw",
+                             speed_estimate="measured", d_min=1e-6), tmp_path / "s.csv")
     assert meta["worst_status"] == 2 and meta["status_counts"][2] > 0
     d = csim.load_csv(meta["csv"])
     sing = d["status"] == 2
     assert sing.any()
     assert np.all(d["tau_r"][sing] == 0) and np.all(d["tau_l"][sing] == 0)
     assert np.all(np.abs(d["D"][sing]) < 1e-6)
+
+
+def test_raw_law_with_the_singularity_test_is_never_refused_on_the_way_in(tmp_path):
+    """Without the absolute threshold the raw law runs at WMR_OK while |D| falls below 1e-6."""
+    meta = csim.run(scenario("forward_parking", "exact", t_end=12.0, posture_mode="raw",
+                             speed_estimate="measured"), tmp_path / "r.csv")
+    assert meta["status_counts"][0] == meta["control_samples"]
+    d = csim.load_csv(meta["csv"])
+    assert np.abs(d["D"]).min() < 1e-9
+    assert math.hypot(d["x_e"][-1], d["y_e"][-1]) < 1e-8
+
+
+@pytest.mark.parametrize("extra,msg", [
+    ("posture_mode=park", "posture_mode=park needs"),
+    ("posture_mode=sideways", "unknown posture_mode"),
+    ("park=0.1,0.05,0.01,0.02,1,1", "pos_in < pos_out"),
+    ("park=0.01,0.05,-0.01,0.02,1,1", "th_in < th_out"),
+    ("park=0.01,0.05,0.01,0.02,1,0", "k_d > 0"),
+    ("park=0.01,0.05,0.01,0.02,-1,1", "w_in >= 0"),
+    ("goal=1,2", "needs 3 numbers"),
+    ("d_min=-1", "d_min"),
+    ("speed_estimate=pose", "speed_estimate=pose needs"),
+])
+def test_posture_keys_are_validated_before_running(tmp_path, capsys, extra, msg):
+    out = tmp_path / "x.csv"
+    ctrl = "exact" if "park=" in extra else "paper"
+    rc = cli(["run", "--scenario", "parallel_parking", "--controller", ctrl, "--out", str(out),
+              extra])
+    assert rc == 2 and not out.exists()
+    assert msg in capsys.readouterr().err
 
 
 def test_module_entry_point_help():

@@ -409,7 +409,9 @@ static int backstepping(const Scenario *sc, Ctrl *cs, const double xm[WMR_NX],
     const double *xin = xm, *ref = ref_in;
     int i, st;
     *mode = -1;
-    if (sc->reference == R_POSTURE && !sc->park_mode) {
+    if (sc->reference == R_POSTURE && !sc->park_mode
+        && (sc->goal[0] != 0.0 || sc->goal[1] != 0.0 || sc->goal[2] != 0.0)) {
+        /* goal at the origin (the paper's setting): the state as it is, bit for bit */
         if (wmr_goal_frame(xm, sc->goal, xg) != WMR_OK) {
             tau[0] = tau[1] = 0.0;
             return WMR_E_NONFINITE_OUTPUT;
