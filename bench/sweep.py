@@ -37,10 +37,31 @@ from . import common
 
 POS_TOL = 0.01                 # m
 TH_TOL = math.radians(1.0)     # rad
+HOLD_TOL = 0.02                # m: once reached, a held run never leaves this disc
 TRACK_TOL = 0.05               # m, final position error of a successful tracking run
-OUTCOMES = ("reached", "not_reached", "status", "diverged")
+OUTCOMES = ("held", "lost", "not_reached", "status", "diverged")
 EVER_EVERY = 100               # CSV row every 100 steps (0.1 s) to see whether the goal was ever met
 MISMATCH_PARAMS = ("m", "I", "d", "r", "L")
+
+#: Posture variants of the sweep: label -> (controller, horizon [s], scenario overrides).
+#: ``posture mode`` is what the library ships (wmr_posture_step with its defaults, wheel
+#: speeds from successive poses); ``raw`` runs the law (62)/(69) alone; ``|D| < 1e-6``
+#: adds the former absolute threshold (emulated by the harness) for comparison.
+POSTURE_VARIANTS = {
+    "exact, posture mode": ("exact", 300.0, {}),
+    "exact, posture mode, float": ("exact", 300.0, {"precision": "float"}),
+    "exact raw, singularity test": ("exact", 300.0, {"posture_mode": "raw",
+                                                     "speed_estimate": "measured"}),
+    "exact raw, singularity test, float": ("exact", 300.0, {"posture_mode": "raw",
+                                                            "speed_estimate": "measured",
+                                                            "precision": "float"}),
+    "exact raw, |D| < 1e-6": ("exact", 30.0, {"posture_mode": "raw",
+                                              "speed_estimate": "measured", "d_min": 1e-6}),
+    "paper raw": ("paper", 30.0, {}),
+    "aicardi": ("aicardi", 30.0, {}),
+}
+#: Variants of the random starts-and-goals study (the shipped mode only).
+GOAL_VARIANTS = ("exact, posture mode", "exact, posture mode, float")
 
 
 def posture_grid(nxy, nth):
@@ -50,17 +71,41 @@ def posture_grid(nxy, nth):
     return [(float(x), float(y), float(th)) for th in ths for y in xs for x in xs]
 
 
-def _classify(final, meta):
+def random_starts_and_goals(n, seed):
+    """``n`` (start, goal) pairs: goals uniform in [-20, 20]^2 x (-pi, pi], starts within
+    +-5 m of their goal with any heading (never the goal's), wheels at rest."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        g = (float(rng.uniform(-20, 20)), float(rng.uniform(-20, 20)),
+             float(rng.uniform(-math.pi, math.pi)))
+        th = float(rng.uniform(-math.pi, math.pi))
+        while math.atan2(math.sin(th - g[2]), math.cos(th - g[2])) == 0.0:
+            th = float(rng.uniform(-math.pi, math.pi))
+        out.append(((g[0] + float(rng.uniform(-5, 5)), g[1] + float(rng.uniform(-5, 5)), th),
+                    g))
+    return out
+
+
+def classify(rows, meta):
+    """Outcome of one posture run from its 0.1 s rows and meta file.
+
+    ``held``: the tolerance (1 cm / 1 deg) was met and, from then on, the position error
+    never exceeded :data:`HOLD_TOL` and the run ended within the tolerance; ``lost``: met
+    but not held; ``diverged``; ``status``: never met and a non-zero controller status;
+    ``not_reached`` otherwise.
+    """
+    ep = np.array([math.hypot(r["x_e"], r["y_e"]) for r in rows])
+    eth = np.array([abs(r["theta_e"]) for r in rows])
+    inside = (ep <= POS_TOL) & (eth <= TH_TOL)
+    ever = bool(inside.any())
     if meta["diverged"]:
-        return "diverged"
-    ep = math.hypot(final["x_e"], final["y_e"])
-    if ep <= POS_TOL and abs(final["theta_e"]) <= TH_TOL:
-        return "reached"
-    return "status" if meta["worst_status"] != 0 else "not_reached"
-
-
-def _last_row(csv):
-    return _rows(csv)[-1]
+        return "diverged", ever
+    if ever:
+        first = int(np.argmax(inside))
+        held = ep[first:].max() <= HOLD_TOL and inside[-1]
+        return ("held" if held else "lost"), ever
+    return ("status" if meta["worst_status"] != 0 else "not_reached"), ever
 
 
 def _rows(csv):
@@ -70,68 +115,105 @@ def _rows(csv):
                 for line in fh if line.strip()]
 
 
-def _ever_reached(rows):
-    """Whether the tolerance was met at some sampled time (not necessarily kept)."""
-    return any(math.hypot(r["x_e"], r["y_e"]) <= POS_TOL and abs(r["theta_e"]) <= TH_TOL
-               for r in rows)
-
-
-def posture_map(nxy=13, nth=12, jobs=2, t_end=30.0, controllers=("paper", "exact", "aicardi"),
-                p=None, k=None):
-    """Run the posture grid through the C harness; returns the result dict.
-
-    ``p`` and ``k`` override Table 1 and the Table 2 posture gains (validated by the caller).
-    """
+def _run_posture_cases(cases, jobs, label):
+    """Run ``cases`` = [(key, Scenario)] through the C harness; returns {key: result}."""
     from harness import csim
-    from harness.scenarios import scenario
     exe = csim.build()
-    starts = posture_grid(nxy, nth)
     work = common.SWEEP_OUT / "posture_runs"
     work.mkdir(parents=True, exist_ok=True)
-    items = [(c, i) for c in controllers for i in range(len(starts))]
-    bar = common.Progress(len(items), "sweep posture")
+    bar = common.Progress(len(cases), label)
     lock = threading.Lock()
 
-    def one(item):
-        ctrl, i = item
-        x, y, th = starts[i]
-        over = {k_: v for k_, v in (("p", p), ("k", k)) if v is not None}
-        sc = scenario("forward_parking", ctrl, x0=(x, y, th, 0.0, 0.0), t_end=t_end,
-                      out_every=EVER_EVERY, **over)
-        csv = work / f"{ctrl}_{i}.csv"
+    def one(case):
+        key, sc = case
+        csv = work / f"case_{abs(hash(key))}.csv"
         scn = csim.write_scenario_file(sc, csv.with_suffix(".scn"), csv.name)
         res = subprocess.run([str(exe), scn.name], cwd=work, capture_output=True, text=True)
         if res.returncode not in (0, 3):
             raise common.BenchError(f"wmr_sim failed on {scn}: {res.stderr}")
         meta = json.loads(pathlib.Path(str(csv) + ".meta.json").read_text())
         rows = _rows(csv)
-        final = rows[-1]
         for f in (csv, scn, pathlib.Path(str(csv) + ".meta.json")):
             f.unlink()
+        outcome, ever = classify(rows, meta)
+        final = rows[-1]
         with lock:
             bar.step()
-        return item, {"outcome": _classify(final, meta), "worst_status": meta["worst_status"],
-                      "ever_reached": _ever_reached(rows),
-                      "final_position_error": math.hypot(final["x_e"], final["y_e"]),
-                      "final_theta_error": abs(final["theta_e"]), "t_stop": meta["t_stop"]}
+        return key, {"outcome": outcome, "ever_reached": ever,
+                     "worst_status": meta["worst_status"],
+                     "status_counts": meta["status_counts"],
+                     "final_position_error": math.hypot(final["x_e"], final["y_e"]),
+                     "final_theta_error": abs(final["theta_e"]), "t_stop": meta["t_stop"]}
     with ThreadPoolExecutor(max_workers=jobs) as pool:
-        results = dict(pool.map(one, items))
+        results = dict(pool.map(one, cases))
     bar.close()
-    out = {"grid": {"nxy": nxy, "nth": nth, "n_starts": len(starts), "x_range": [-5, 5],
-                    "theta": "-pi + (j + 1/2) 2 pi / nth", "t_end": t_end,
-                    "pos_tol": POS_TOL, "theta_tol_deg": 1.0},
-           "starts": starts, "controllers": {}}
-    for c in controllers:
-        rows = [results[(c, i)] for i in range(len(starts))]
-        counts = {o: sum(r["outcome"] == o for r in rows) for o in OUTCOMES}
-        out["controllers"][c] = {
-            "counts": counts, "success_rate": counts["reached"] / len(rows),
-            "reached_with_status": sum(r["outcome"] == "reached" and r["worst_status"] != 0
-                                       for r in rows),
+    return results
+
+
+def _summarise(rows):
+    counts = {o: sum(r["outcome"] == o for r in rows) for o in OUTCOMES}
+    status = [sum(r["status_counts"][i] for r in rows) for i in range(len(rows[0]["status_counts"]))]
+    return {"counts": counts, "held_rate": counts["held"] / len(rows),
             "ever_reached_rate": sum(r["ever_reached"] for r in rows) / len(rows),
+            "runs_with_status": sum(r["worst_status"] != 0 for r in rows),
+            "status_samples": status,
             "outcome": [r["outcome"] for r in rows],
             "final_position_error": [r["final_position_error"] for r in rows],
             "worst_status": [r["worst_status"] for r in rows]}
+
+
+def posture_map(nxy=13, nth=12, jobs=2, variants=None, p=None, k=None, horizon=None):
+    """Run the posture grid through the C harness for each variant; returns the result dict.
+
+    ``variants`` are labels of :data:`POSTURE_VARIANTS` (default all); ``p`` and ``k``
+    override Table 1 and the Table 2 posture gains (validated by the caller); ``horizon``
+    overrides every variant's horizon (for quick runs).
+    """
+    from harness.scenarios import scenario
+    variants = list(POSTURE_VARIANTS) if variants is None else list(variants)
+    starts = posture_grid(nxy, nth)
+    over = {k_: v for k_, v in (("p", p), ("k", k)) if v is not None}
+    cases = []
+    for v in variants:
+        ctrl, t_end, extra = POSTURE_VARIANTS[v]
+        for i, (x, y, th) in enumerate(starts):
+            cases.append(((v, i), scenario("forward_parking", ctrl, x0=(x, y, th, 0.0, 0.0),
+                                           t_end=horizon or t_end, out_every=EVER_EVERY,
+                                           **extra, **over)))
+    results = _run_posture_cases(cases, jobs, "sweep posture")
+    out = {"grid": {"nxy": nxy, "nth": nth, "n_starts": len(starts), "x_range": [-5, 5],
+                    "theta": "-pi + (j + 1/2) 2 pi / nth", "pos_tol": POS_TOL,
+                    "theta_tol_deg": 1.0, "hold_tol": HOLD_TOL},
+           "starts": starts, "controllers": {}}
+    for v in variants:
+        r = _summarise([results[(v, i)] for i in range(len(starts))])
+        r["t_end"] = horizon or POSTURE_VARIANTS[v][1]
+        out["controllers"][v] = r
+    return out
+
+
+def posture_goals(n=500, seed=20261213, jobs=2, variants=GOAL_VARIANTS, p=None, k=None,
+                  horizon=None):
+    """Random starts and goal poses (:func:`random_starts_and_goals`) for the posture mode."""
+    from harness.scenarios import scenario
+    pairs = random_starts_and_goals(n, seed)
+    over = {k_: v for k_, v in (("p", p), ("k", k)) if v is not None}
+    cases = []
+    for v in variants:
+        ctrl, t_end, extra = POSTURE_VARIANTS[v]
+        for i, ((x, y, th), g) in enumerate(pairs):
+            cases.append(((v, i), scenario("forward_parking", ctrl, x0=(x, y, th, 0.0, 0.0),
+                                           goal=g, t_end=horizon or t_end,
+                                           out_every=EVER_EVERY, **extra, **over)))
+    results = _run_posture_cases(cases, jobs, "sweep goals")
+    out = {"setup": {"n": n, "seed": seed, "goals": "x_g, y_g in [-20, 20] m, theta_g in (-pi, pi]",
+                     "starts": "within +-5 m of the goal, any heading, wheels at rest",
+                     "pos_tol": POS_TOL, "theta_tol_deg": 1.0, "hold_tol": HOLD_TOL},
+           "pairs": pairs, "controllers": {}}
+    for v in variants:
+        r = _summarise([results[(v, i)] for i in range(n)])
+        r["t_end"] = horizon or POSTURE_VARIANTS[v][1]
+        out["controllers"][v] = r
     return out
 
 
@@ -261,31 +343,32 @@ def mismatch(draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2, t_end=None,
 
 # ------------------------------------------------------------------ figures
 def figure_posture(res, path):
-    """Per controller: fraction of headings reaching the target, per (x0, y0)."""
+    """Per variant: fraction of headings reaching and holding the target, per (x0, y0)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     nxy, nth = res["grid"]["nxy"], res["grid"]["nth"]
     ctrls = list(res["controllers"])
-    fig, axes = plt.subplots(2, len(ctrls), figsize=(4.2 * len(ctrls), 7.6), squeeze=False)
+    fig, axes = plt.subplots(2, len(ctrls), figsize=(3.4 * len(ctrls), 7.0), squeeze=False)
     ext = (-5 - 5 / (nxy - 1), 5 + 5 / (nxy - 1)) * 2
     for j, c in enumerate(ctrls):
-        oc = np.array(res["controllers"][c]["outcome"]).reshape(nth, nxy, nxy)
-        reached = (oc == "reached").mean(axis=0)
-        bad = ((oc == "diverged") | (oc == "status")).mean(axis=0)
-        for i, (img, title, cmap) in enumerate(((reached, "reached 1 cm / 1 deg", "viridis"),
-                                                (bad, "diverged or status code", "magma"))):
+        r = res["controllers"][c]
+        oc = np.array(r["outcome"]).reshape(nth, nxy, nxy)
+        held = (oc == "held").mean(axis=0)
+        bad = ((oc == "diverged") | (oc == "status") | (oc == "lost")).mean(axis=0)
+        for i, (img, title, cmap) in enumerate(((held, "reached and held", "viridis"),
+                                                (bad, "lost, diverged or status", "magma"))):
             ax = axes[i, j]
             im = ax.imshow(img, origin="lower", extent=ext, vmin=0, vmax=1, cmap=cmap)
-            ax.set_title(f"{c}: {title}\n(fraction of {nth} headings; total "
-                         f"{100 * res['controllers'][c]['success_rate']:.0f} % reached)"
-                         if i == 0 else f"{c}: {title}", fontsize=9)
+            ax.set_title(f"{c}, {r['t_end']:g} s\n{title} ({100 * r['held_rate']:.1f} % held)"
+                         if i == 0 else f"{c}\n{title}", fontsize=8)
             ax.set_xlabel("x0 [m]")
             ax.set_ylabel("y0 [m]")
             fig.colorbar(im, ax=ax, fraction=0.046)
-    fig.suptitle(f"Posture stabilization from {res['grid']['n_starts']} starts, 30 s (C harness)")
+    fig.suptitle(f"Posture stabilization from {res['grid']['n_starts']} starts: fraction of "
+                 f"{nth} headings per (x0, y0) (C harness)")
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    fig.savefig(path, dpi=80)
     plt.close(fig)
 
 
@@ -318,22 +401,26 @@ def figure_mismatch(res, path):
 
 
 def main(nxy=13, nth=12, draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2, p=None,
-         k_posture=None, k_tracking=None, log=print):
+         k_posture=None, k_tracking=None, log=print, goal_draws=500):
     """Both sweeps, JSON and figures; returns the compact summary for bench.json."""
     common.SWEEP_OUT.mkdir(parents=True, exist_ok=True)
     common.FIGURES.mkdir(parents=True, exist_ok=True)
     post = posture_map(nxy, nth, jobs, p=p, k=k_posture)
+    goals = posture_goals(goal_draws, seed, jobs, p=p, k=k_posture)
+    post["goals"] = goals
     (common.SWEEP_OUT / "posture.json").write_text(json.dumps(post) + "\n")
     figure_posture(post, common.FIGURES / "sweep_posture.png")
     mm = mismatch(draws, rel, seed, tau_max, jobs, p=p, k=k_tracking)
     (common.SWEEP_OUT / "mismatch.json").write_text(json.dumps(mm) + "\n")
     figure_mismatch(mm, common.FIGURES / "sweep_mismatch.png")
+    keep = ("counts", "held_rate", "ever_reached_rate", "runs_with_status", "status_samples",
+            "t_end")
     summary = {"posture": {"grid": post["grid"],
-                           "controllers": {c: {k: v for k, v in r.items()
-                                               if k in ("counts", "success_rate",
-                                                        "reached_with_status",
-                                                        "ever_reached_rate")}
-                                           for c, r in post["controllers"].items()}},
+                           "controllers": {c: {k: v for k, v in r.items() if k in keep}
+                                           for c, r in post["controllers"].items()},
+                           "goals": {"setup": goals["setup"],
+                                     "controllers": {c: {k: v for k, v in r.items() if k in keep}
+                                                     for c, r in goals["controllers"].items()}}},
                "mismatch": {"setup": mm["setup"],
                             "configs": {n: {k: v for k, v in r.items()
                                             if k in ("controller", "tau_max", "success_rate",
@@ -343,7 +430,10 @@ def main(nxy=13, nth=12, draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2,
                                                      "rmse_pos_percentiles")}
                                         for n, r in mm["configs"].items()}}}
     for c, r in summary["posture"]["controllers"].items():
-        log(f"sweep: posture {c:8s} reached {100 * r['success_rate']:.1f} % "
+        log(f"sweep: posture {c:36s} held {100 * r['held_rate']:.1f} % "
+            f"(ever {100 * r['ever_reached_rate']:.1f} %) {r['counts']}")
+    for c, r in summary["posture"]["goals"]["controllers"].items():
+        log(f"sweep: goals   {c:36s} held {100 * r['held_rate']:.1f} % "
             f"(ever {100 * r['ever_reached_rate']:.1f} %) {r['counts']}")
     for n, r in summary["mismatch"]["configs"].items():
         log(f"sweep: mismatch {n:12s} success {100 * r['success_rate']:.1f} % "

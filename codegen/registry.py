@@ -254,7 +254,8 @@ class GenerateContext:
                " *      range, or p/k NULL; the context is then left invalid, every step refuses it),\n"
                " *      WMR_E_BAD_CTX (ctx NULL).\n"
                " *      wmr_set_goal: WMR_E_NONFINITE_INPUT for a non-finite goal; wmr_set_park:\n"
-               " *      WMR_E_BAD_PARAM unless finite, 0 <= in < out, w_in >= 0, k_d > 0; both\n"
+               " *      WMR_E_BAD_PARAM unless finite, 0 <= in < out, w_in >= 0, k_d > 0, k_p >= 0,\n"
+               " *      phi2_park > 0; both\n"
                " *      WMR_E_BAD_CTX on an uninitialised context or NULL. wmr_set_period: dt > 0\n"
                " *      makes the posture mode estimate the wheel speeds from the poses of\n"
                " *      successive steps (wmr_wheel_speeds; use it when the pose is measured much\n"
@@ -317,6 +318,7 @@ class GenerateContext:
         fields["arg_rest"] = arg_rest.rstrip("\n")
         if spec.kind == "posture":
             fields.update(step="wmr_ctrl_exact_step" + PRECISIONS[real],
+                          fabs="fabs" if real == "double" else "fabsf",
                           goal_frame="wmr_goal_frame" + PRECISIONS[real],
                           wheel_speeds="wmr_wheel_speeds" + PRECISIONS[real])
             entry = _template("posture.c.in").substitute(fields)
@@ -375,11 +377,14 @@ def _posture_doc(cf):
         " * context, the mode from the caller-owned state st (wmr_state_init first).",
         " *   LAW:    tau = wmr_ctrl_exact_step on the state in the goal frame with the zero",
         " *           reference (the paper's posture law with exact derivatives);",
-        " *   PARKED: tau = -k_d (omega_r, omega_l), wheel-speed damping to rest.",
+        " *   PARKED: tau = -k_p phi - k_d (omega_r, omega_l), a spring-damper on the wheels'",
+        " *           rolling angles phi = W^-1 (x0', theta') of the goal-frame pose: it pulls the",
+        " *           longitudinal and heading errors to zero and comes to rest.",
         " *   LAW -> PARKED when the distance to the goal <= pos_in, abs heading error <= th_in",
-        " *   and both abs wheel speeds <= w_in, or when the law refuses (singular or non-finite)",
-        " *   within the outer tolerances; PARKED -> LAW when the distance > pos_out or the",
-        " *   abs heading error > th_out (hysteresis).",
+        " *   and both abs wheel speeds <= w_in; or, within the outer tolerances, when the law",
+        " *   asks for abs(phi2) > phi2_park (its cancellation is then lost to rounding or",
+        " *   noise) or refuses (singular or non-finite); PARKED -> LAW when the distance >",
+        " *   pos_out or the abs heading error > th_out (hysteresis).",
         " * Outputs: tau[2] [N*m]; diag (may be NULL) WMR_NDIAG_POSTURE entries: the controller",
         " *   diagnostics of the goal-frame law (zeros while parked), then diag[WMR_DIAG_MODE] =",
         " *   the mode after this step (also st->mode).",

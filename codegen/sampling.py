@@ -16,7 +16,8 @@ Domain (uniform unless noted; every entry is drawn by its port and entry name):
 * reference generators: t in [0, 200] s, A in [0.5, 2] m, w in [0.01, 0.2] rad/s,
   theta_r0 in [-pi, pi], theta_r_rate in [-5, 5] rad/s;
 * goal pose: x_g, y_g in [-5, 5] m, theta_g in [-pi, pi]; terminal mode: pos_in, th_in in
-  [0, 0.01], pos_out, th_out in [0.02, 0.05], w_in in [0, 1] rad/s, k_d in [0.1, 2];
+  [0, 0.01], pos_out, th_out in [0.02, 0.05], w_in in [0, 1] rad/s, k_d in [0.1, 2],
+  k_p in [0, 3], phi2_park in [0.01, 1];
 * previous pose: x_p, y_p in [-2, 2] m, theta_p in [-pi, pi]; period dt in [1e-4, 1e-2] s.
 
 For a function with a singular denominator (the controllers) points with
@@ -53,7 +54,8 @@ _RANGES = {
     ("goal", "x_g"): (-5, 5), ("goal", "y_g"): (-5, 5), ("goal", "theta_g"): (-math.pi, math.pi),
     ("park", "pos_in"): (0, 0.01), ("park", "pos_out"): (0.02, 0.05),
     ("park", "th_in"): (0, 0.01), ("park", "th_out"): (0.02, 0.05),
-    ("park", "w_in"): (0, 1), ("park", "k_d"): (0.1, 2),
+    ("park", "w_in"): (0, 1), ("park", "k_d"): (0.1, 2), ("park", "k_p"): (0, 3),
+    ("park", "phi2_park"): (0.01, 1),
     ("pose_prev", "x_p"): (-2, 2), ("pose_prev", "y_p"): (-2, 2),
     ("pose_prev", "theta_p"): (-math.pi, math.pi), ("dt", "dt"): (1e-4, 1e-2),
 }

@@ -117,7 +117,9 @@ def _posture_spec():
                ("m", "rad", "rad/s"), "position error, abs heading error, max abs wheel speed")
     hold = Port("tau_hold", tuple(s5.hold_torque()), ("tau_r", "tau_l"), ("N*m", "N*m"),
                 "parked-mode torque -k_d omega")
-    return FunctionSpec("posture", (xg, park), (err, hold),
+    dn = Port("dn", tuple(s5.phi2_terms()), ("D", "N"), ("rad/s", "m*rad/s"),
+              "D and N of phi2 = -N / D (62)")
+    return FunctionSpec("posture", (xg, park, _in_params(), _in_gains()), (err, hold, dn),
                         "eq. (62), (69) in the goal frame; terminal mode (extension)",
                         "Posture mode: the exact law (62)/(69) in the frame of a goal pose, with a "
                         "terminal (parked) mode near the goal (extension, not in the paper).",

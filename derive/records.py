@@ -679,21 +679,17 @@ def section_parking():
                        note="So the posture law with the zero reference, applied to the state in "
                             "the goal frame, parks at (x_g, y_g, theta_g); the normal coordinates "
                             "(27) are not invariant, hence the state is moved, not the reference."))
-    Mbar, Cbar, Bbar = s2.reduced_matrices()
-    w = sp.Matrix([omega_r, omega_l])
-    tau_h = sp.Matrix(s5.hold_torque())
-    # M wdot = B tau - C w  =>  d/dt (w^T M w / 2) = w^T B tau - w^T C w + w^T Mdot w / 2
-    wdot = Mbar.inv() * (Bbar * tau_h - Cbar * w)
-    Mdot = Mbar.diff(theta) * _thetadot()[0]
-    Tdot = sp.simplify((w.T * Mbar * wdot)[0] + (w.T * Mdot * w)[0] / 2)
-    k_d = s5.PARK[5]
-    out.append(compare("P2", "extension: parked-mode torque tau = -k_d omega gives "
-                       "d/dt (omega^T M omega / 2) = -k_d |omega|^2 (damping to rest)",
-                       -k_d * (omega_r**2 + omega_l**2), Tdot, section=sec,
-                       identity=True,
-                       note=f"B-bar = {sp.latex(Bbar)} (eq. (12)); the Coriolis terms do no work. "
-                            "The kinetic energy decreases while the wheels turn, so the robot "
-                            "comes to rest (LaSalle) wherever the mode is entered."))
+    Vdot, claimed = s5.hold_energy_rate()
+    out.append(compare("P2", "extension: parked hold tau = -k_p phi - k_d omega, phi = W^-1 "
+                       "(x0', theta'): dV/dt = -k_d |omega|^2 + k_p (phi_r + phi_l) v "
+                       "(cos theta' - 1) / r for V = omega^T M omega / 2 + k_p |phi|^2 / 2",
+                       claimed, Vdot, section=sec, identity=True,
+                       note="Computed along the plant (12) and the kinematics (8) in the goal "
+                            "frame. The second term is of second order in theta' near the goal, "
+                            "so the hold acts as a passive spring-damper there: it pulls the "
+                            "longitudinal and heading errors to zero and leaves the lateral error "
+                            "the mode was entered with (the nonholonomic constraint); with k_p = 0 "
+                            "it is pure damping, dV/dt = -k_d |omega|^2 <= 0."))
     est, exact = s5.arc_estimate()
     out.append(compare("P3", "extension: wheel speeds from two successive poses; on a circular "
                        "arc the estimate is (v sin(u)/u, omega), u = omega dt/2",

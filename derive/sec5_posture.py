@@ -116,12 +116,13 @@ def to_z_coordinates(expr, variant="exact"):
 x_g, y_g, theta_g = sp.symbols("x_g y_g theta_g", real=True)
 #: Goal pose (x_g, y_g, theta_g) of the posture mode.
 GOAL = (x_g, y_g, theta_g)
-#: Terminal-mode parameters (pos_in, pos_out, th_in, th_out, w_in, k_d): inner/outer position
-#: tolerance [m], inner/outer heading tolerance [rad], wheel-speed entry bound [rad/s] and
-#: wheel-speed damping gain [N m s/rad].
-PARK = sp.symbols("pos_in pos_out th_in th_out w_in k_d", real=True)
-PARK_NAMES = ("pos_in", "pos_out", "th_in", "th_out", "w_in", "k_d")
-PARK_UNITS = ("m", "m", "rad", "rad", "rad/s", "N*m*s/rad")
+#: Terminal-mode parameters (pos_in, pos_out, th_in, th_out, w_in, k_d, k_p, phi2_park):
+#: inner/outer position tolerance [m], inner/outer heading tolerance [rad], wheel-speed entry
+#: bound [rad/s], damping [N m s/rad] and stiffness [N m/rad] of the hold, and the bound on
+#: |phi2| of (62) beyond which the mode parks early inside the outer tolerances [m].
+PARK = sp.symbols("pos_in pos_out th_in th_out w_in k_d k_p phi2_park", real=True)
+PARK_NAMES = ("pos_in", "pos_out", "th_in", "th_out", "w_in", "k_d", "k_p", "phi2_park")
+PARK_UNITS = ("m", "m", "rad", "rad", "rad/s", "N*m*s/rad", "N*m/rad", "m")
 
 
 def goal_frame_state(wrap=True):
@@ -189,18 +190,67 @@ def park_errors():
     return (sp.sqrt(x0 ** 2 + y0 ** 2), sp.Abs(theta), sp.Max(sp.Abs(omega_r), sp.Abs(omega_l)))
 
 
+def phi2_terms():
+    """(D, N) of phi2 = -N / D (62) on the zero reference, in the state symbols.
+
+    The posture mode weighs them against its ``phi2_park`` bound: inside the outer
+    tolerances a law that asks for |phi2| beyond it is about to make an excursion much
+    larger than the remaining error (its exact cancellation is lost to rounding or noise),
+    so the mode parks instead.
+    """
+    from . import sec4_tracking as trk
+    from .symbols import REF
+    c = trk.controller("exact")
+    zero = {s_: 0 for s_ in REF}
+    return tuple(sp.simplify(sp.sympify(c[k]).subs(zero)) for k in ("D", "phi2_num"))
+
+
+def hold_angles():
+    """Wheel rolling angles phi = W^-1 (x0', theta') of the parked hold, in the state symbols.
+
+    Evaluated on the state in the goal frame: the angles the wheels would roll to carry the
+    robot from the goal along its heading to (x0', theta'), by the inverse of (7).
+    """
+    from . import sec2_model
+    from .symbols import theta, x0
+    return tuple(sp.simplify(e) for e in sec2_model.wheel_to_body().inv()
+                 * sp.Matrix([x0, theta]))
+
+
 def hold_torque():
-    """Torque of the parked mode: wheel-speed damping to rest.
+    """Torque of the parked mode: a spring-damper on the wheels' rolling angles.
 
     Notes
     -----
-    :math:`\\tau = -k_d\\,(\\omega_r, \\omega_l)`.  With the plant (12) the kinetic energy
-    :math:`T = \\tfrac12 \\omega^T M \\omega` then obeys :math:`\\dot T = -k_d |\\omega|^2 \\le 0`
-    (the Coriolis term does no work), so the robot comes to rest and stays there.
+    :math:`\\tau = -k_p\\,\\varphi - k_d\\,(\\omega_r, \\omega_l)`, with
+    :math:`\\varphi = W^{-1}(x_0', \\theta')` (:func:`hold_angles`).  With
+    :math:`V = \\tfrac12 \\omega^T \\bar M \\omega + \\tfrac12 k_p |\\varphi|^2` the plant (12)
+    and the kinematics (8) give :math:`\\dot V = -k_d|\\omega|^2 + k_p (\\varphi_r+\\varphi_l)
+    \\, v(\\cos\\theta' - 1)/r` (record (P2)): the last term is of second order in
+    theta', so the hold is a passive spring-damper near the goal; it pulls the longitudinal
+    and heading errors to zero and leaves the (small) lateral error of the entry.
     """
     from .symbols import omega_l, omega_r
-    k_d = PARK[5]
-    return (-k_d * omega_r, -k_d * omega_l)
+    k_d, k_p = PARK[5], PARK[6]
+    ph = hold_angles()
+    return (-k_p * ph[0] - k_d * omega_r, -k_p * ph[1] - k_d * omega_l)
+
+
+def hold_energy_rate():
+    """(dV/dt along the plant under the hold, the claimed form) of :func:`hold_torque`."""
+    from . import sec2_model
+    from .symbols import STATE, TAU, omega_l, omega_r, r, theta
+    Mbar, _, _ = sec2_model.reduced_matrices()
+    w = sp.Matrix([omega_r, omega_l])
+    ph = sp.Matrix(hold_angles())
+    k_d, k_p = PARK[5], PARK[6]
+    V = (w.T * Mbar * w)[0] / 2 + k_p * (ph.T * ph)[0] / 2
+    f = sp.Matrix(sec2_model.xdot()).subs(dict(zip(TAU, hold_torque())), simultaneous=True)
+    Vdot = sp.simplify(sum(sp.diff(V, s_) * f[i] for i, s_ in enumerate(STATE)))
+    v = sec2_model.body_velocities()[0]
+    claimed = -k_d * (omega_r ** 2 + omega_l ** 2) + k_p * (ph[0] + ph[1]) * v * (
+        sp.cos(theta) - 1) / r
+    return Vdot, claimed
 
 
 x_p, y_p, theta_p = sp.symbols("x_p y_p theta_p", real=True)

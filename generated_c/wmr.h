@@ -78,22 +78,27 @@ extern "C" {
 #define WMR_STATE_VALID 0x574d5253u  /* "WMRS" */
 
 /* ---- posture mode: terminal ("parked") mode parameters, ctx->park[] (wmr_set_park) */
-#define WMR_NPARK 6
+#define WMR_NPARK 8
 #define WMR_PARK_POS_IN 0    /* enter PARKED within this distance of the goal [m] ... */
 #define WMR_PARK_POS_OUT 1   /* ... leave it (resume the law) beyond this distance [m] */
 #define WMR_PARK_TH_IN 2     /* enter within this abs heading error [rad] ... */
 #define WMR_PARK_TH_OUT 3    /* ... leave beyond this abs heading error [rad] */
 #define WMR_PARK_W_IN 4      /* enter only when both abs wheel speeds are below this [rad/s] */
-#define WMR_PARK_K_D 5       /* damping gain of the parked mode, tau = -k_d omega [N m s/rad] */
-/* defaults set by wmr_init (valid: 0 <= in < out for position and heading, w_in >= 0, k_d > 0) */
-#define WMR_PARK_DEFAULT_POS_IN 0.002
-#define WMR_PARK_DEFAULT_POS_OUT 0.01
-#define WMR_PARK_DEFAULT_TH_IN 0.00436332312998582394   /* 0.25 deg */
-#define WMR_PARK_DEFAULT_TH_OUT 0.0174532925199432958   /* 1 deg */
-#define WMR_PARK_DEFAULT_W_IN 0.2
+#define WMR_PARK_K_D 5       /* damping of the parked hold, tau = -k_p phi - k_d omega [N m s/rad] */
+#define WMR_PARK_K_P 6       /* stiffness of the hold on the wheels' rolling angles phi [N m/rad] */
+#define WMR_PARK_PHI2 7      /* within the outer tolerances, park once abs(phi2) of (62) > this [m] */
+/* defaults set by wmr_init, tuned for the Table 1 robot (valid: 0 <= in < out for position
+ * and heading, w_in >= 0, k_d > 0, k_p >= 0, phi2_park > 0) */
+#define WMR_PARK_DEFAULT_POS_IN 0.005
+#define WMR_PARK_DEFAULT_POS_OUT 0.015
+#define WMR_PARK_DEFAULT_TH_IN 0.00872664625997164788   /* 0.5 deg */
+#define WMR_PARK_DEFAULT_TH_OUT 0.0261799387799149436   /* 1.5 deg */
+#define WMR_PARK_DEFAULT_W_IN 0.5
 #define WMR_PARK_DEFAULT_K_D 0.5
+#define WMR_PARK_DEFAULT_K_P 1.0
+#define WMR_PARK_DEFAULT_PHI2 0.05
 #define WMR_MODE_LAW 0       /* the exact law (62)/(69) runs */
-#define WMR_MODE_PARKED 1    /* terminal mode: damping to rest at the goal */
+#define WMR_MODE_PARKED 1    /* terminal mode: spring-damper hold at the goal */
 #define WMR_NDIAG_POSTURE 8  /* diag of wmr_posture_step: WMR_NDIAG entries, then the mode */
 #define WMR_DIAG_MODE 7
 
@@ -143,7 +148,8 @@ typedef struct {
  *      range, or p/k NULL; the context is then left invalid, every step refuses it),
  *      WMR_E_BAD_CTX (ctx NULL).
  *      wmr_set_goal: WMR_E_NONFINITE_INPUT for a non-finite goal; wmr_set_park:
- *      WMR_E_BAD_PARAM unless finite, 0 <= in < out, w_in >= 0, k_d > 0; both
+ *      WMR_E_BAD_PARAM unless finite, 0 <= in < out, w_in >= 0, k_d > 0, k_p >= 0,
+ *      phi2_park > 0; both
  *      WMR_E_BAD_CTX on an uninitialised context or NULL. wmr_set_period: dt > 0
  *      makes the posture mode estimate the wheel speeds from the poses of
  *      successive steps (wmr_wheel_speeds; use it when the pose is measured much
@@ -281,11 +287,14 @@ int wmr_ctrl_exact_step_f(const wmr_ctx_f *ctx, const float x[5], const float re
  * context, the mode from the caller-owned state st (wmr_state_init first).
  *   LAW:    tau = wmr_ctrl_exact_step on the state in the goal frame with the zero
  *           reference (the paper's posture law with exact derivatives);
- *   PARKED: tau = -k_d (omega_r, omega_l), wheel-speed damping to rest.
+ *   PARKED: tau = -k_p phi - k_d (omega_r, omega_l), a spring-damper on the wheels'
+ *           rolling angles phi = W^-1 (x0', theta') of the goal-frame pose: it pulls the
+ *           longitudinal and heading errors to zero and comes to rest.
  *   LAW -> PARKED when the distance to the goal <= pos_in, abs heading error <= th_in
- *   and both abs wheel speeds <= w_in, or when the law refuses (singular or non-finite)
- *   within the outer tolerances; PARKED -> LAW when the distance > pos_out or the
- *   abs heading error > th_out (hysteresis).
+ *   and both abs wheel speeds <= w_in; or, within the outer tolerances, when the law
+ *   asks for abs(phi2) > phi2_park (its cancellation is then lost to rounding or
+ *   noise) or refuses (singular or non-finite); PARKED -> LAW when the distance >
+ *   pos_out or the abs heading error > th_out (hysteresis).
  * Outputs: tau[2] [N*m]; diag (may be NULL) WMR_NDIAG_POSTURE entries: the controller
  *   diagnostics of the goal-frame law (zeros while parked), then diag[WMR_DIAG_MODE] =
  *   the mode after this step (also st->mode).

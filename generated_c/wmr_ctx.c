@@ -51,6 +51,8 @@ int wmr_init(wmr_ctx *ctx, const double p[5], const double k[5])
   ctx->park[WMR_PARK_TH_OUT] = (double)(WMR_PARK_DEFAULT_TH_OUT);
   ctx->park[WMR_PARK_W_IN] = (double)(WMR_PARK_DEFAULT_W_IN);
   ctx->park[WMR_PARK_K_D] = (double)(WMR_PARK_DEFAULT_K_D);
+  ctx->park[WMR_PARK_K_P] = (double)(WMR_PARK_DEFAULT_K_P);
+  ctx->park[WMR_PARK_PHI2] = (double)(WMR_PARK_DEFAULT_PHI2);
   ctx->dt = 0;
   ctx->valid = WMR_CTX_VALID;
   return WMR_OK;
@@ -78,7 +80,8 @@ int wmr_set_park(wmr_ctx *ctx, const double park[WMR_NPARK])
   if (!wmr_ctx_finite(park, WMR_NPARK)
       || !(park[WMR_PARK_POS_IN] >= 0 && park[WMR_PARK_POS_OUT] > park[WMR_PARK_POS_IN]
            && park[WMR_PARK_TH_IN] >= 0 && park[WMR_PARK_TH_OUT] > park[WMR_PARK_TH_IN]
-           && park[WMR_PARK_W_IN] >= 0 && park[WMR_PARK_K_D] > 0)) {
+           && park[WMR_PARK_W_IN] >= 0 && park[WMR_PARK_K_D] > 0
+           && park[WMR_PARK_K_P] >= 0 && park[WMR_PARK_PHI2] > 0)) {
     return WMR_E_BAD_PARAM;
   }
   for (i = 0; i < WMR_NPARK; ++i) ctx->park[i] = park[i];

@@ -51,6 +51,8 @@ int wmr_init_f(wmr_ctx_f *ctx, const float p[5], const float k[5])
   ctx->park[WMR_PARK_TH_OUT] = (float)(WMR_PARK_DEFAULT_TH_OUT);
   ctx->park[WMR_PARK_W_IN] = (float)(WMR_PARK_DEFAULT_W_IN);
   ctx->park[WMR_PARK_K_D] = (float)(WMR_PARK_DEFAULT_K_D);
+  ctx->park[WMR_PARK_K_P] = (float)(WMR_PARK_DEFAULT_K_P);
+  ctx->park[WMR_PARK_PHI2] = (float)(WMR_PARK_DEFAULT_PHI2);
   ctx->dt = 0;
   ctx->valid = WMR_CTX_VALID;
   return WMR_OK;
@@ -78,7 +80,8 @@ int wmr_set_park_f(wmr_ctx_f *ctx, const float park[WMR_NPARK])
   if (!wmr_ctx_f_finite(park, WMR_NPARK)
       || !(park[WMR_PARK_POS_IN] >= 0 && park[WMR_PARK_POS_OUT] > park[WMR_PARK_POS_IN]
            && park[WMR_PARK_TH_IN] >= 0 && park[WMR_PARK_TH_OUT] > park[WMR_PARK_TH_IN]
-           && park[WMR_PARK_W_IN] >= 0 && park[WMR_PARK_K_D] > 0)) {
+           && park[WMR_PARK_W_IN] >= 0 && park[WMR_PARK_K_D] > 0
+           && park[WMR_PARK_K_P] >= 0 && park[WMR_PARK_PHI2] > 0)) {
     return WMR_E_BAD_PARAM;
   }
   for (i = 0; i < WMR_NPARK; ++i) ctx->park[i] = park[i];

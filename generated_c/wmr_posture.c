@@ -3,7 +3,7 @@
  * wmr_posture: Posture mode: the exact law (62)/(69) in the frame of a goal pose, with a terminal (parked) mode near the goal (extension, not in the paper).
  * Equations: eq. (62), (69) in the goal frame; terminal mode (extension).
  * Precision: double.
- * CasADi work sizes: sz_arg 2, sz_res 2, sz_iw 0, sz_w 4; 23 SX instructions.
+ * CasADi work sizes: sz_arg 4, sz_res 3, sz_iw 0, sz_w 9; 46 SX instructions.
  */
 #include <math.h>
 
@@ -14,30 +14,53 @@ static double wmr_posture_sq(double x) { return x*x;}
 
 static int wmr_posture_kernel(const double** arg, double** res, int* iw, double* w, int mem) {
   (void)iw; (void)w; (void)mem;
-  double a0, a1, a2, a3;
+  double a0, a1, a2, a3, a4, a5, a6, a7, a8;
   a0=arg[0][0];
-  a0=wmr_posture_sq(a0);
-  a1=arg[0][1];
-  a1=wmr_posture_sq(a1);
-  a0=(a0+a1);
-  a0=sqrt(a0);
-  res[0][0]=a0;
-  a0=arg[0][2];
-  a0=fabs(a0);
-  res[0][1]=a0;
-  a0=arg[0][4];
-  a1=fabs(a0);
-  a2=arg[0][3];
-  a3=fabs(a2);
-  a1=fmax(a1,a3);
-  res[0][2]=a1;
-  a1=arg[1][5];
-  a2=(a1*a2);
-  a2=(-a2);
-  res[1][0]=a2;
-  a1=(a1*a0);
-  a1=(-a1);
-  res[1][1]=a1;
+  a1=wmr_posture_sq(a0);
+  a2=arg[0][1];
+  a3=wmr_posture_sq(a2);
+  a1=(a1+a3);
+  a1=sqrt(a1);
+  res[0][0]=a1;
+  a1=arg[0][2];
+  a3=fabs(a1);
+  res[0][1]=a3;
+  a3=arg[0][4];
+  a4=fabs(a3);
+  a5=arg[0][3];
+  a6=fabs(a5);
+  a4=fmax(a4,a6);
+  res[0][2]=a4;
+  a4=arg[1][5];
+  a5=(a4*a5);
+  a6=arg[1][6];
+  a7=arg[2][0];
+  a6=(a6/a7);
+  a7=arg[2][1];
+  a7=(a1*a7);
+  a8=(a0+a7);
+  a8=(a6*a8);
+  a5=(a5+a8);
+  a5=(-a5);
+  res[1][0]=a5;
+  a4=(a4*a3);
+  a7=(a0-a7);
+  a6=(a6*a7);
+  a4=(a4+a6);
+  a4=(-a4);
+  res[1][1]=a4;
+  a4=arg[3][0];
+  a4=(a1*a4);
+  a4=(-a4);
+  res[2][0]=a4;
+  a4=arg[3][2];
+  a6=sin(a1);
+  a0=(a0*a6);
+  a1=cos(a1);
+  a2=(a2*a1);
+  a0=(a0-a2);
+  a4=(a4*a0);
+  res[2][1]=a4;
   return 0;
 }
 
@@ -45,16 +68,18 @@ static int wmr_posture_kernel(const double** arg, double** res, int* iw, double*
 /* ---- entry point (hand-written template codegen/c/posture.c.in; no formulas) */
 /* Terminal-mode state machine around the exact law (62)/(69) in the goal frame:
  *   LAW -> PARKED  when e_pos <= pos_in, e_theta <= th_in and max |omega| <= w_in,
- *                  or when the law refuses (singular / non-finite) within the outer
- *                  tolerances (the law is undefined at its own goal);
+ *                  or, within the outer tolerances, when |phi2| of (62) would exceed
+ *                  phi2_park or the law refuses (singular / non-finite; the law is
+ *                  undefined at its own goal);
  *   PARKED -> LAW  when e_pos > pos_out or e_theta > th_out (pushed out).
- * In PARKED the torque is the wheel-speed damping tau_hold = -k_d omega. */
+ * In PARKED the torque is the hold tau_hold = -k_p phi - k_d omega (spring-damper). */
 int wmr_posture_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], double tau[2], double *diag)
 {
   static const double zero_ref[WMR_NREF] = {0};
   double xg[WMR_NX];
   double err[3] = {0, 0, 0};
   double hold[WMR_NTAU] = {0, 0};
+  double dn[2] = {0, 0};
   int status, mode, i, ran = 0;
   if (ctx == 0 || ctx->valid != WMR_CTX_VALID || st == 0 || st->valid != WMR_STATE_VALID
       || (st->mode != WMR_MODE_LAW && st->mode != WMR_MODE_PARKED) || x == 0 || tau == 0) {
@@ -81,15 +106,18 @@ int wmr_posture_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], doubl
       st->have_prev = 1;
     }
     if (status == WMR_OK) {
-      const double *arg[2];
-      double *res[2];
+      const double *arg[4];
+      double *res[3];
       int iw[1] = {0};
       double w[1] = {0};
       arg[0] = xg;
       arg[1] = park;
+      arg[2] = ctx->p;
+      arg[3] = ctx->k;
 
       res[0] = err;
       res[1] = hold;
+      res[2] = dn;
       (void)wmr_posture_kernel(arg, res, iw, w, 0);
       /* err may be +inf for huge x (never within a tolerance); hold must be finite */
       if (!isfinite(hold[0]) || !isfinite(hold[1])) {
@@ -98,8 +126,12 @@ int wmr_posture_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], doubl
     }
     if (status == WMR_OK) {
       int within_outer = err[0] <= park[WMR_PARK_POS_OUT] && err[1] <= park[WMR_PARK_TH_OUT];
-      if (mode == WMR_MODE_LAW && err[0] <= park[WMR_PARK_POS_IN]
-          && err[1] <= park[WMR_PARK_TH_IN] && err[2] <= park[WMR_PARK_W_IN]) {
+      /* inside the outer tolerances the law may not ask for |phi2| = |N / D| beyond
+       * phi2_park (compared without dividing; D = 0 included) */
+      int ill = !(fabs(dn[1]) <= park[WMR_PARK_PHI2] * fabs(dn[0]));
+      if (mode == WMR_MODE_LAW && ((err[0] <= park[WMR_PARK_POS_IN]
+          && err[1] <= park[WMR_PARK_TH_IN] && err[2] <= park[WMR_PARK_W_IN])
+          || (within_outer && ill))) {
         mode = WMR_MODE_PARKED;
       } else if (mode == WMR_MODE_PARKED && !within_outer) {
         mode = WMR_MODE_LAW;

@@ -30,6 +30,8 @@ PNG_META = {"Software": None}
 def _label(ctrl, meta):
     lab = {"paper": "paper (printed derivatives)", "exact": "exact derivatives",
            "kanayama": "Kanayama et al. 1990", "aicardi": "Aicardi et al. 1995"}[ctrl]
+    if ctrl == "exact" and meta.get("posture_mode") == "park":
+        lab = "exact, posture mode (shipped)"
     if meta["diverged"]:
         lab += f" (diverged, t = {meta['t_stop']:.3g} s)"
     return lab

@@ -18,9 +18,13 @@ peak_abs_tau
 tau_sq_integral
     integral over the run of tau_r^2 + tau_l^2 (exact for the zero-order hold; the CSV
     carries the running integral).
+final_theta_error
+    last value of |theta_e|.
 worst_status
     the largest controller status code seen at any control sample (0 = WMR_OK,
-    2 = WMR_E_SINGULAR: |D| < WMR_D_MIN, torque set to 0).
+    2 = WMR_E_SINGULAR, 3 = WMR_E_NONFINITE_OUTPUT; torque set to 0).
+singular_fraction, nonzero_status_fraction
+    share of the control samples with status 2, and with any non-zero status.
 diverged
     the simulator stopped at a non-finite state or beyond the bounds of
     :mod:`harness.scenarios` (``|x0|, |y0|`` > 100 m, wheel speed > 1e4 rad/s).
@@ -55,7 +59,8 @@ def compute(data, meta):
     Returns
     -------
     dict
-        :data:`METRICS` plus ``first_time_2cm``, ``t_end``, ``t_stop``, ``singular_fraction``.
+        :data:`METRICS` plus ``first_time_2cm``, ``t_end``, ``t_stop``, ``singular_fraction``,
+        ``nonzero_status_fraction``, ``final_theta_error``.
     """
     t = data["t"]
     ex, ey, eth = data["x_e"], data["y_e"], data["theta_e"]
@@ -83,5 +88,7 @@ def compute(data, meta):
         "t_end": float(meta["t_end"]),
         "t_stop": float(meta["t_stop"]),
         "singular_fraction": float(counts[2]) / max(1, sum(counts)),
+        "nonzero_status_fraction": float(sum(counts) - counts[0]) / max(1, sum(counts)),
+        "final_theta_error": _f(abs(eth[-1])),
         "forced": bool(meta["forced"]),
     }

@@ -48,7 +48,7 @@ def header_constant(name):
     return float(m.group(1))
 
 
-PARK_KEYS = ("POS_IN", "POS_OUT", "TH_IN", "TH_OUT", "W_IN", "K_D")
+PARK_KEYS = ("POS_IN", "POS_OUT", "TH_IN", "TH_OUT", "W_IN", "K_D", "K_P", "PHI2")
 
 
 class Rng:
@@ -130,10 +130,13 @@ class _Loop:
         if self.sc.speed_estimate == "pose":
             self.prev = np.array(xm[:3], float)
         xg = np.array(self.F["goal_frame"](xw, self.goal)).ravel()
-        err, hold = (np.array(v).ravel() for v in self.F["posture"](xg, self.park))
-        pin, pout, tin, tout, win, _ = self.park
+        err, hold, dn = (np.array(v).ravel() for v in
+                         self.F["posture"](xg, self.park, self.p, self.k))
+        pin, pout, tin, tout, win, _, _, phi2 = self.park
         within_outer = err[0] <= pout and err[1] <= tout
-        if self.mode == MODE_LAW and err[0] <= pin and err[1] <= tin and err[2] <= win:
+        ill = not abs(dn[1]) <= phi2 * abs(dn[0])
+        if self.mode == MODE_LAW and ((err[0] <= pin and err[1] <= tin and err[2] <= win)
+                                      or (within_outer and ill)):
             self.mode = MODE_PARKED
         elif self.mode == MODE_PARKED and not within_outer:
             self.mode = MODE_LAW

@@ -19,7 +19,15 @@ from .scenarios import (AICARDI_GAINS, BASELINE, INNER_KW, KANAYAMA_GAINS, NOISE
                         NOISE_SEED, POSTURE_HORIZON, SCENARIOS, scenario)
 
 DOC = csim.ROOT / "docs" / "results.md"
-CTRL_NAME = {"paper": "paper", "exact": "exact", "kanayama": "Kanayama", "aicardi": "Aicardi"}
+CTRL_NAME = {"paper": "paper", "exact": "exact", "kanayama": "Kanayama", "aicardi": "Aicardi",
+             "exact_raw": "exact raw, singularity test",
+             "exact_dmin": "exact raw, abs(D) < 1e-6 (former guard)"}
+
+
+def _ctrl_name(name, ctrl):
+    if ctrl == "exact" and scenario(name, "exact").task == "posture":
+        return "exact, posture mode (shipped)"
+    return CTRL_NAME[ctrl]
 
 
 def _fmt(v, nd=4):
@@ -145,7 +153,12 @@ def write(out):
     w("")
     w("Units: m, rad, s, N m. settle = time after which the position error stays below 2 cm "
       "to the end (-- : not settled at the end or diverged). worst status: 0 = WMR_OK, "
-      "2 = WMR_E_SINGULAR (abs(D) < 1e-6, the controller outputs zero torque).")
+      "2 = WMR_E_SINGULAR (phi2 of (62) undefined or beyond WMR_PHI2_MAX, or, for the "
+      "former-guard run, abs(D) < 1e-6; the controller outputs zero torque), 3 = "
+      "WMR_E_NONFINITE_OUTPUT (a result overflowed; zero torque). On the posture scenarios "
+      "`exact` is the shipped posture mode (`wmr_posture_step`: the exact law in the goal "
+      "frame, wheel speeds from successive poses, terminal mode with the library's default "
+      "tolerances); `exact raw` is the law (62)/(69) alone on the measured wheel speeds.")
     w("")
     w("| scenario | controller | rmse x | rmse y | rmse theta | max pos err | final pos err | "
       "settle 2 cm | first within 2 cm | peak abs tau | int tau^2 | worst status | "
@@ -154,7 +167,7 @@ def write(out):
     for name in SCENARIOS:
         for ctrl, m in summary[name].items():
             div = _fmt(m["diverged"]) + (f" (t = {m['t_stop']:.3g} s)" if m["diverged"] else "")
-            w(f"| {name} | {CTRL_NAME[ctrl]} | {_fmt(m['rmse_x'])} | {_fmt(m['rmse_y'])} | "
+            w(f"| {name} | {_ctrl_name(name, ctrl)} | {_fmt(m['rmse_x'])} | {_fmt(m['rmse_y'])} | "
               f"{_fmt(m['rmse_theta'])} | {_fmt(m['max_position_error'])} | "
               f"{_fmt(m['final_position_error'])} | {_fmt(m['settling_time_2cm'])} | "
               f"{_fmt(m['first_time_2cm'])} | {_fmt(m['peak_abs_tau'])} | "
@@ -229,12 +242,13 @@ def write(out):
     w("**3. The noise.** The paper's 'signal power' has no stated sample time. With our "
       "reading (variance = power / 1 ms) the wheel-speed noise has a standard deviation of "
       "several rad/s, against wheel speeds of about 1 rad/s for the forward motion and "
-      "+-13.5 rad/s for the 5 rad/s spin. The effect of the reading, exact controller:")
+      "+-13.5 rad/s for the 5 rad/s spin. The effect of the reading, exact controller "
+      f"({POSTURE_HORIZON:g} s for posture; the posture mode also at 60 s):")
     w("")
-    w("| scenario | noise reading | sigma r / l (rad/s) | rmse x | rmse y | rmse theta | "
-      "final pos err | diverged |")
-    w("|---|---|---|---|---|---|---|---|")
-    t_div = []
+    w("| scenario | controller | noise reading | sigma r / l (rad/s) | rmse x | rmse y | "
+      "rmse theta | final pos err | final theta err | diverged |")
+    w("|---|---|---|---|---|---|---|---|---|---|")
+    t_div, mode_ok = [], []
     for name in ("lemniscate", "parallel_parking"):
         pr, pl = NOISE_POWER[name]
         readings = [("power / 1 ms (ours)", (pr, pl), 1e-3),
@@ -242,29 +256,99 @@ def write(out):
                     ("power / 100 ms, held 100 ms", (pr, pl), 1e-1),
                     ("variance = power, 1 ms", (pr * 1e-3, pl * 1e-3), 1e-3),
                     ("no noise", (0.0, 0.0), 1e-3)]
-        for tag, pw, ndt in readings:
-            sc = scenario(name, "exact", noise_power=pw, noise_dt=ndt)
-            _, meta, m = _extra_run(f"{name}_exact_noise_{ndt:g}_{pw[0]:g}", sc)
-            sig = "/".join(f"{math.sqrt(p / ndt):.3g}" for p in pw)
-            if m["diverged"]:
-                t_div.append(m["t_stop"])
-            div = _fmt(m["diverged"]) + (f" (t = {m['t_stop']:.3g} s)" if m["diverged"] else "")
-            w(f"| {name} | {tag} | {sig} | {_fmt(m['rmse_x'])} | {_fmt(m['rmse_y'])} | "
-              f"{_fmt(m['rmse_theta'])} | {_fmt(m['final_position_error'])} | {div} |")
+        variants = ([("exact", {}, None)] if name == "lemniscate" else
+                    [("exact raw (measured speeds)", {"posture_mode": "raw",
+                                                      "speed_estimate": "measured"}, None),
+                     ("exact, posture mode", {}, None),
+                     ("exact, posture mode, 60 s", {"t_end": 60.0}, None),
+                     ("exact, posture mode, float, 60 s", {"t_end": 60.0,
+                                                          "precision": "float"}, None)])
+        for vlab, over, _ in variants:
+            for tag, pw, ndt in readings:
+                sc = scenario(name, "exact", noise_power=pw, noise_dt=ndt, **over)
+                key = "_".join(f"{k}{v}" for k, v in sorted(over.items()))
+                _, meta, m = _extra_run(f"{name}_exact_noise_{ndt:g}_{pw[0]:g}_{key}", sc)
+                sig = "/".join(f"{math.sqrt(p / ndt):.3g}" for p in pw)
+                if m["diverged"] and "raw" in vlab:
+                    t_div.append(m["t_stop"])
+                if "60 s" in vlab:
+                    mode_ok.append(not m["diverged"] and m["final_position_error"] <= 0.02
+                                   and m["final_theta_error"] <= math.radians(2.0))
+                div = _fmt(m["diverged"]) + (f" (t = {m['t_stop']:.3g} s)" if m["diverged"] else "")
+                w(f"| {name} | {vlab} | {tag} | {sig} | {_fmt(m['rmse_x'])} | "
+                  f"{_fmt(m['rmse_y'])} | {_fmt(m['rmse_theta'])} | "
+                  f"{_fmt(m['final_position_error'])} | {_fmt(m['final_theta_error'])} | {div} |")
     w("")
-    w("Tracking tolerates every reading (D = thetadot_r - k1 xi1e stays near 5 rad/s). Posture "
-      "stabilisation does not tolerate noise at all near the goal: there D = -k1 theta -> 0, "
+    w("Tracking tolerates every reading (D = thetadot_r - k1 xi1e stays near 5 rad/s). The raw "
+      "posture law does not tolerate wheel-speed noise near the goal: there D = -k1 theta -> 0, "
       "and the terms in 1/D and 1/D^2 of phi2 (62) and its derivatives in (69) amplify the "
-      "wheel-speed noise without bound, "
-      "so the robot is thrown off as theta approaches 0 (here at t = "
-      f"{min(t_div, default=float('nan')):.3g}-{max(t_div, default=float('nan')):.3g} s). The paper's "
-      "Figs. 9-10 show a clean convergence with noise; we cannot reproduce that with any noise "
-      "level we tried above, short of none.")
+      "noise of the measured speeds without bound, so the robot is thrown off as theta "
+      f"approaches 0 (here at t = {min(t_div, default=float('nan')):.3g}-"
+      f"{max(t_div, default=float('nan')):.3g} s), at every reading, even the mildest "
+      "(sigma 0.12 rad/s). A low-pass filter of the measured speeds does not cure this (it "
+      "trades noise for lag, and any persistent error is amplified the same way). The "
+      "paper's noise is on the wheel speeds only; the pose is measured exactly. The posture "
+      "mode therefore, when given the control period (`wmr_set_period`), derives the wheel "
+      "speeds from successive poses (`wmr_wheel_speeds`: the inverse of (7) on the pose "
+      "increment; exact in omega and low by (omega dt)^2/24 in v on a circular arc, record "
+      "(P3) of docs/derivation.md) and does not use the noisy readings at all. With it the "
+      "posture mode parks under every reading, in double and float: "
+      f"{sum(mode_ok)} of {len(mode_ok)} runs within 2 cm / 2 deg at 60 s without "
+      "divergence. This relies on the pose being measured much better than the wheel "
+      "speeds; with a noisy pose the increment amplifies the pose noise by 1/dt.")
     w("")
     fp = summary["forward_parking"]
     pp = summary["parallel_parking"]
     w("**4. Posture stabilisation and the singularity of (62).** The paper claims exponential "
-      "convergence for forward and parallel parking (Theorem 3). We find:")
+      "convergence for forward and parallel parking (Theorem 3). The law (62) divides by "
+      "D = -k1 theta, which vanishes at the goal heading; what a run shows depends on how "
+      "the controller treats small D, so three treatments side by side "
+      f"({POSTURE_HORIZON:g} s, `make sim`; long horizons below):")
+    w("")
+    w("| scenario | treatment | final pos err | final theta err | worst status | "
+      "samples with a status | diverged |")
+    w("|---|---|---|---|---|---|---|")
+    for name, row in (("forward_parking", fp), ("parallel_parking", pp)):
+        for ctrl in ("exact_dmin", "exact_raw", "exact", "paper"):
+            m = row[ctrl]
+            div = _fmt(m["diverged"]) + (f" (t = {m['t_stop']:.3g} s)" if m["diverged"] else "")
+            w(f"| {name} | {_ctrl_name(name, ctrl)} | {_fmt(m['final_position_error'])} | "
+              f"{_fmt(m['final_theta_error'])} | {m['worst_status']} | "
+              f"{100 * m['nonzero_status_fraction']:.0f} % | {div} |")
+    w("")
+    longs = []
+    for tag, name, over in (
+            ("raw law, former guard, 300 s", "forward_parking",
+             {"posture_mode": "raw", "speed_estimate": "measured", "d_min": 1e-6}),
+            ("raw law, singularity test, 300 s", "forward_parking",
+             {"posture_mode": "raw", "speed_estimate": "measured"}),
+            ("raw law, singularity test, float, 300 s", "forward_parking",
+             {"posture_mode": "raw", "speed_estimate": "measured", "precision": "float"}),
+            ("posture mode, 300 s", "forward_parking", {}),
+            ("posture mode, float, 600 s", "forward_parking", {"precision": "float",
+                                                              "t_end": 600.0}),
+            ("posture mode, float, 120 s, from (1.3, -2.1, 0.9 rad)", "forward_parking",
+             {"precision": "float", "t_end": 120.0, "x0": (1.3, -2.1, 0.9, 0.0, 0.0)}),
+            ("posture mode, goal (25, -30, 2.5 rad), float, 120 s", "forward_parking",
+             {"precision": "float", "t_end": 120.0, "goal": (25.0, -30.0, 2.5),
+              "x0": (21.0, -28.0, 0.3, 0.0, 0.0)})):
+        kw = {"t_end": 300.0, **over}
+        sc = scenario(name, "exact", out_every=100, **kw)
+        d, meta, m = _extra_run(f"long_{len(longs)}", sc)
+        longs.append((tag, m, meta, d))
+    w("Long horizons (forward parking unless a goal is given):")
+    w("")
+    w("| run | first within 1 cm | final pos err | final theta err | worst status | "
+      "status counts 0/1/2/3/4/5 | parked samples | diverged |")
+    w("|---|---|---|---|---|---|---|---|")
+    for tag, m, meta, d in longs:
+        ep = np.hypot(d["x_e"], d["y_e"])
+        first = float(d["t"][np.argmax(ep <= 0.01)]) if (ep <= 0.01).any() else None
+        div = _fmt(m["diverged"]) + (f" (t = {m['t_stop']:.3g} s)" if m["diverged"] else "")
+        w(f"| {tag} | {_fmt(first)} | {_fmt(m['final_position_error'])} | "
+          f"{_fmt(m['final_theta_error'])} | {m['worst_status']} | "
+          f"{'/'.join(str(c) for c in meta['status_counts'][:6])} | "
+          f"{100 * meta.get('parked_samples', 0) / max(meta['control_samples'], 1):.0f} % | {div} |")
     w("")
     w(f"* The `paper` variant (derivatives as printed below (58), with the reference set to "
       f"zero, and u2 = -k5 z3 - z2 + phi3dot as in (54) and (58): the printed (69) has "
@@ -273,21 +357,32 @@ def write(out):
       "differentiate only through eta_e and z2; they drop the terms through "
       "D = -k1 theta (phi2 = -k3 eta / D), which grow like 1/D^2 as theta -> 0, so the "
       "cancellation that Theorem 3 relies on fails exactly where the loop is most sensitive.")
-    w(f"* The `exact` variant converges in forward parking (first within 2 cm at "
-      f"{_fmt(fp['exact']['first_time_2cm'])} s, position error about 1e-8 m by 6 s). Then "
-      "abs(D) = k1 abs(theta) falls below WMR_D_MIN = 1e-6, the generated controller returns "
-      "WMR_E_SINGULAR with zero torque "
-      f"({100 * fp['exact']['singular_fraction']:.0f} % of the samples), the robot coasts on its "
-      "residual wheel speeds, and each time abs(D) climbs back above 1e-6 the controller "
-      "answers with a large correction (phi2 = k3 eta / (k1 theta) with theta ~ 1e-6). The "
-      f"kicks accumulate: at t = {POSTURE_HORIZON:g} s the robot drifts away at about 0.1 m/s "
-      f"(final error {_fmt(fp['exact']['final_position_error'])} m). This is inherent in (62): "
-      "condition C2 of Theorem 3 (xi1(t) != 0 for all t) contradicts the goal xi1 -> 0, and "
-      "a zero-torque fallback is the safe output but not a stabiliser. We report it "
-      "(worst status 2) instead of hiding it.")
-    w(f"* Parallel parking with the paper's noise: both variants diverge (wheel speeds beyond "
-      f"1e4 rad/s at t = {pp['paper']['t_stop']:.3g} s and {pp['exact']['t_stop']:.3g} s), see "
-      "item 3. Without noise the exact variant reaches a few cm (table above).")
+    w("* The `exact` law itself parks and holds. With the library's singularity test (refuse "
+      "only where phi2 = -N/D is undefined or beyond WMR_PHI2_MAX, see generated_c/README.md) "
+      "the raw law runs at WMR_OK all the way in: theta decays exponentially without "
+      "crossing 0 (Theorem 3 record), phi2 stays bounded, and forward parking ends at "
+      f"{_fmt(fp['exact_raw']['final_position_error'])} m after {POSTURE_HORIZON:g} s. Our "
+      "earlier finding that it 'cannot hold the goal' was an artefact of our own absolute "
+      "threshold abs(D) < 1e-6: with it (the former-guard rows) the controller returned "
+      "WMR_E_SINGULAR with zero torque near the goal "
+      f"({100 * fp['exact_dmin']['nonzero_status_fraction']:.0f} % of the samples), the robot "
+      "coasted, and each return above the threshold kicked it (final error "
+      f"{_fmt(fp['exact_dmin']['final_position_error'])} m). The paper's C2 (xi1(t) != 0) is "
+      "met along the trajectories from rest; only the limit itself is singular.")
+    w("* What the raw law cannot do is stay at its limit in finite arithmetic: theta and eta "
+      "keep shrinking until they underflow (order 1e-38 in float after about 30 s), where "
+      "the quotients of phi2's derivatives overflow (WMR_E_NONFINITE_OUTPUT, zero torque) and "
+      "the robot drifts. The shipped posture mode (`wmr_posture_step`) therefore switches, "
+      "within 2 mm / 0.25 deg of the goal and with the wheels below 0.2 rad/s, to a terminal "
+      "mode that damps the wheels to rest (tau = -k_d omega; the kinetic energy then "
+      "decreases, record (P2)), and resumes the law only when pushed beyond 1 cm / 1 deg "
+      "(hysteresis; all defaults settable with `wmr_set_park`). It also parks at any goal "
+      "pose (`wmr_set_goal`: the state is moved into the goal frame, under which the plant "
+      "is invariant, record (P1)).")
+    w(f"* Parallel parking with the paper's noise: the raw law diverges (wheel speeds beyond "
+      f"1e4 rad/s at t = {pp['exact_raw']['t_stop']:.3g} s; `paper` at "
+      f"{pp['paper']['t_stop']:.3g} s), see item 3; the posture mode parks "
+      f"(final error {_fmt(pp['exact']['final_position_error'])} m).")
     w(f"* The Aicardi et al. regulator parks in both scenarios (settled within 2 cm at "
       f"{_fmt(fp['aicardi']['settling_time_2cm'])} s and {_fmt(pp['aicardi']['settling_time_2cm'])} s, "
       "with noise in parallel parking). With noise its heading is not regulated near the goal: "
@@ -312,12 +407,13 @@ def write(out):
     # ---------------------------------------------------------------- float check
     w("## Float controller in the loop")
     w("")
-    w("The float build (`wmr_ctrl_*_f`, inputs rounded to float, plant in double) against the "
-      "double run of the same scenario: max deviation over the run, compared while both are "
-      "at WMR_OK (posture runs afterwards enter the singular zone, where any rounding "
-      "difference is amplified by 1/D). Documented tolerance (checked in "
-      "`tests/test_harness_float.py` on short runs): position 1e-4 m, heading 1e-4 rad for "
-      "tracking, and for the exact posture controller until it first reports WMR_E_SINGULAR.")
+    w("The float build (`wmr_ctrl_*_f`, `wmr_posture_step_f`, inputs rounded to float, plant "
+      "in double) against the double run of the same scenario: max deviation over the run, "
+      "compared while both are at WMR_OK. Documented tolerance (checked in "
+      "`tests/test_harness_float.py` on short runs): position 1e-4 m, heading 1e-4 rad. The "
+      "parallel-parking start theta = 180 deg is a tie: (float)pi > pi, so the float build sees "
+      "-pi in the goal frame and parks by turning the other way (a mirror image, equally "
+      "parked); its deviation below is therefore large while both runs park.")
     w("")
     w("| scenario | controller | compared until (s) | max pos dev (m) | max theta dev (rad) | "
       "max tau dev (N m) | float run diverged |")

@@ -107,8 +107,9 @@ class Scenario:
     goal : tuple of float
         Posture goal pose (x_g, y_g, theta_g); the world origin by default.
     park : tuple of float
-        Terminal-mode parameters (pos_in, pos_out, th_in, th_out, w_in, k_d); empty: the
-        library's defaults (``WMR_PARK_DEFAULT_*`` of ``generated_c/wmr.h``).
+        Terminal-mode parameters (pos_in, pos_out, th_in, th_out, w_in, k_d, k_p,
+        phi2_park); empty: the library's defaults (``WMR_PARK_DEFAULT_*`` of
+        ``generated_c/wmr.h``).
     speed_estimate : str
         ``pose`` (the posture mode estimates the wheel speeds from successive poses,
         ``wmr_set_period``; the default with ``posture_mode=park``) or ``measured`` (the
@@ -329,14 +330,16 @@ def park_problems(park):
 
     Notes
     -----
-    The rule of ``wmr_set_park``: six finite numbers (pos_in, pos_out, th_in, th_out, w_in,
-    k_d) with 0 <= pos_in < pos_out, 0 <= th_in < th_out, w_in >= 0, k_d > 0.
+    The rule of ``wmr_set_park``: eight finite numbers (pos_in, pos_out, th_in, th_out,
+    w_in, k_d, k_p, phi2_park) with 0 <= pos_in < pos_out, 0 <= th_in < th_out, w_in >= 0,
+    k_d > 0, k_p >= 0, phi2_park > 0.
     """
     if not park:
         return []
-    if len(park) != 6 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in park):
-        return [f"park={park!r} must be 6 finite numbers pos_in,pos_out,th_in,th_out,w_in,k_d"]
-    pin, pout, tin, tout, win, kd = park
+    if len(park) != 8 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in park):
+        return [f"park={park!r} must be 8 finite numbers "
+                "pos_in,pos_out,th_in,th_out,w_in,k_d,k_p,phi2_park"]
+    pin, pout, tin, tout, win, kd, kp, phi2 = park
     out = []
     if not 0 <= pin < pout:
         out.append(f"park: need 0 <= pos_in < pos_out, got {pin!r}, {pout!r}")
@@ -346,6 +349,10 @@ def park_problems(park):
         out.append(f"park: need w_in >= 0, got {win!r}")
     if not kd > 0:
         out.append(f"park: need k_d > 0, got {kd!r}")
+    if not kp >= 0:
+        out.append(f"park: need k_p >= 0, got {kp!r}")
+    if not phi2 > 0:
+        out.append(f"park: need phi2_park > 0, got {phi2!r}")
     return out
 
 
@@ -364,7 +371,7 @@ def check(sc: Scenario, force=False):
     return sc.with_(forced=True) if errs else sc
 
 
-_VEC_KEYS = {"x0": 5, "p": 5, "k": 5, "rp": 4, "goal": 3, "park": 6}
+_VEC_KEYS = {"x0": 5, "p": 5, "k": 5, "rp": 4, "goal": 3, "park": 8}
 _FLOAT_KEYS = ("dt", "dt_ctrl", "t_end", "tau_max", "noise_dt", "bound_pos", "bound_omega",
                "inner_kw", "d_min")
 _INT_KEYS = ("seed", "out_every")

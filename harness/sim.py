@@ -1,8 +1,10 @@
 """``make sim``: every scenario x controller of Sec. 6 in C, metrics to build/sim/summary.json.
 
-Runs, for each scenario of :data:`harness.scenarios.SCENARIOS`: ``paper``, ``exact`` and the
-scenario's baseline in double, and ``paper``/``exact`` with the float controller (for the
-float-vs-double check, ``build/sim/float_check.json``).  Runs go two at a time (one per
+Runs, for each scenario of :data:`harness.scenarios.SCENARIOS`: ``paper``, ``exact`` (on the
+posture scenarios: the shipped posture mode), for posture also the raw law with the
+library's singularity test (``exact_raw``) and with the former |D| < 1e-6 threshold
+(``exact_dmin``), and the scenario's baseline, in double; and the same without the baseline
+with the float controller (for the float-vs-double check, ``build/sim/float_check.json``).  Runs go two at a time (one per
 core); each writes ``build/sim/<scenario>_<controller>[_float].csv``.
 """
 from __future__ import annotations
@@ -20,14 +22,41 @@ from .scenarios import BASELINE, SCENARIOS, scenario
 OUT = csim.ROOT / "build" / "sim"
 
 
+#: Posture variants of ``make sim`` beside the controllers: label -> (controller, overrides).
+#: ``exact`` on a posture scenario is the shipped posture mode (wmr_posture_step, wheel
+#: speeds from successive poses); ``exact_raw`` the law (62)/(69) alone with the library's
+#: singularity test on the measured speeds; ``exact_dmin`` the same with the former
+#: absolute threshold |D| < 1e-6 (emulated by the harness).
+POSTURE_VARIANTS = {
+    "exact_raw": ("exact", {"posture_mode": "raw", "speed_estimate": "measured"}),
+    "exact_dmin": ("exact", {"posture_mode": "raw", "speed_estimate": "measured",
+                             "d_min": 1e-6}),
+}
+
+
+def labels(name):
+    """Run labels of scenario ``name`` in table order."""
+    extra = list(POSTURE_VARIANTS) if scenario(name, "exact").task == "posture" else []
+    return ["paper", "exact", *extra, BASELINE[name]]
+
+
+def scenario_of(name, label, **kw):
+    """The :class:`~harness.scenarios.Scenario` of one labelled run."""
+    if label in POSTURE_VARIANTS:
+        ctrl, over = POSTURE_VARIANTS[label]
+        return scenario(name, ctrl, **{**over, **kw})
+    return scenario(name, label, **kw)
+
+
 def run_list():
-    """(scenario, controller, precision) of every run of ``make sim``."""
+    """(scenario, label, precision) of every run of ``make sim``."""
     runs = []
     for name in SCENARIOS:
-        for ctrl in ("paper", "exact", BASELINE[name]):
-            runs.append((name, ctrl, "double"))
-        for ctrl in ("paper", "exact"):
-            runs.append((name, ctrl, "float"))
+        for lab in labels(name):
+            runs.append((name, lab, "double"))
+        for lab in labels(name):
+            if lab not in (BASELINE[name],):
+                runs.append((name, lab, "float"))
     return runs
 
 
@@ -80,7 +109,7 @@ def main(out=OUT, jobs=None, horizon=None):
     def one(item):
         name, ctrl, prec = item
         kw = {"t_end": horizon} if horizon else {}
-        sc = scenario(name, ctrl, precision=prec, **kw)
+        sc = scenario_of(name, ctrl, precision=prec, **kw)
         return item, csim.run(sc, csv_path(name, ctrl, prec, out), exe=exe)
 
     jobs = jobs or min(4, os.cpu_count() or 1)
@@ -100,7 +129,7 @@ def main(out=OUT, jobs=None, horizon=None):
         fcheck.setdefault(name, {})[ctrl] = {
             **float_deviation(dd, df),
             "float_metrics": metrics.compute(df, meta)}
-    summary = {n: {c: summary[n][c] for c in ("paper", "exact", BASELINE[n])} for n in SCENARIOS}
+    summary = {n: {c: summary[n][c] for c in labels(n)} for n in SCENARIOS}
     (out / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=False) + "\n")
     (out / "float_check.json").write_text(json.dumps(fcheck, indent=2) + "\n")
     return summary

@@ -17,14 +17,41 @@ def test_default_posture_grid_size_and_no_zero_heading():
 
 
 def test_posture_map_small_grid():
-    res = sweep.posture_map(nxy=3, nth=2, controllers=("exact", "aicardi"))
+    res = sweep.posture_map(nxy=3, nth=2, horizon=30.0,
+                            variants=("exact, posture mode", "exact raw, |D| < 1e-6", "aicardi"))
     for c, r in res["controllers"].items():
         assert sum(r["counts"].values()) == 18
         assert set(r["outcome"]) <= set(sweep.OUTCOMES)
-    # the paper's posture law is singular at the goal heading: somewhere the exact
-    # controller trips WMR_E_SINGULAR, the baseline never reports a status
-    assert res["controllers"]["exact"]["counts"]["status"] > 0
-    assert res["controllers"]["aicardi"]["counts"]["status"] == 0
+        assert r["t_end"] == 30.0
+    # the former absolute threshold trips WMR_E_SINGULAR near the goal and loses it; the
+    # shipped posture mode holds every start of the small grid; the baseline reports no status
+    old = res["controllers"]["exact raw, |D| < 1e-6"]
+    assert old["runs_with_status"] > 0 and old["status_samples"][2] > 0
+    assert old["counts"]["held"] < 18
+    assert res["controllers"]["exact, posture mode"]["counts"]["held"] == 18
+    assert res["controllers"]["aicardi"]["runs_with_status"] == 0
+
+
+def test_random_goals_are_seeded_and_never_start_at_the_goal_heading():
+    a = sweep.random_starts_and_goals(40, 3)
+    assert a == sweep.random_starts_and_goals(40, 3)
+    for (x, y, th), (xg, yg, thg) in a:
+        assert abs(x - xg) <= 5 and abs(y - yg) <= 5 and abs(xg) <= 20
+        assert math.atan2(math.sin(th - thg), math.cos(th - thg)) != 0.0
+
+
+def test_classify_held_lost_and_diverged():
+    def rows(errs):
+        return [{"x_e": e, "y_e": 0.0, "theta_e": 0.0} for e in errs]
+    ok = {"diverged": False, "worst_status": 0}
+    assert sweep.classify(rows([1.0, 0.5, 0.005, 0.012, 0.004]), ok) == ("held", True)
+    assert sweep.classify(rows([1.0, 0.005, 0.03, 0.004]), ok) == ("lost", True)
+    assert sweep.classify(rows([1.0, 0.005, 0.015]), ok) == ("lost", True)   # ends outside
+    assert sweep.classify(rows([1.0, 0.5]), ok) == ("not_reached", False)
+    assert sweep.classify(rows([1.0, 0.5]), {"diverged": False, "worst_status": 2}) == \
+        ("status", False)
+    assert sweep.classify(rows([1.0, 0.005]), {"diverged": True, "worst_status": 0}) == \
+        ("diverged", True)
 
 
 def test_mismatch_factors_are_seeded_and_bounded():

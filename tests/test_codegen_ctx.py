@@ -6,7 +6,8 @@
 * ``wmr_ctrl_*_step`` equals the pure ``wmr_ctrl_*`` at random points (diag may be NULL).
 * ``wmr_posture_step``: the law on the state in the goal frame while running, the damping
   torque while parked, the hysteresis of the terminal mode, validated setters that lose
-  nothing on bad input, and the wheel speeds from successive poses.
+  nothing on bad input, the early park when the law would ask for a large phi2 near the
+  goal, and the wheel speeds from successive poses.
 """
 import ctypes
 import math
@@ -130,7 +131,7 @@ def test_zeroed_or_garbage_contexts_and_states_are_refused(api):
             s, tau, _ = api.step(name, ctx, x, ref)
             assert s == E_CTX and (tau == 0).all()
         assert api.posture(ctx, api.buf(), x)[0] == E_CTX
-        for setter, arg in (("set_goal", api.arr([1, 2, 3])), ("set_park", api.arr([0.1] * 6))):
+        for setter, arg in (("set_goal", api.arr([1, 2, 3])), ("set_park", api.arr([0.1] * 8))):
             assert api.fn(setter)(ctx, arg) == E_CTX
     p, k = _pk()
     _, good = api.init(p, k)
@@ -214,8 +215,17 @@ def test_posture_law_is_the_exact_law_in_the_goal_frame(api):
             assert diag[7] == LAW
 
 
+def _hold(api, x, goal, park):
+    """The hold torque of the derivation (SymPy) at the goal-frame state of the C."""
+    spec = model().function("posture")
+    p, k = _pk()
+    xg = np.array([_goal_frame(api, x, goal)])
+    ins = [xg, np.array([park]), np.array([p]), np.array([k])]
+    return sampling.sympy_eval(spec, ins)[1][0]
+
+
 def test_terminal_mode_hysteresis_and_hold_torque(api):
-    park = (0.01, 0.05, 0.02, 0.1, 0.5, 0.7)
+    park = (0.01, 0.05, 0.02, 0.1, 0.5, 0.7, 1.3, 1e3)
     goal = (3.0, -2.0, math.pi / 2)
     ctx, state = _ctx_with(api, goal, park)
     c, s_ = math.cos(goal[2]), math.sin(goal[2])
@@ -240,8 +250,8 @@ def test_terminal_mode_hysteresis_and_hold_torque(api):
         assert diag[7] == want, (x, want, s)
         if want == PARKED:
             assert s == OK
-            tol = 1e-6 if api.real == "float" else 0
-            np.testing.assert_allclose(tau, [-park[5] * x[3], -park[5] * x[4]], rtol=tol)
+            np.testing.assert_allclose(tau, _hold(api, x, goal, park),
+                                       rtol=1e-5 if api.real == "float" else 1e-12)
             assert (diag[:7] == 0).all()
 
 
@@ -257,11 +267,13 @@ def test_law_refusal_near_the_goal_parks_and_far_from_it_is_reported(api):
 
 
 def test_setters_refuse_bad_values_and_lose_nothing(api):
-    ctx, state = _ctx_with(api, park=(1.0, 2.0, 1.0, 2.0, 10.0, 0.5))
-    bad_parks = [(-0.1, 0.2, 0.1, 0.2, 1, 1), (0.2, 0.2, 0.1, 0.2, 1, 1),
-                 (0.3, 0.2, 0.1, 0.2, 1, 1), (0.1, 0.2, 0.2, 0.1, 1, 1),
-                 (0.1, 0.2, 0.1, 0.2, -1, 1), (0.1, 0.2, 0.1, 0.2, 1, 0),
-                 (math.nan, 0.2, 0.1, 0.2, 1, 1), (0.1, math.inf, 0.1, 0.2, 1, 1)]
+    good = (1.0, 2.0, 1.0, 2.0, 10.0, 0.5, 0.0, 1e3)
+    ctx, state = _ctx_with(api, park=good)
+    bad_parks = [(-0.1, 0.2, 0.1, 0.2, 1, 1, 1, 1), (0.2, 0.2, 0.1, 0.2, 1, 1, 1, 1),
+                 (0.3, 0.2, 0.1, 0.2, 1, 1, 1, 1), (0.1, 0.2, 0.2, 0.1, 1, 1, 1, 1),
+                 (0.1, 0.2, 0.1, 0.2, -1, 1, 1, 1), (0.1, 0.2, 0.1, 0.2, 1, 0, 1, 1),
+                 (0.1, 0.2, 0.1, 0.2, 1, 1, -1, 1), (0.1, 0.2, 0.1, 0.2, 1, 1, 1, 0),
+                 (math.nan, 0.2, 0.1, 0.2, 1, 1, 1, 1), (0.1, math.inf, 0.1, 0.2, 1, 1, 1, 1)]
     for bp in bad_parks:
         assert api.fn("set_park")(ctx, api.arr(bp)) == E_PARAM, bp
     assert api.fn("set_goal")(ctx, api.arr([0.0, math.nan, 0.0])) == E_IN
@@ -269,14 +281,15 @@ def test_setters_refuse_bad_values_and_lose_nothing(api):
     f.argtypes = [ctypes.c_void_p, api.ct]
     for bad in (-1e-3, math.nan, math.inf):
         assert f(ctx, bad) == E_PARAM
-    # the generous tolerances and the origin goal are still in force: parks at once
+    # the generous tolerances, k_p = 0 and the origin goal are still in force: parks at once,
+    # pure damping
     s, tau, diag = api.posture(ctx, state, [0.5, 0.5, 0.5, 1.0, 1.0])
     assert s == OK and diag[7] == PARKED
     np.testing.assert_allclose(tau, [-0.5, -0.5])
 
 
 def test_nonfinite_state_keeps_the_mode(api):
-    ctx, state = _ctx_with(api, park=(1.0, 2.0, 1.0, 2.0, 10.0, 0.5))
+    ctx, state = _ctx_with(api, park=(1.0, 2.0, 1.0, 2.0, 10.0, 0.5, 1.0, 1e3))
     assert api.posture(ctx, state, [0.1, 0.1, 0.1, 0, 0])[2][7] == PARKED
     s, tau, diag = api.posture(ctx, state, [math.nan, 0.1, 0.1, 0, 0])
     assert s == E_IN and (tau == 0).all() and diag[7] == PARKED
@@ -301,3 +314,22 @@ def test_wheel_speeds_from_successive_poses_replace_the_measured_ones(api):
     assert s1 == s2 == OK
     np.testing.assert_array_equal(tau1, tau1_ref)     # first step: no previous pose
     np.testing.assert_array_equal(tau2, tau_ref)
+
+
+def test_parks_early_when_the_law_asks_for_a_large_phi2_near_the_goal(api):
+    """Inside the outer tolerances, |phi2| = |N/D| > phi2_park parks; outside it does not."""
+    park = (0.001, 0.05, 0.001, 0.1, 0.1, 0.5, 1.0, 0.02)
+    spec = model().function("posture")
+    p, k = _pk()
+    # a lateral offset of 1 cm with a small heading error: phi2 = k3 eta / (k1 theta) large
+    x = [0.0, 0.01, 0.01, 0.0, 0.0]
+    D, N = sampling.sympy_eval(spec, [np.array([x]), np.array([park]), np.array([p]),
+                                      np.array([k])])[2][0]
+    assert abs(N) > park[7] * abs(D)
+    ctx, state = _ctx_with(api, park=park)
+    assert api.posture(ctx, state, x)[2][7] == PARKED
+    # the same law request outside the outer tolerances: the law runs
+    ctx, state = _ctx_with(api, park=park)
+    far = [0.0, 0.06, 0.06, 0.0, 0.0]
+    s, tau, diag = api.posture(ctx, state, far)
+    assert diag[7] == LAW and s == OK

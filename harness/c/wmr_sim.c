@@ -260,8 +260,9 @@ static void validate(Scenario *sc)
         /* the library validates the tolerances; ask it before anything runs */
         wmr_ctx c;
         if (wmr_init(&c, sc->p, sc->k) != WMR_OK || wmr_set_park(&c, sc->park) != WMR_OK)
-            die("park needs 6 numbers pos_in,pos_out,th_in,th_out,w_in,k_d with "
-                "0 <= pos_in < pos_out, 0 <= th_in < th_out, w_in >= 0, k_d > 0", NULL);
+            die("park needs 8 numbers pos_in,pos_out,th_in,th_out,w_in,k_d,k_p,phi2_park with "
+                "0 <= pos_in < pos_out, 0 <= th_in < th_out, w_in >= 0, k_d > 0, k_p >= 0, "
+                "phi2_park > 0", NULL);
     }
 }
 
