@@ -182,7 +182,84 @@ def golden_vectors(model, host_lib):
     return out
 
 
-def golden_source(model, vectors):
+#: Posture-mode golden sequence on the target: steps through one context and state.
+N_POSTURE = 48
+
+
+def posture_vectors(host_lib, seed=SEED):
+    """A sequence of states for ``wmr_posture_step_f`` and the host's (status, tau, mode).
+
+    One context (Table 1, Table 2 posture gains, a goal away from the origin, the period
+    set) and one state are carried through the sequence, so the mode transitions and the
+    pose-increment speed estimate run on the target as on the host.
+    """
+    import ctypes
+    from derive import params as P
+    rng = np.random.default_rng(seed)
+    goal = np.array([1.5, -2.0, 0.7], np.float32)
+    seq = []
+    for i in range(N_POSTURE):
+        far = i < 16 or 32 <= i < 40
+        scale = 2.0 if far else 0.004
+        x = np.array([goal[0] + rng.uniform(-scale, scale), goal[1] + rng.uniform(-scale, scale),
+                      goal[2] + (rng.uniform(0.3, 2.0) if far else rng.uniform(-0.005, 0.005)),
+                      rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1)], np.float32)
+        seq.append(x)
+    seq[20][0] = np.nan                  # a non-finite state: WMR_E_NONFINITE_INPUT
+    fl = ctypes.c_float
+    lib = host_lib.lib
+    ctx = ctypes.create_string_buffer(4096)
+    st = ctypes.create_string_buffer(4096)
+    arr = lambda v: (fl * len(v))(*[fl(float(a)) for a in v])   # noqa: E731
+    lib.wmr_set_period_f.argtypes = [ctypes.c_void_p, fl]
+    ok = (lib.wmr_init_f(ctx, arr(P.table1().as_tuple()), arr(P.table2("posture").as_tuple())) == 0
+          and lib.wmr_set_goal_f(ctx, arr(goal)) == 0 and lib.wmr_set_period_f(ctx, 1e-3) == 0
+          and lib.wmr_state_init_f(ctx, st) == 0)
+    if not ok:
+        raise RuntimeError("host posture context refused")
+    out = []
+    for x in seq:
+        tau, diag = (fl * 2)(), (fl * 8)()
+        status = lib.wmr_posture_step_f(ctx, st, arr(x), tau, diag)
+        out.append((status, [tau[0], tau[1]], int(diag[7])))
+    return goal, seq, out
+
+
+def _posture_source(goal, seq, out):
+    from derive import params as P
+    f = _c_float
+    lines = [f"static const float g_post_x[{len(seq)}][5] = {{"]
+    lines += ["  {" + ", ".join("NAN" if not np.isfinite(v) else f(v) for v in x) + "},"
+              for x in seq]
+    lines += ["};", f"static const float g_post_tau[{len(seq)}][2] = {{"]
+    lines += ["  {" + f(t[0]) + ", " + f(t[1]) + "}," for _, t, _ in out]
+    lines += ["};", f"static const signed char g_post_st[{len(seq)}] = {{"
+              + ", ".join(str(s_) for s_, _, _ in out) + "};",
+              f"static const signed char g_post_mode[{len(seq)}] = {{"
+              + ", ".join(str(m_) for _, _, m_ in out) + "};", "",
+              "static int run_posture(unsigned *stack_ctx, unsigned *stack, float *worst)", "{",
+              "  wmr_ctx_f ctx;", "  wmr_state_f st;",
+              "  const float p[WMR_NP] = {" + ", ".join(f(v) for v in P.table1().as_tuple()) + "};",
+              "  const float k[WMR_NK] = {" + ", ".join(f(v) for v in P.table2("posture").as_tuple())
+              + "};",
+              "  const float goal[3] = {" + ", ".join(f(v) for v in goal) + "};",
+              "  int i, fails = 0;", "  uintptr_t sp = mcu_sp();", "  unsigned used;",
+              "  (void)mcu_stack_paint();",
+              "  if (wmr_init_f(&ctx, p, k) != WMR_OK || wmr_set_goal_f(&ctx, goal) != WMR_OK",
+              "      || wmr_set_period_f(&ctx, 1e-3f) != WMR_OK || wmr_state_init_f(&ctx, &st) != WMR_OK) {",
+              "    return 1;", "  }", "  *stack_ctx = mcu_stack_used(sp);",
+              f"  for (i = 0; i < {len(seq)}; ++i) {{", "    float tau[2], diag[WMR_NDIAG_POSTURE];",
+              "    int s;", "    sp = mcu_sp();", "    (void)mcu_stack_paint();",
+              "    s = wmr_posture_step_f(&ctx, &st, g_post_x[i], tau, diag);",
+              "    used = mcu_stack_used(sp);", "    if (used > *stack) { *stack = used; }",
+              "    if (s != g_post_st[i] || (int)diag[WMR_DIAG_MODE] != g_post_mode[i]",
+              "        || !close_enough(tau, g_post_tau[i], 2, worst)) {",
+              "      report(\"posture\", i, used);", "      ++fails;", "    }", "  }",
+              "  return fails;", "}", ""]
+    return lines
+
+
+def golden_source(model, vectors, posture=None):
     """``golden.c``: the vectors as ``static const`` tables and one runner per function."""
     lines = ["/* Golden vectors for the MCU test; made on the host by codegen.mcu from the",
              " * CasADi evaluation of the derived model.  Generated, do not edit. */",
@@ -239,8 +316,18 @@ def golden_source(model, vectors):
                   f"      report(\"{name}\", i, used);", "      ++fails;", "    }", "  }",
                   "  return fails;", "}", ""]
         runners.append(name)
+    if posture is not None:
+        lines += _posture_source(*posture)
     lines += ["int wmr_golden_run(void);", "int wmr_golden_run(void)", "{", "  int fails = 0;",
               "  unsigned stack;", "  float worst;"]
+    if posture is not None:
+        lines += ["  {", "    unsigned sctx = 0;", "    stack = 0;", "    worst = 0.0f;",
+                  "    fails += run_posture(&sctx, &stack, &worst);",
+                  "    mcu_puts(\"stack ctx \");", "    mcu_put_uint(sctx);", "    mcu_puts(\"\\n\");",
+                  "    mcu_puts(\"stack posture \");", "    mcu_put_uint(stack);",
+                  "    mcu_puts(\"\\n\");", "    mcu_puts(\"err posture \");",
+                  "    mcu_put_uint((unsigned)((worst < 4.0f ? worst : 4.0f) * 1e9f + 0.5f));",
+                  "    mcu_puts(\"\\n\");", "  }"]
     for name in runners:
         lines += ["  stack = 0;", "  worst = 0.0f;", f"  fails += run_{name}(&stack, &worst);",
                   f"  mcu_puts(\"stack {name} \");", "  mcu_put_uint(stack);",
@@ -305,10 +392,11 @@ def build(outdir, corrupt_golden=False):
     with tempfile.TemporaryDirectory() as tmp:
         host = clib.WMRLib(clib.build_shared(tmp), model.functions)
         vectors = golden_vectors(model, host)
+        posture = posture_vectors(host)
     if corrupt_golden:
         ins, st, outs = vectors["ctrl_exact"]
         outs[0][0, 0] = outs[0][0, 0] * 1.01 + 1.0
-    (outdir / "golden.c").write_text(golden_source(model, vectors))
+    (outdir / "golden.c").write_text(golden_source(model, vectors, posture))
     for name in ("main.c", "startup.c"):
         obj = outdir / "obj" / name.replace(".c", ".o")
         flags = [f for f in CFLAGS if f != "-pedantic"]
