@@ -25,15 +25,18 @@ def test_size_report_and_budget(mcu_build):
     _, out = mcu_build
     rep = json.loads((out / "size.json").read_text())
     fns = rep["functions"]
-    assert set(fns) == {"ctrl_paper", "ctrl_exact", "plant", "T", "Tinv", "body_vel",
-                        "ref_circle", "ref_lemniscate"}
+    from derive.model import build_model
+    assert set(fns) == {f.name for f in build_model().functions} | {"ctx"}
     for name, r in fns.items():
         for key in ("text", "data", "bss", "stack_static", "stack_measured"):
             assert isinstance(r[key], int), (name, key)
         assert r["data"] == 0 and r["bss"] == 0, name
         assert r["stack_measured"] >= r["stack_static"] - 16, name
         assert not any(mcu.FORBIDDEN.match(s) for s in r["undefined"]), (name, r["undefined"])
-        assert 0 < r["float_err_max_target"] <= mcu.FLOAT_TOL, name
+        if name != "ctx":       # the posture sequence compares torques on the target
+            assert 0 < r["float_err_max_target"] <= mcu.FLOAT_TOL, name
+    pm = rep["posture_mode"]
+    assert pm["ctrl_mode_ctx_text"] <= 8 * 1024 and pm["stack_measured"] <= 512
     ce = fns["ctrl_exact"]
     assert ce["text"] <= 8 * 1024
     assert ce["stack_static"] <= 512 and ce["stack_measured"] <= 512
