@@ -86,7 +86,7 @@ def test_fuzzer_catches_a_broken_contract(tmp_path):
     f = broken / "wmr_ctrl_paper.c"
     text = f.read_text()
     assert "status = WMR_E_NONFINITE_INPUT;" in text
-    f.write_text(text.replace("status = WMR_E_NONFINITE_INPUT;", "status = WMR_OK;", 1))
+    f.write_text(text.replace("status = WMR_E_NONFINITE_INPUT;", "status = WMR_OK;"))
     exe = tmp_path / "fuzz_broken"
     common.run([fuzz.clang(), "-std=c99", "-g", "-O1", *fuzz.SAN, f"-I{broken}", "-o", exe,
                 common.BENCH_C / "fuzz_wmr.c", *sorted(broken.glob("wmr_*.c")), "-lm"])
