@@ -147,41 +147,71 @@ def _mcu(m):
     return lines
 
 
+def _posture_table(ctrls):
+    lines = ["| variant | horizon [s] | reached and held | lost again | never reached | "
+             "status code, never reached | diverged | held % | ever reached % | runs with a "
+             "status | status samples 0 / 1 / 2 / 3 |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for c, r in ctrls.items():
+        k = r["counts"]
+        ss = r["status_samples"]
+        lines.append(f"| {c} | {r['t_end']:g} | {k['held']} | {k['lost']} | {k['not_reached']} | "
+                     f"{k['status']} | {k['diverged']} | {100 * r['held_rate']:.1f} | "
+                     f"{100 * r['ever_reached_rate']:.1f} | {r['runs_with_status']} | "
+                     f"{ss[0]} / {ss[1]} / {ss[2]} / {ss[3]} |")
+    return lines
+
+
 def _sweeps(s):
     pg, mm = s["posture"], s["mismatch"]
     g = pg["grid"]
+    cs = pg["controllers"]
     lines = ["## Robustness sweeps (C closed loop, 2 workers)", "",
              f"### Posture stabilization from {g['n_starts']} starts", "",
              f"Grid {g['nxy']} x {g['nxy']} positions x0, y0 in [-5, 5] m times {g['nth']} "
              f"headings theta_j = {g['theta']} (never 0, where D = -k1 theta(0) = 0); zero "
-             f"wheel speeds; Table 1 plant, Table 2 posture gains, no noise, {g['t_end']:g} s, "
-             "through the C harness (`build/harness/wmr_sim`). Reached: at the end the "
-             f"position error <= {100 * g['pos_tol']:g} cm and the heading error <= "
-             f"{g['theta_tol_deg']:g} deg. Status: not reached and a non-zero controller status "
-             "at some sample (e.g. WMR_E_SINGULAR, torque 0). Data: `build/sweep/posture.json`.",
-             " Ever reached: the tolerance was met at some time on a 0.1 s grid, even if "
-             "it was lost again before the end.",
-             "", "| controller | reached | not reached | status code | diverged | reached % "
-             "| reached, with a status code on the way | ever reached % |",
-             "|---|---|---|---|---|---|---|---|"]
-    for c, r in pg["controllers"].items():
-        k = r["counts"]
-        lines.append(f"| {c} | {k['reached']} | {k['not_reached']} | {k['status']} | "
-                     f"{k['diverged']} | {100 * r['success_rate']:.1f} | "
-                     f"{r['reached_with_status']} | {100 * r['ever_reached_rate']:.1f} |")
+             "wheel speeds; Table 1 plant, Table 2 posture gains, no noise, through the C "
+             "harness (`build/harness/wmr_sim`), rows every 0.1 s. **Reached and held**: the "
+             f"position error got within {100 * g['pos_tol']:g} cm and the heading error within "
+             f"{g['theta_tol_deg']:g} deg, and from then on the position error never exceeded "
+             f"{100 * g['hold_tol']:g} cm and the run ended within the tolerance. Lost again: "
+             "reached but not held. Status code, never reached: a non-zero controller status "
+             "at some sample and the tolerance never met. Data: `build/sweep/posture.json`.", "",
+             "Variants: `exact, posture mode` is what the library ships (`wmr_posture_step` "
+             "with its defaults: the exact law, the terminal mode, wheel speeds from successive "
+             "poses); `exact raw, singularity test` is the law (62)/(69) alone with the "
+             "library's singularity test; `exact raw, |D| < 1e-6` adds the absolute threshold "
+             "the library had before (emulated by the harness); `paper raw` uses the printed "
+             "derivatives; `aicardi` is the baseline.", ""]
+    lines += _posture_table(cs)
+    gs = pg.get("goals")
+    if gs:
+        st = gs["setup"]
+        lines += ["", f"Random starts and goals ({st['n']} pairs, seed {st['seed']}): goals "
+                  f"{st['goals']}, starts {st['starts']}; same classification.", ""]
+        lines += _posture_table(gs["controllers"])
+    old = cs.get("exact raw, |D| < 1e-6")
+    raw = cs.get("exact raw, singularity test")
+    rawf = cs.get("exact raw, singularity test, float")
+    mode = cs.get("exact, posture mode")
+    modef = cs.get("exact, posture mode, float")
+    if old and raw and mode and modef and rawf:
+        lines += ["", f"With the former absolute threshold the exact law holds the goal from "
+                  f"{100 * old['held_rate']:.1f} % of the starts although it reaches it from "
+                  f"{100 * old['ever_reached_rate']:.1f} %: the threshold, not (62), stops it "
+                  "at zero torque near the goal and the robot coasts away. With the library's "
+                  "singularity test the raw law holds from "
+                  f"{100 * raw['held_rate']:.1f} % of the starts over {raw['t_end']:g} s in "
+                  f"double (status samples {raw['status_samples'][2]} singular, "
+                  f"{raw['status_samples'][3]} non-finite) but only "
+                  f"{100 * rawf['held_rate']:.1f} % in float, where theta underflows and the "
+                  "quotients overflow (non-finite output, zero torque). The shipped posture "
+                  f"mode holds from {100 * mode['held_rate']:.1f} % (double) and "
+                  f"{100 * modef['held_rate']:.1f} % (float) of the starts"
+                  + (f", and from {100 * gs['controllers']['exact, posture mode']['held_rate']:.1f} % / "
+                     f"{100 * gs['controllers']['exact, posture mode, float']['held_rate']:.1f} % "
+                     "of the random start-goal pairs" if gs else "") + ".", ""]
     st = mm["setup"]
-    lines += ["", "For `paper` and `exact`, D = theta_r' - k1 (theta - theta_r) = -k1 theta for "
-              "posture, so the law (62) is singular at the goal heading itself: as theta -> 0, "
-              "|D| drops below WMR_D_MIN, the controller returns WMR_E_SINGULAR with zero torque "
-              "(status) or the torques grow without bound before that (diverged). The `exact` "
-              f"variant does meet the tolerance at some time from "
-              f"{100 * pg['controllers']['exact']['ever_reached_rate']:.1f} % of the starts, but "
-              "it cannot stay there: near theta = 0 every sample either returns the singular "
-              "status (zero torque, the frictionless robot coasts) or, once |D| is back above "
-              "the threshold, answers with a large correction. Only starts at the origin (pure "
-              "rotation) end within the tolerance reliably. This matches the forward/parallel "
-              "parking runs of `make sim` (docs/results.md).",
-              "", "![posture sweep](figures/sweep_posture.png)", "",
+    lines += ["", "![posture sweep](figures/sweep_posture.png)", "",
               "### Tracking with model mismatch", "",
               f"{st['scenario']}, {st['t_end']:.1f} s. The controller's "
               f"({', '.join(st['params_perturbed'])}) are the plant's times independent factors "

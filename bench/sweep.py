@@ -2,15 +2,15 @@
 
 Posture map (``build/sweep/posture.json``, ``docs/figures/sweep_posture.png``)
     The C harness (``harness/csim.py``'s ``wmr_sim``, Table 1 parameters, Table 2 posture
-    gains, no noise, RK4 1 ms, 30 s) from a grid of starts: ``nxy`` x ``nxy`` positions
-    x0, y0 in [-5, 5] m times ``nth`` headings theta_j = -pi + (j + 1/2) 2 pi / nth (in
-    (-pi, pi], never 0, where D = -k1 theta(0) is singular), zero wheel speeds; for
-    ``paper``, ``exact`` and the ``aicardi`` baseline.  Outcome per start: **reached**
-    (at t = 30 s the position error is <= 1 cm and the heading error <= 1 deg),
-    **diverged** (the harness stopped at a non-finite or out-of-bound state), **status**
-    (not reached and the controller returned a non-zero status at some sample, e.g.
-    WMR_E_SINGULAR with zero torque), or **not reached** (finite, no status, outside the
-    tolerance at 30 s).
+    gains, no noise, RK4 1 ms) from a grid of starts: ``nxy`` x ``nxy`` positions x0, y0 in
+    [-5, 5] m times ``nth`` headings theta_j = -pi + (j + 1/2) 2 pi / nth (in (-pi, pi],
+    never 0, where D = -k1 theta(0) is singular), zero wheel speeds; for every variant of
+    :data:`POSTURE_VARIANTS` (the shipped posture mode in double and float over 300 s, the
+    raw law with the library's singularity test, the raw law with the former absolute
+    threshold, the printed-derivative variant and the Aicardi baseline); and random starts
+    and goal poses (:func:`random_starts_and_goals`) for the posture mode.  Outcome per run
+    (:func:`classify`, rows every 0.1 s): **held**, **lost**, **not_reached**, **status**,
+    **diverged**.
 Model mismatch (``build/sweep/mismatch.json``, ``docs/figures/sweep_mismatch.png``)
     Circle tracking (74) of Sec. 6 (Table 2 tracking gains and start, one period
     125.7 s, no noise).  The plant keeps Table 1; the controller's (m, I, d, r, L) are the
