@@ -35,7 +35,7 @@ HEADER = "wmr.h"
 #: the hand-written context/state file (wmr_init, wmr_set_goal, wmr_set_park, wmr_state_init)
 CTX = "ctx"
 #: ports whose entries are physical parameters or gains, checked before evaluation.
-CHECKED_PORTS = ("p", "k")
+CHECKED_PORTS = ("p", "k", "dt")
 #: entries of the checked ports that may be zero (all others must be > 0).
 NONNEGATIVE = {("p", "d")}
 

@@ -77,7 +77,8 @@ int wmr_wheel_speeds(const double x[5], const double pose_prev[3], const double 
   int status = WMR_OK;
   if (!(wmr_wheel_speeds_all_finite(x, 5) && wmr_wheel_speeds_all_finite(pose_prev, 3) && wmr_wheel_speeds_all_finite(dt, 1) && wmr_wheel_speeds_all_finite(p, 5))) {
     status = WMR_E_NONFINITE_INPUT;
-  } else if (!(p[0] > 0 &&
+  } else if (!(dt[0] > 0 &&
+               p[0] > 0 &&
                p[1] > 0 &&
                p[2] > 0 &&
                p[3] > 0 &&

@@ -53,7 +53,8 @@ def test_summary_structure(tmp_path):
     assert on_disk == json.loads(json.dumps(summary))
     assert list(on_disk) == list(SCENARIOS)
     for name in SCENARIOS:
-        assert set(on_disk[name]) == {"paper", "exact", BASELINE[name]}
+        assert list(on_disk[name]) == sim.labels(name)
+        assert {"paper", "exact", BASELINE[name]} <= set(on_disk[name])
         for ctrl, m in on_disk[name].items():
             for k in metrics.METRICS:
                 assert k in m, (name, ctrl, k)
