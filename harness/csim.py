@@ -19,6 +19,9 @@ from .scenarios import Scenario, check
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 SIM_SOURCE = ROOT / "harness" / "c" / "wmr_sim.c"
+#: the closed loop of one case, shared by the simulator and the batch driver
+LOOP_SOURCE = ROOT / "harness" / "c" / "wmr_loop.c"
+SIM_SOURCES = (SIM_SOURCE, LOOP_SOURCE)
 BUILD = ROOT / "build" / "harness"
 CFLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra")
 
@@ -54,7 +57,7 @@ def build(cc=None):
         raise BuildError(f"no generated C sources in {gdir}")
     cc = cc or os.environ.get("CC", "cc")
     h = hashlib.sha256()
-    for p in [SIM_SOURCE, *sorted(SIM_SOURCE.parent.glob("*.h")), header, *sorted(gdir.glob("*.h")),
+    for p in [*SIM_SOURCES, *sorted(SIM_SOURCE.parent.glob("*.h")), header, *sorted(gdir.glob("*.h")),
               *sources]:
         h.update(p.name.encode())
         h.update(p.read_bytes())
@@ -64,7 +67,8 @@ def build(cc=None):
     if exe.is_file():
         return exe
     tmp = exe.with_suffix(f".tmp{os.getpid()}")
-    cmd = [cc, *CFLAGS, f"-I{gdir}", *map(str, sources), str(SIM_SOURCE), "-lm", "-o", str(tmp)]
+    cmd = [cc, *CFLAGS, f"-I{gdir}", f"-I{SIM_SOURCE.parent}", *map(str, sources),
+           *map(str, SIM_SOURCES), "-lm", "-o", str(tmp)]
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode != 0:
         raise BuildError("compiling the simulator failed:\n" + " ".join(cmd) + "\n" + res.stderr)

@@ -1,0 +1,440 @@
+/*
+ * wmr_loop.c -- the closed loop of one case (see wmr_loop.h and the description of the
+ * simulator at the top of wmr_sim.c: RK4 plant, zero-order hold, saturation, noise,
+ * controllers and baselines).  Hand-written; no formulas of the paper here.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "wmr.h"
+#include "wmr_loop.h"
+#include "wmr_rk4.h"
+
+#define WMR_LOOP_PI 3.14159265358979323846
+
+void wmr_case_defaults(wmr_case *c)
+{
+    memset(c, 0, sizeof *c);
+    c->dt = 1e-3; c->dt_ctrl = 1e-3; c->t_end = 10.0; c->out_every = 10;
+    c->noise_dt = 0.0; c->seed = 1; c->kw = 50.0;
+    c->bound_pos = 100.0; c->bound_omega = 1e4;
+    c->pos_tol = 0.01; c->th_tol = WMR_LOOP_PI / 180.0; c->settle_band = 0.02;
+}
+
+const char *wmr_case_check(const wmr_case *c)
+{
+    int i;
+    double ratio;
+    if (c->controller < WMR_LOOP_PAPER || c->controller > WMR_LOOP_AICARDI) return "unknown controller";
+    if (c->reference < WMR_LOOP_CIRCLE || c->reference > WMR_LOOP_POSTURE) return "unknown reference";
+    if (!(c->dt > 0)) return "dt must be > 0";
+    if (!(c->dt_ctrl > 0)) return "dt_ctrl must be > 0";
+    if (!(c->t_end > 0)) return "t_end must be > 0";
+    ratio = c->dt_ctrl / c->dt;
+    if (ratio < 1.0 - 1e-9 || fabs(ratio - floor(ratio + 0.5)) > 1e-9)
+        return "dt_ctrl must be an integer multiple of dt";
+    if (c->t_end / c->dt > 1e9) return "t_end/dt exceeds 1e9 steps";
+    if (!(c->tau_max >= 0)) return "tau_max must be >= 0 (0 = no saturation)";
+    if (c->out_every < 1) return "out_every must be a positive integer";
+    for (i = 0; i < 2; i++)
+        if (!(c->noise_power[i] >= 0)) return "noise power must be >= 0";
+    if ((c->noise_power[0] > 0 || c->noise_power[1] > 0) && !(c->noise_dt > 0))
+        return "noise_dt must be > 0 when noise is on";
+    for (i = 0; i < WMR_NP; i++) {
+        if (i == 4 ? !(c->p[i] >= 0) : !(c->p[i] > 0)) return "physical parameters must be > 0 (d >= 0)";
+        if (i == 4 ? !(c->p_ctrl[i] >= 0) : !(c->p_ctrl[i] > 0))
+            return "controller parameters must be > 0 (d >= 0)";
+    }
+    for (i = 0; i < WMR_NX; i++)
+        if (!isfinite(c->x0[i])) return "x0 must be finite";
+    for (i = 0; i < WMR_NRP; i++)
+        if (!isfinite(c->rp[i])) return "rp must be finite";
+    if (c->controller == WMR_LOOP_PAPER || c->controller == WMR_LOOP_EXACT)
+        for (i = 0; i < WMR_NK; i++)
+            if (!(c->k[i] > 0)) return "gains k1..k5 must be > 0";
+    if (c->controller == WMR_LOOP_KANAYAMA) {
+        if (c->reference == WMR_LOOP_POSTURE) return "kanayama is a tracking controller; reference must be circle or lemniscate";
+        if (!(c->kx > 0 && c->ky > 0 && c->kth > 0)) return "kanayama gains must be > 0";
+    }
+    if (c->controller == WMR_LOOP_AICARDI) {
+        if (c->reference != WMR_LOOP_POSTURE) return "aicardi is a posture regulator; reference must be posture";
+        if (!(c->gamma > 0 && c->ak > 0 && c->ah > 0)) return "aicardi gains must be > 0";
+    }
+    if (c->controller == WMR_LOOP_KANAYAMA || c->controller == WMR_LOOP_AICARDI) {
+        if (!(c->kw > 0)) return "inner_kw must be > 0";
+        if (c->precision_float) return "the baselines run in double only";
+    }
+    if (!(c->bound_pos > 0) || !(c->bound_omega > 0)) return "divergence bounds must be > 0";
+    if (!(c->pos_tol > 0) || !(c->th_tol > 0) || !(c->settle_band > 0)) return "tolerances must be > 0";
+    for (i = 0; i < 3; i++)
+        if (!isfinite(c->goal[i])) return "goal must be finite";
+    if (!(c->d_min >= 0)) return "d_min must be >= 0 (0 = off)";
+    if (c->park_mode && !(c->controller == WMR_LOOP_EXACT && c->reference == WMR_LOOP_POSTURE))
+        return "posture_mode=park needs controller=exact and reference=posture";
+    if (c->speed_pose && !c->park_mode)
+        return "speed_estimate=pose needs posture_mode=park (the posture mode estimates them)";
+    if (c->have_park) {
+        /* the library validates the tolerances; ask it before anything runs */
+        wmr_ctx cx;
+        if (wmr_init(&cx, c->p_ctrl, c->k) != WMR_OK || wmr_set_park(&cx, c->park) != WMR_OK)
+            return "park needs 8 numbers pos_in,pos_out,th_in,th_out,w_in,k_d,k_p,phi2_park with "
+                   "0 <= pos_in < pos_out, 0 <= th_in < th_out, w_in >= 0, k_d > 0, k_p >= 0, "
+                   "phi2_park > 0";
+    }
+    return NULL;
+}
+
+/* ---------------------------------------------------------------- noise: splitmix64 + Box-Muller */
+typedef struct { uint64_t s; int have; double spare; } Rng;
+
+static uint64_t splitmix64(uint64_t *s)
+{
+    uint64_t z = (*s += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+}
+
+static double uniform01(Rng *r)   /* in (0, 1] */
+{
+    return ((double)(splitmix64(&r->s) >> 11) + 1.0) * (1.0 / 9007199254740992.0);
+}
+
+static double gauss(Rng *r)
+{
+    double u1, u2, rad;
+    if (r->have) { r->have = 0; return r->spare; }
+    u1 = uniform01(r);
+    u2 = uniform01(r);
+    rad = sqrt(-2.0 * log(u1));
+    r->spare = rad * sin(2.0 * WMR_LOOP_PI * u2);
+    r->have = 1;
+    return rad * cos(2.0 * WMR_LOOP_PI * u2);
+}
+
+/* ---------------------------------------------------------------- helpers */
+static double wrap(double a) { return atan2(sin(a), cos(a)); }
+
+static void reference(const wmr_case *c, double t, double ref[WMR_NREF])
+{
+    int i;
+    if (c->reference == WMR_LOOP_POSTURE) {
+        /* the goal pose in the reference's slots (for the errors); the law itself gets
+         * the state in the goal frame and the zero reference, see backstepping() */
+        for (i = 0; i < WMR_NREF; i++) ref[i] = 0.0;
+        ref[0] = c->goal[0]; ref[3] = c->goal[1]; ref[6] = c->goal[2];
+        return;
+    }
+    if (c->reference == WMR_LOOP_CIRCLE) wmr_ref_circle(&t, c->rp, ref);
+    else wmr_ref_lemniscate(&t, c->rp, ref);
+}
+
+/* ---------------------------------------------------------------- controllers */
+/* Inner loop of the baselines: (v, w) command -> wheel torques by inverse dynamics. */
+static int inner_loop(const wmr_case *c, const double xm[WMR_NX], double v, double w,
+                      double tau[2])
+{
+    double e[WMR_NX], vw_r[2], vw_l[2], det, od[2], acc[2], f0[WMR_NX], fj[WMR_NX];
+    double G[2][2], zero[2] = {0.0, 0.0}, unit[2], rhs[2];
+    int i, j;
+    /* wheel -> body map of eq. (7), column by column from the generated body_vel */
+    for (i = 0; i < WMR_NX; i++) e[i] = 0.0;
+    e[3] = 1.0; wmr_body_vel(e, c->p_ctrl, vw_r);
+    e[3] = 0.0; e[4] = 1.0; wmr_body_vel(e, c->p_ctrl, vw_l);
+    det = vw_r[0] * vw_l[1] - vw_l[0] * vw_r[1];
+    od[0] = (vw_l[1] * v - vw_l[0] * w) / det;
+    od[1] = (-vw_r[1] * v + vw_r[0] * w) / det;
+    for (i = 0; i < 2; i++) acc[i] = c->kw * (od[i] - xm[3 + i]);
+    /* plant is affine in tau: omega_dot = f0 + G tau */
+    wmr_plant(xm, zero, c->p_ctrl, f0);
+    for (j = 0; j < 2; j++) {
+        unit[0] = j == 0; unit[1] = j == 1;
+        wmr_plant(xm, unit, c->p_ctrl, fj);
+        for (i = 0; i < 2; i++) G[i][j] = fj[3 + i] - f0[3 + i];
+    }
+    det = G[0][0] * G[1][1] - G[0][1] * G[1][0];
+    rhs[0] = acc[0] - f0[3];
+    rhs[1] = acc[1] - f0[4];
+    tau[0] = (G[1][1] * rhs[0] - G[0][1] * rhs[1]) / det;
+    tau[1] = (-G[1][0] * rhs[0] + G[0][0] * rhs[1]) / det;
+    if (!isfinite(tau[0]) || !isfinite(tau[1])) { tau[0] = tau[1] = 0.0; return WMR_E_NONFINITE_OUTPUT; }
+    return WMR_OK;
+}
+
+static int kanayama(const wmr_case *c, const double xm[WMR_NX], const double ref[WMR_NREF],
+                    double tau[2], double *th_ref, double cmd[2])
+{
+    double xr = ref[0], dxr = ref[1], ddxr = ref[2], yr = ref[3], dyr = ref[4], ddyr = ref[5];
+    double vr = hypot(dxr, dyr), thr, wr, cs, sn, ex, ey, eth;
+    if (!(vr > 1e-9)) { tau[0] = tau[1] = 0.0; *th_ref = 0.0; cmd[0] = cmd[1] = 0.0; return WMR_E_SINGULAR; }
+    thr = atan2(dyr, dxr);
+    wr = (dxr * ddyr - dyr * ddxr) / (vr * vr);
+    cs = cos(xm[2]); sn = sin(xm[2]);
+    ex = cs * (xr - xm[0]) + sn * (yr - xm[1]);
+    ey = -sn * (xr - xm[0]) + cs * (yr - xm[1]);
+    eth = wrap(thr - xm[2]);
+    cmd[0] = vr * cos(eth) + c->kx * ex;
+    cmd[1] = wr + vr * (c->ky * ey + c->kth * sin(eth));
+    *th_ref = thr;
+    return inner_loop(c, xm, cmd[0], cmd[1], tau);
+}
+
+static int aicardi(const wmr_case *c, const double xm[WMR_NX], double tau[2], double cmd[2])
+{
+    double e = hypot(xm[0], xm[1]), tha, al, sinc;
+    tha = (e > 0.0) ? atan2(-xm[1], -xm[0]) : 0.0;
+    al = wrap(tha - xm[2]);
+    sinc = (fabs(al) > 1e-8) ? sin(al) / al : 1.0 - al * al / 6.0;
+    cmd[0] = c->gamma * cos(al) * e;
+    cmd[1] = c->ak * al + c->gamma * cos(al) * sinc * (al + c->ah * tha);
+    return inner_loop(c, xm, cmd[0], cmd[1], tau);
+}
+
+int wmr_loop_ctrl_init(const wmr_case *c, wmr_loop_ctrl *cs)
+{
+    int i, st;
+    float pf[WMR_NP], kf[WMR_NK], gf[3], parkf[WMR_NPARK];
+    memset(cs, 0, sizeof *cs);
+    if (c->controller != WMR_LOOP_PAPER && c->controller != WMR_LOOP_EXACT) return WMR_OK;
+    for (i = 0; i < WMR_NP; i++) pf[i] = (float)c->p_ctrl[i];
+    for (i = 0; i < WMR_NK; i++) kf[i] = (float)c->k[i];
+    for (i = 0; i < 3; i++) gf[i] = (float)c->goal[i];
+    for (i = 0; i < WMR_NPARK; i++) parkf[i] = (float)c->park[i];
+    if ((st = wmr_init(&cs->c, c->p_ctrl, c->k)) != WMR_OK) return st;
+    if ((st = wmr_init_f(&cs->cf, pf, kf)) != WMR_OK) return st;
+    if ((st = wmr_set_goal(&cs->c, c->goal)) != WMR_OK) return st;
+    if ((st = wmr_set_goal_f(&cs->cf, gf)) != WMR_OK) return st;
+    if (c->have_park) {
+        if ((st = wmr_set_park(&cs->c, c->park)) != WMR_OK) return st;
+        if ((st = wmr_set_park_f(&cs->cf, parkf)) != WMR_OK) return st;
+    }
+    if (c->speed_pose) {
+        if ((st = wmr_set_period(&cs->c, c->dt_ctrl)) != WMR_OK) return st;
+        if ((st = wmr_set_period_f(&cs->cf, (float)c->dt_ctrl)) != WMR_OK) return st;
+    }
+    if ((st = wmr_state_init(&cs->c, &cs->st)) != WMR_OK) return st;
+    return wmr_state_init_f(&cs->cf, &cs->stf);
+}
+
+/* The backstepping controllers: tracking with the reference jet; posture either through the
+ * library's posture mode (park_mode) or as the raw law (62)/(69) on the state in the goal
+ * frame with the zero reference.  d_min > 0 emulates an absolute threshold |D| < d_min
+ * (zero torque, status WMR_E_SINGULAR) on top of the library. */
+static int backstepping(const wmr_case *c, wmr_loop_ctrl *cs, const double xm[WMR_NX],
+                        const double ref_in[WMR_NREF], double tau[2], double diag[WMR_NDIAG],
+                        int *mode)
+{
+    static const double zero_ref[WMR_NREF] = {0};
+    double xg[WMR_NX], dp[WMR_NDIAG_POSTURE];
+    const double *xin = xm, *ref = ref_in;
+    int i, st;
+    *mode = -1;
+    if (c->reference == WMR_LOOP_POSTURE && !c->park_mode
+        && (c->goal[0] != 0.0 || c->goal[1] != 0.0 || c->goal[2] != 0.0)) {
+        /* goal at the origin (the paper's setting): the state as it is, bit for bit */
+        if (wmr_goal_frame(xm, c->goal, xg) != WMR_OK) {
+            tau[0] = tau[1] = 0.0;
+            return WMR_E_NONFINITE_OUTPUT;
+        }
+        xin = xg;
+        ref = zero_ref;
+    }
+    if (!c->precision_float) {
+        if (c->park_mode) {
+            st = wmr_posture_step(&cs->c, &cs->st, xm, tau, dp);
+            for (i = 0; i < WMR_NDIAG; i++) diag[i] = dp[i];
+            *mode = (int)dp[WMR_DIAG_MODE];
+        } else {
+            st = c->controller == WMR_LOOP_PAPER ? wmr_ctrl_paper_step(&cs->c, xin, ref, tau, diag)
+                                                 : wmr_ctrl_exact_step(&cs->c, xin, ref, tau, diag);
+        }
+    } else {
+        float xf[WMR_NX], rf[WMR_NREF], tf[2], df[WMR_NDIAG_POSTURE];
+        for (i = 0; i < WMR_NX; i++) xf[i] = (float)(c->park_mode ? xm[i] : xin[i]);
+        for (i = 0; i < WMR_NREF; i++) rf[i] = (float)ref[i];
+        if (c->park_mode) {
+            st = wmr_posture_step_f(&cs->cf, &cs->stf, xf, tf, df);
+            *mode = (int)df[WMR_DIAG_MODE];
+        } else {
+            st = c->controller == WMR_LOOP_PAPER ? wmr_ctrl_paper_step_f(&cs->cf, xf, rf, tf, df)
+                                                 : wmr_ctrl_exact_step_f(&cs->cf, xf, rf, tf, df);
+        }
+        for (i = 0; i < 2; i++) tau[i] = tf[i];
+        for (i = 0; i < WMR_NDIAG; i++) diag[i] = df[i];
+    }
+    if (c->d_min > 0 && st == WMR_OK && *mode != WMR_MODE_PARKED && !(fabs(diag[WMR_DIAG_D]) >= c->d_min)) {
+        double D = diag[WMR_DIAG_D];
+        for (i = 0; i < WMR_NDIAG; i++) diag[i] = 0.0;
+        diag[WMR_DIAG_D] = D;
+        tau[0] = tau[1] = 0.0;
+        st = WMR_E_SINGULAR;
+    }
+    return st;
+}
+
+int wmr_loop_control(const wmr_case *c, wmr_loop_ctrl *cs, const double xm[WMR_NX],
+                     const double ref[WMR_NREF], double tau[2], double diag[WMR_NDIAG],
+                     double *th_ref, double cmd[2], int *mode)
+{
+    int j;
+    for (j = 0; j < WMR_NDIAG; j++) diag[j] = 0.0;
+    cmd[0] = cmd[1] = 0.0;
+    *th_ref = ref[6];
+    *mode = -1;
+    switch (c->controller) {
+    case WMR_LOOP_PAPER: case WMR_LOOP_EXACT: return backstepping(c, cs, xm, ref, tau, diag, mode);
+    case WMR_LOOP_KANAYAMA: return kanayama(c, xm, ref, tau, th_ref, cmd);
+    default: return aicardi(c, xm, tau, cmd);
+    }
+}
+
+/* ---------------------------------------------------------------- metrics over the rows */
+typedef struct {
+    double sx, sy, sth, maxe, ep, eth, last_t;
+    long n;
+    double first_band, first_tol, after_out_band, after_out_tol;
+    int last_in_band, last_in_tol, have_out_band, have_out_tol, ever;
+} Acc;
+
+static void acc_row(Acc *a, const wmr_case *c, double t, const double x[WMR_NX],
+                    const double ref[WMR_NREF], double th_ref)
+{
+    double ex = x[0] - ref[0], ey = x[1] - ref[3], eth = wrap(x[2] - th_ref);
+    double ep = hypot(ex, ey);
+    int in_band = ep <= c->settle_band, in_tol = ep <= c->pos_tol && fabs(eth) <= c->th_tol;
+    a->sx += ex * ex; a->sy += ey * ey; a->sth += eth * eth; a->n++;
+    if (a->n == 1 || ep > a->maxe) a->maxe = ep;
+    /* a row after one outside the band: candidate settling time */
+    if (a->n > 1 && !a->last_in_band) a->after_out_band = t;
+    if (a->n > 1 && !a->last_in_tol) a->after_out_tol = t;
+    if (!in_band) a->have_out_band = 1;
+    if (!in_tol) a->have_out_tol = 1;
+    if (in_band && a->first_band != a->first_band) a->first_band = t;
+    if (in_tol && a->first_tol != a->first_tol) { a->first_tol = t; a->ever = 1; }
+    a->last_in_band = in_band;
+    a->last_in_tol = in_tol;
+    a->ep = ep; a->eth = eth; a->last_t = t;
+}
+
+int wmr_loop_run(const wmr_case *c, wmr_result *res, wmr_row_fn row_fn, void *user)
+{
+    double x[WMR_NX], xm[WMR_NX] = {0}, ref[WMR_NREF] = {0}, tau[2] = {0, 0}, diag[WMR_NDIAG] = {0};
+    double cmd[2] = {0, 0}, noise[2] = {0, 0}, sigma[2], th_ref = 0.0, tau_sq_int = 0.0;
+    double tau_abs_max_win = 0.0, peak = 0.0, t = 0.0, t_stop = 0.0, nan = NAN;
+    long nsub, nsteps, i, ctrl_idx = 0, noise_idx = -1, rows = 0;
+    int j, status = 0, status_worst_win = 0, worst = 0, diverged = 0, stop = 0, mode = -1;
+    long parked = 0;
+    wmr_loop_ctrl cs;
+    const char *reason = "";
+    Rng rng[2];
+    Acc a;
+    wmr_row r;
+
+    memset(res, 0, sizeof *res);
+    memset(&a, 0, sizeof a);
+    a.first_band = a.first_tol = a.after_out_band = a.after_out_tol = nan;
+    if (wmr_loop_ctrl_init(c, &cs) != WMR_OK) return -1;
+    nsub = (long)floor(c->dt_ctrl / c->dt + 0.5);
+    nsteps = (long)floor(c->t_end / c->dt + 0.5);
+    for (j = 0; j < 2; j++) {
+        rng[j].s = c->seed * 2ULL + (uint64_t)j;   /* one independent stream per wheel */
+        rng[j].have = 0;
+        sigma[j] = c->noise_power[j] > 0 ? sqrt(c->noise_power[j] / c->noise_dt) : 0.0;
+    }
+    for (j = 0; j < WMR_NX; j++) x[j] = c->x0[j];
+    r.x = x; r.ref = ref; r.tau = tau; r.diag = diag; r.xm = xm; r.cmd = cmd;
+
+    for (i = 0; ; i++) {
+        t = (double)i * c->dt;
+        if (i % nsub == 0) {
+            /* ---- control sample: measure, compute, hold */
+            if (sigma[0] > 0 || sigma[1] > 0) {
+                long idx = (long)floor(t / c->noise_dt + 1e-9);
+                if (idx != noise_idx) {
+                    noise_idx = idx;
+                    for (j = 0; j < 2; j++) noise[j] = sigma[j] * gauss(&rng[j]);
+                }
+            }
+            for (j = 0; j < WMR_NX; j++) xm[j] = x[j];
+            xm[3] += noise[0];
+            xm[4] += noise[1];
+            reference(c, t, ref);
+            status = wmr_loop_control(c, &cs, xm, ref, tau, diag, &th_ref, cmd, &mode);
+            if (status < 0 || status >= WMR_LOOP_NSTATUS) status = WMR_LOOP_NSTATUS;   /* unknown code */
+            res->status_count[status]++;
+            if (mode == WMR_MODE_PARKED) parked++;
+            if (status > worst) worst = status;
+            if (status > status_worst_win) status_worst_win = status;
+            if (c->tau_max > 0)
+                for (j = 0; j < 2; j++) {
+                    if (tau[j] > c->tau_max) tau[j] = c->tau_max;
+                    if (tau[j] < -c->tau_max) tau[j] = -c->tau_max;
+                }
+            for (j = 0; j < 2; j++)
+                if (fabs(tau[j]) > tau_abs_max_win) tau_abs_max_win = fabs(tau[j]);
+            if (ctrl_idx % c->out_every == 0 || i == nsteps) {
+                acc_row(&a, c, t, x, ref, th_ref);
+                if (tau_abs_max_win > peak) peak = tau_abs_max_win;
+                if (row_fn) {
+                    r.t = t; r.th_ref = th_ref; r.status = status; r.tau_abs_max_win = tau_abs_max_win;
+                    r.status_worst_win = status_worst_win; r.tau_sq_int = tau_sq_int; r.mode = mode;
+                    if ((stop = row_fn(user, &r)) != 0) break;
+                }
+                rows++;
+                tau_abs_max_win = 0.0;
+                status_worst_win = 0;
+            }
+            ctrl_idx++;
+        }
+        if (i >= nsteps) { t_stop = t; break; }
+        {
+            double xn[WMR_NX];
+            for (j = 0; j < WMR_NX; j++) xn[j] = x[j];
+            rk4(xn, tau, c->p, c->dt);
+            for (j = 0; j < WMR_NX; j++) if (!isfinite(xn[j])) { diverged = 1; reason = "non-finite state"; }
+            if (!diverged && (fabs(xn[0]) > c->bound_pos || fabs(xn[1]) > c->bound_pos))
+                { diverged = 1; reason = "position beyond bound_pos"; }
+            if (!diverged && (fabs(xn[3]) > c->bound_omega || fabs(xn[4]) > c->bound_omega))
+                { diverged = 1; reason = "wheel speed beyond bound_omega"; }
+            if (diverged) { t_stop = t; break; }
+            for (j = 0; j < WMR_NX; j++) x[j] = xn[j];
+        }
+        tau_sq_int += (tau[0] * tau[0] + tau[1] * tau[1]) * c->dt;
+    }
+    res->steps = i;
+    if (diverged && !stop) {
+        /* last row: the last finite state at t_stop */
+        acc_row(&a, c, t_stop, x, ref, th_ref);
+        if (tau_abs_max_win > peak) peak = tau_abs_max_win;
+        if (row_fn) {
+            r.t = t_stop; r.th_ref = th_ref; r.status = status; r.tau_abs_max_win = tau_abs_max_win;
+            r.status_worst_win = status_worst_win; r.tau_sq_int = tau_sq_int; r.mode = mode;
+            stop = row_fn(user, &r);
+        }
+        rows++;
+    }
+    res->diverged = diverged;
+    res->reason = reason;
+    res->t_stop = t_stop;
+    res->rows = rows;
+    res->control_samples = ctrl_idx;
+    res->parked_samples = parked;
+    res->worst_status = worst;
+    res->rmse_x = sqrt(a.sx / (double)a.n);
+    res->rmse_y = sqrt(a.sy / (double)a.n);
+    res->rmse_theta = sqrt(a.sth / (double)a.n);
+    res->max_position_error = a.maxe;
+    res->final_position_error = a.ep;
+    res->final_theta_error = fabs(a.eth);
+    res->peak_abs_tau = peak;
+    res->tau_sq_integral = tau_sq_int;
+    res->settling_time = (!diverged && a.last_in_band) ? (a.have_out_band ? a.after_out_band : 0.0) : nan;
+    res->first_time_band = a.first_band;
+    res->reached_at = a.first_tol;
+    res->ever_reached = a.ever;
+    res->held_to_end = !diverged && a.last_in_tol;
+    res->held_since = res->held_to_end ? (a.have_out_tol ? a.after_out_tol : 0.0) : nan;
+    for (j = 0; j < WMR_NX; j++) res->x_final[j] = x[j];
+    return stop;
+}

@@ -1,0 +1,109 @@
+/*
+ * wmr_loop.h -- the closed loop of one case, shared by the CSV simulator (wmr_sim.c) and the
+ * batch driver (wmr_batch.c), so that the two cannot disagree.
+ *
+ * One case (wmr_case) in, its metrics (wmr_result) out, an optional callback for every output
+ * row (one row every `out_every` control samples, the last sample, and after a divergence the
+ * last finite state).  The metrics are computed over exactly those rows, so a CSV written
+ * through the callback gives the same numbers in harness/metrics.py.  Hand-written: it only
+ * sequences the generated functions of generated_c/wmr.h (no formulas of the paper here).
+ */
+#ifndef WMR_LOOP_H
+#define WMR_LOOP_H
+
+#include <stdint.h>
+
+#include "wmr.h"
+
+#define WMR_LOOP_NSTATUS 6   /* status codes 0..5; index 6 counts unknown codes */
+
+enum { WMR_LOOP_PAPER, WMR_LOOP_EXACT, WMR_LOOP_KANAYAMA, WMR_LOOP_AICARDI };
+enum { WMR_LOOP_CIRCLE, WMR_LOOP_LEMNISCATE, WMR_LOOP_POSTURE };
+
+typedef struct {
+    int controller;              /* WMR_LOOP_PAPER ... WMR_LOOP_AICARDI */
+    int precision_float;         /* 1: the *_f controller build (inputs rounded to float) */
+    int reference;               /* WMR_LOOP_CIRCLE, WMR_LOOP_LEMNISCATE, WMR_LOOP_POSTURE */
+    double rp[WMR_NRP];          /* reference parameters */
+    double p[WMR_NP];            /* plant parameters (r, L, m, I, d) */
+    double p_ctrl[WMR_NP];       /* parameters the controller believes (= p without mismatch) */
+    double k[WMR_NK];            /* gains k1..k5 */
+    double x0[WMR_NX];           /* initial state */
+    double goal[3];              /* posture goal pose (x_g, y_g, theta_g) */
+    double park[WMR_NPARK];      /* terminal-mode parameters (used when have_park) */
+    int have_park;               /* 0: the library's defaults */
+    int park_mode;               /* posture: 1 wmr_posture_step (terminal mode), 0 raw law */
+    int speed_pose;              /* park mode: wheel speeds estimated from poses (wmr_set_period) */
+    double d_min;                /* > 0: emulate |D| < d_min -> zero torque, status 2 */
+    double dt, dt_ctrl, t_end;   /* RK4 step, controller period (multiple of dt), horizon */
+    double tau_max;              /* |tau| <= tau_max per wheel, 0 = no saturation */
+    long out_every;              /* control samples per output row (and metric sample) */
+    double noise_power[2], noise_dt;
+    uint64_t seed;
+    double kx, ky, kth;          /* kanayama gains */
+    double gamma, ak, ah;        /* aicardi gains */
+    double kw;                   /* baselines' wheel-speed loop bandwidth */
+    double bound_pos, bound_omega;
+    double pos_tol, th_tol;      /* goal tolerance of the reached/held metrics [m], [rad] */
+    double settle_band;          /* band of the settling metrics [m] */
+} wmr_case;
+
+typedef struct {                 /* one output row, as the CSV writes it */
+    double t;
+    const double *x, *ref, *tau, *diag, *xm, *cmd;
+    double th_ref;
+    int status;
+    double tau_abs_max_win;      /* max |tau| over the samples since the previous row */
+    int status_worst_win;        /* worst status since the previous row */
+    double tau_sq_int;           /* running integral of tau_r^2 + tau_l^2 */
+    int mode;                    /* posture mode of the controller, -1 without */
+} wmr_row;
+
+typedef int (*wmr_row_fn)(void *user, const wmr_row *row);   /* non-zero return: stop */
+
+typedef struct {
+    int diverged;                /* stopped at a non-finite or out-of-bound state */
+    const char *reason;          /* "" or why it diverged */
+    double t_stop;
+    long rows, control_samples, steps, parked_samples;
+    long status_count[WMR_LOOP_NSTATUS + 1];
+    int worst_status;
+    /* metrics over the rows (harness/metrics.py) */
+    double rmse_x, rmse_y, rmse_theta;
+    double max_position_error, final_position_error, final_theta_error;   /* |theta_e| */
+    double peak_abs_tau, tau_sq_integral;
+    double settling_time;        /* NaN: not settled (or diverged) */
+    double first_time_band;      /* first row time within settle_band, NaN if never */
+    double reached_at;           /* first row time within (pos_tol, th_tol), NaN if never */
+    double held_since;           /* row time from which the tolerance holds to the end, NaN if not */
+    int ever_reached, held_to_end;
+    double x_final[WMR_NX];
+} wmr_result;
+
+/* Defaults of the harness (harness/scenarios.py): dt 1 ms, ... ; fields not listed are 0. */
+void wmr_case_defaults(wmr_case *c);
+
+/* NULL if the case can run, else a message naming the problem. */
+const char *wmr_case_check(const wmr_case *c);
+
+/* Controller instance of a run: the library's context and state (both builds). */
+typedef struct {
+    wmr_ctx c; wmr_state st; wmr_ctx_f cf; wmr_state_f stf;
+} wmr_loop_ctrl;
+
+/* Initialise the controller instance of a case; 0 or a non-zero status of the library. */
+int wmr_loop_ctrl_init(const wmr_case *c, wmr_loop_ctrl *cs);
+
+/* Controller dispatch: one control sample, measured state xm, reference ref at t.
+ * Writes tau (before saturation), diag (WMR_NDIAG, zero for the baselines), the heading
+ * reference th_ref, the (v, w) command of the baselines and the posture mode (-1 if the
+ * controller has none); returns the status code. */
+int wmr_loop_control(const wmr_case *c, wmr_loop_ctrl *cs, const double xm[WMR_NX],
+                     const double ref[WMR_NREF], double tau[2], double diag[WMR_NDIAG],
+                     double *th_ref, double cmd[2], int *mode);
+
+/* Run one case (checked by the caller with wmr_case_check).  Returns 0, the callback's
+ * non-zero value if it stopped the run, or -1 if the controller refused its parameters. */
+int wmr_loop_run(const wmr_case *c, wmr_result *res, wmr_row_fn row, void *user);
+
+#endif
