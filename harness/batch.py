@@ -1,0 +1,217 @@
+"""Many closed-loop cases per call: the batch driver ``harness/c/wmr_batch.c``.
+
+The driver runs the loop of ``harness/c/wmr_loop.c`` -- the same code as the CSV simulator
+``wmr_sim`` -- for an array of cases and returns their metrics as an array, without files.
+It is a shared library (``build/harness/libwmr_batch-<hash>.so``, rebuilt when a source
+changes) called through :mod:`ctypes`; :data:`CASE` and :data:`RESULT` mirror the C structs
+``wmr_case`` and ``wmr_result`` and are checked against the library's own layout at load.
+
+Metrics (per case, over the rows the CSV simulator would write: every ``out_every``
+control samples, the last sample, and after a divergence the last finite state)
+    ``rmse_x``, ``rmse_y``, ``rmse_theta``, ``max_position_error``, ``final_position_error``,
+    ``final_theta_error`` (``|theta_e|``), ``peak_abs_tau``, ``tau_sq_integral``,
+    ``settling_time`` (2 cm band, NaN if not settled), ``first_time_band``,
+    ``reached_at`` (first row within ``pos_tol`` and ``th_tol``, NaN if never),
+    ``ever_reached``, ``held_to_end`` (the last row is within the tolerance and the run did
+    not diverge), ``held_since``, ``worst_status``, ``status_count`` (control samples per
+    status code 0..4, and unknown codes), ``diverged``, ``t_stop``, ``x_final``.
+    The definitions are those of :mod:`harness.metrics` (tests/test_batch.py checks the
+    equality on 50 cases).
+"""
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import pathlib
+
+import numpy as np
+
+from . import csim
+from .scenarios import Scenario
+
+ROOT = csim.ROOT
+C_DIR = ROOT / "harness" / "c"
+BATCH_SOURCES = (C_DIR / "wmr_loop.c", C_DIR / "wmr_batch.c")
+#: the harness's flags (the results are those of ``wmr_sim``) plus a shared library
+CFLAGS = (*csim.CFLAGS, "-fPIC", "-shared")
+
+CONTROLLERS = {"paper": 0, "exact": 1, "kanayama": 2, "aicardi": 3}
+REFERENCES = {"circle": 0, "lemniscate": 1, "posture": 2}
+NX, NP, NK, NRP, NPARK = 5, 5, 5, 4, 6
+NSTATUS = 6                          # status codes 0..5 (WMR_OK .. WMR_E_BAD_CTX)
+
+CASE = np.dtype([
+    ("controller", "i4"), ("precision_float", "i4"), ("reference", "i4"),
+    ("rp", "f8", NRP), ("p", "f8", NP), ("p_ctrl", "f8", NP), ("k", "f8", NK), ("x0", "f8", NX),
+    ("goal", "f8", 3), ("park", "f8", NPARK), ("have_park", "i4"), ("park_mode", "i4"),
+    ("d_min", "f8"),
+    ("dt", "f8"), ("dt_ctrl", "f8"), ("t_end", "f8"), ("tau_max", "f8"), ("out_every", "i8"),
+    ("noise_power", "f8", 2), ("noise_dt", "f8"), ("seed", "u8"),
+    ("kx", "f8"), ("ky", "f8"), ("kth", "f8"), ("gamma", "f8"), ("ak", "f8"), ("ah", "f8"),
+    ("kw", "f8"), ("bound_pos", "f8"), ("bound_omega", "f8"), ("pos_tol", "f8"),
+    ("th_tol", "f8"), ("settle_band", "f8")], align=True)
+
+RESULT = np.dtype([
+    ("diverged", "i4"), ("reason", "u8"), ("t_stop", "f8"), ("rows", "i8"),
+    ("control_samples", "i8"), ("steps", "i8"), ("parked_samples", "i8"),
+    ("status_count", "i8", NSTATUS + 1), ("worst_status", "i4"),
+    ("rmse_x", "f8"), ("rmse_y", "f8"), ("rmse_theta", "f8"), ("max_position_error", "f8"),
+    ("final_position_error", "f8"), ("final_theta_error", "f8"), ("peak_abs_tau", "f8"),
+    ("tau_sq_integral", "f8"), ("settling_time", "f8"), ("first_time_band", "f8"),
+    ("reached_at", "f8"), ("held_since", "f8"), ("ever_reached", "i4"), ("held_to_end", "i4"),
+    ("x_final", "f8", NX)], align=True)
+
+#: scalar metrics of :data:`RESULT` (``reason`` is a C pointer and is not reported)
+METRICS = tuple(n for n in RESULT.names if n not in ("reason", "status_count", "x_final"))
+
+POS_TOL = 0.01                       # m
+TH_TOL = float(np.radians(1.0))      # rad
+SETTLE_BAND = 0.02                   # m, as harness.metrics.SETTLE_BAND
+
+
+class BatchError(ValueError):
+    """A case the loop refuses (the message names the case and the problem)."""
+
+
+def build(cc=None):
+    """Compile the batch library against the generated C; return its path."""
+    gdir = csim.generated_dir()
+    header = gdir / "wmr.h"
+    if not header.is_file():
+        raise csim.BuildError(f"{header} not found: run `make codegen` first")
+    sources = sorted(gdir.glob("*.c"))
+    cc = cc or os.environ.get("CC", "cc")
+    h = hashlib.sha256()
+    for p in [*BATCH_SOURCES, *sorted(C_DIR.glob("*.h")), *sorted(gdir.glob("*.h")), *sources]:
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
+    h.update(" ".join((cc, *CFLAGS)).encode())
+    csim.BUILD.mkdir(parents=True, exist_ok=True)
+    lib = csim.BUILD / f"libwmr_batch-{h.hexdigest()[:12]}.so"
+    if lib.is_file():
+        return lib
+    tmp = lib.with_suffix(f".tmp{os.getpid()}")
+    cmd = [cc, *CFLAGS, f"-I{gdir}", f"-I{C_DIR}", *map(str, sources), *map(str, BATCH_SOURCES),
+           "-lm", "-o", str(tmp)]
+    import subprocess
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    if res.returncode != 0:
+        raise csim.BuildError("compiling the batch driver failed:\n" + " ".join(cmd) + "\n"
+                              + res.stderr)
+    os.replace(tmp, lib)
+    return lib
+
+
+def generated_hash():
+    """sha256 of the generated C (file names and contents) the driver links."""
+    gdir = csim.generated_dir()
+    h = hashlib.sha256()
+    for p in sorted([*gdir.glob("*.c"), *gdir.glob("*.h")]):
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+_LIBS = {}
+
+
+def _layout_ok(lib):
+    buf = ctypes.create_string_buffer(4096)
+    n = lib.wmr_batch_layout(buf, ctypes.c_size_t(len(buf)))
+    if n >= len(buf):
+        raise csim.BuildError("wmr_batch_layout: buffer too small")
+    c = dict(item.split(":") for item in buf.value.decode().split(","))
+    for struct, dt in (("wmr_case", CASE), ("wmr_result", RESULT)):
+        fields = [k.split(".", 1)[1] for k in c if k.startswith(struct + ".")]
+        if fields != list(dt.names):
+            raise csim.BuildError(f"{struct}: C fields {fields} != Python mirror {dt.names}")
+        for name in dt.names:
+            if int(c[f"{struct}.{name}"]) != dt.fields[name][1]:
+                raise csim.BuildError(f"{struct}.{name}: C offset {c[f'{struct}.{name}']} != "
+                                      f"Python mirror {dt.fields[name][1]}")
+        if int(c[f"size.{struct}"]) != dt.itemsize:
+            raise csim.BuildError(f"sizeof {struct}: C {c[f'size.{struct}']} != {dt.itemsize}")
+
+
+def load(path=None):
+    """The batch library (built if needed, loaded once per process, layout checked)."""
+    path = str(path or build())
+    if path not in _LIBS:
+        lib = ctypes.CDLL(path)
+        lib.wmr_batch_layout.restype = ctypes.c_int
+        lib.wmr_batch_layout.argtypes = (ctypes.c_char_p, ctypes.c_size_t)
+        lib.wmr_batch_run.restype = ctypes.c_int
+        lib.wmr_batch_run.argtypes = (ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p,
+                                      ctypes.POINTER(ctypes.c_long))
+        lib.wmr_batch_check.restype = ctypes.c_char_p
+        lib.wmr_batch_check.argtypes = (ctypes.c_void_p,)
+        _layout_ok(lib)
+        _LIBS[path] = lib
+    return _LIBS[path]
+
+
+def cases(sc: Scenario, n=1, **columns):
+    """``n`` cases equal to ``sc`` except the given columns.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The base case (controller, reference, plant, gains, numerics).
+    n : int
+    **columns
+        Fields of :data:`CASE` with one value or one value per case (``x0`` of shape
+        ``(n, 5)``, ``p_ctrl`` of shape ``(n, 5)``, ``tau_max`` of shape ``(n,)``, ...).
+        ``p_ctrl`` defaults to ``p`` (the controller knows the plant); ``controller`` and
+        ``reference`` may be given by name.
+
+    Returns
+    -------
+    numpy.ndarray of :data:`CASE`
+    """
+    a = np.zeros(n, CASE)
+    g = sc.baseline_gains
+    base = {"controller": CONTROLLERS[sc.controller], "precision_float": int(sc.precision == "float"),
+            "reference": REFERENCES[sc.reference], "rp": sc.rp, "p": sc.p, "p_ctrl": sc.p,
+            "k": sc.k, "x0": sc.x0, "dt": sc.dt, "dt_ctrl": sc.dt_ctrl, "t_end": sc.t_end,
+            "tau_max": sc.tau_max, "out_every": sc.out_every, "noise_power": sc.noise_power,
+            "noise_dt": sc.noise_dt, "seed": sc.seed,
+            "kx": g.get("kanayama_kx", 0.0), "ky": g.get("kanayama_ky", 0.0),
+            "kth": g.get("kanayama_kth", 0.0), "gamma": g.get("aicardi_gamma", 0.0),
+            "ak": g.get("aicardi_k", 0.0), "ah": g.get("aicardi_h", 0.0), "kw": sc.inner_kw,
+            "goal": sc.goal, "park": sc.park or (0.0,) * NPARK, "have_park": int(bool(sc.park)),
+            "park_mode": int(sc.posture_mode == "park"), "d_min": sc.d_min,
+            "bound_pos": sc.bound_pos, "bound_omega": sc.bound_omega, "pos_tol": POS_TOL,
+            "th_tol": TH_TOL, "settle_band": SETTLE_BAND}
+    if "p" in columns and "p_ctrl" not in columns:
+        columns["p_ctrl"] = columns["p"]
+    for name in columns:
+        if name not in CASE.names:
+            raise KeyError(f"unknown case field {name!r}")
+    for key, val in {**base, **columns}.items():
+        if key == "controller" and isinstance(val, str):
+            val = CONTROLLERS[val]
+        if key == "reference" and isinstance(val, str):
+            val = REFERENCES[val]
+        a[key] = val
+    return a
+
+
+def run(case_array, lib=None):
+    """Run the cases; returns their :data:`RESULT` array (same order).
+
+    Raises
+    ------
+    BatchError
+        If the loop refuses a case (nothing is run then).
+    """
+    c = np.ascontiguousarray(case_array, dtype=CASE)
+    out = np.zeros(len(c), RESULT)
+    lib = lib or load()
+    bad = ctypes.c_long(-1)
+    st = lib.wmr_batch_run(c.ctypes.data, len(c), out.ctypes.data, ctypes.byref(bad))
+    if st != 0:
+        i = bad.value
+        msg = lib.wmr_batch_check(c[i:i + 1].ctypes.data).decode()
+        raise BatchError(f"case {i}: {msg}")
+    return out

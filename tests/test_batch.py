@@ -1,0 +1,113 @@
+"""The batch driver (harness/c/wmr_batch.c) against the CSV harness: same loop, same metrics."""
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from harness import batch, csim, metrics
+from harness.scenarios import scenario
+
+T_END = 3.0
+
+
+def _cases():
+    """50 scenarios: posture from many starts (park, raw, paper, aicardi), tracking with the
+    baselines, saturation, noise, a coarser controller period, float, divergence."""
+    rng = np.random.default_rng(11)
+    out = []
+    for i in range(20):
+        x, y = rng.uniform(-3, 3, 2)
+        th = rng.uniform(-3, 3)
+        ctrl, mode = [("exact", "park"), ("exact", "raw"), ("paper", "raw"), ("aicardi", "raw")][i % 4]
+        out.append(scenario("forward_parking", ctrl, x0=(x, y, th, 0.0, 0.0), t_end=T_END,
+                            posture_mode=mode))
+    for i in range(10):
+        name = ("circle", "lemniscate")[i % 2]
+        ctrl = ("exact", "paper", "kanayama")[i % 3]
+        out.append(scenario(name, ctrl, t_end=T_END, tau_max=(0.0, 1.5)[i % 2]))
+    for i in range(10):
+        out.append(scenario("lemniscate", "exact", t_end=T_END, seed=100 + i,
+                            noise_power=(0.01 * (1 + i), 0.002), dt_ctrl=(1e-3, 5e-3)[i % 2]))
+    for i in range(5):
+        out.append(scenario("circle", "exact", "float", t_end=T_END, x0=(2.0, 0.1 * i, 0.0, 0.0, 0.0)))
+    for i in range(5):
+        out.append(scenario("parallel_parking", ("exact", "paper")[i % 2], t_end=T_END,
+                            goal=(0.1 * i, -0.2, 0.3), bound_pos=(100.0, 0.5)[i % 2]))
+    assert len(out) == 50
+    return out
+
+
+def _none_nan(v):
+    return math.nan if v is None else float(v)
+
+
+def test_layout_mirror_is_checked(monkeypatch):
+    lib = batch.load()
+    bad = np.dtype([(n, batch.CASE.fields[n][0]) for n in batch.CASE.names if n != "seed"], align=True)
+    monkeypatch.setattr(batch, "CASE", bad)
+    with pytest.raises(csim.BuildError, match="wmr_case"):
+        batch._layout_ok(lib)
+
+
+def test_batch_metrics_equal_the_harness(tmp_path):
+    scs = _cases()
+    arr = np.concatenate([batch.cases(sc) for sc in scs])
+    res = batch.run(arr)
+    n_div = 0
+    for i, sc in enumerate(scs):
+        meta = csim.run(sc, tmp_path / f"c{i}.csv")
+        d = csim.load_csv(meta["csv"])
+        m = metrics.compute(d, meta)
+        r = res[i]
+        n_div += m["diverged"]
+        assert bool(r["diverged"]) == m["diverged"], i
+        assert r["worst_status"] == m["worst_status"], i
+        assert r["t_stop"] == m["t_stop"], i
+        assert r["rows"] == meta["rows"] and r["control_samples"] == meta["control_samples"]
+        assert list(r["status_count"]) == meta["status_counts"], i
+        assert r["parked_samples"] == meta["parked_samples"], i
+        for a, b in (("rmse_x", "rmse_x"), ("rmse_y", "rmse_y"), ("rmse_theta", "rmse_theta"),
+                     ("max_position_error", "max_position_error"),
+                     ("final_position_error", "final_position_error"),
+                     ("peak_abs_tau", "peak_abs_tau"), ("tau_sq_integral", "tau_sq_integral"),
+                     ("settling_time", "settling_time_2cm"), ("first_time_band", "first_time_2cm")):
+            np.testing.assert_allclose(r[a], _none_nan(m[b]), rtol=1e-12, atol=0, err_msg=f"{i} {a}")
+        # reached / held from the CSV rows with the batch's tolerances
+        ep = np.hypot(d["x_e"], d["y_e"])
+        inside = (ep <= batch.POS_TOL) & (np.abs(d["theta_e"]) <= batch.TH_TOL)
+        assert bool(r["ever_reached"]) == bool(inside.any()), i
+        np.testing.assert_equal(r["reached_at"], d["t"][np.argmax(inside)] if inside.any() else np.nan)
+        held = bool(inside[-1]) and not m["diverged"]
+        assert bool(r["held_to_end"]) == held, i
+        assert r["final_theta_error"] == abs(d["theta_e"][-1])
+        np.testing.assert_array_equal(r["x_final"], [d[k][-1] for k in ("x0", "y0", "theta", "omega_r", "omega_l")])
+    assert n_div >= 2          # the set reaches the divergence path
+
+
+def test_batch_equals_the_cli(tmp_path):
+    """Two cases through `python -m harness run` itself (the printed metrics)."""
+    for ctrl in ("exact", "aicardi"):
+        out = tmp_path / f"{ctrl}.csv"
+        res = subprocess.run([sys.executable, "-m", "harness", "run", "--scenario", "forward_parking",
+                              "--controller", ctrl, "--out", str(out), f"t_end={T_END}"],
+                             capture_output=True, text=True, cwd=csim.ROOT)
+        assert res.returncode == 0, res.stderr
+        printed = dict(line.split(None, 1) for line in res.stdout.splitlines()
+                       if line and not line.startswith("wrote"))
+        r = batch.run(batch.cases(scenario("forward_parking", ctrl, t_end=T_END)))[0]
+        assert repr(float(r["final_position_error"])) == printed["final_position_error"].strip()
+        assert repr(float(r["rmse_x"])) == printed["rmse_x"].strip() or \
+            math.isclose(r["rmse_x"], float(printed["rmse_x"]), rel_tol=1e-12)
+
+
+def test_bad_case_is_refused_before_running():
+    sc = scenario("circle", "exact", t_end=1.0)
+    arr = batch.cases(sc, 3)
+    arr["k"][2, 1] = -1.0
+    with pytest.raises(batch.BatchError, match="case 2: gains k1..k5 must be > 0"):
+        batch.run(arr)
+    arr = batch.cases(sc, 2, p_ctrl=np.array([sc.p, [0.0, *sc.p[1:]]]))
+    with pytest.raises(batch.BatchError, match="case 1: controller parameters"):
+        batch.run(arr)
