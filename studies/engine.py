@@ -1,0 +1,215 @@
+"""Run a study on Dask distributed: chunks of cases per task, a cache per chunk, one table.
+
+Engine
+    A :class:`distributed.LocalCluster` by default (processes, one thread each, scheduler,
+    workers and nannies bound to 127.0.0.1, no dashboard), or an existing cluster given by
+    its scheduler address (``tcp://HOST:8786``; ``tls://HOST:PORT`` with
+    :class:`distributed.security.Security` from ``--tls-ca/--tls-cert/--tls-key``).
+    Workers of an existing cluster need this checkout (same commit) on their
+    ``PYTHONPATH`` and a C compiler; each task reports the hash of the generated C it
+    linked, and a worker with other generated C is refused.
+Chunks and cache
+    Chunk ``k`` holds cases ``[k chunk, (k + 1) chunk)``.  Its key is the sha256 of the
+    study (canonical JSON), ``k``, and the hashes of the generated C and of the loop
+    sources; its result is written to ``build/studies/cache/<study>-<hash>/`` as soon as it
+    arrives (atomic rename), so an interrupted study resumes with the chunks it lacks and
+    none twice.  At most ``2 x workers`` chunks are in flight, so memory stays flat in
+    the number of cases.
+Table
+    ``build/studies/<name>-<hash>.parquet``: the chunks in case order, one row per case
+    (inputs and metrics, :mod:`studies.table`), provenance in the schema metadata.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import pathlib
+import sys
+import time
+
+from harness import batch, csim
+
+from . import spec as S
+from . import table as T
+
+OUT = csim.ROOT / "build" / "studies"
+
+
+class StudyError(RuntimeError):
+    """The engine could not run the study (scheduler unreachable, worker mismatch, ...)."""
+
+
+def code_hash():
+    """Hash of what decides the results: generated C and the loop sources."""
+    h = hashlib.sha256(batch.generated_hash().encode())
+    for p in sorted([*batch.BATCH_SOURCES, *batch.C_DIR.glob("*.h")]):
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
+    h.update(" ".join(batch.CFLAGS).encode())
+    return h.hexdigest()
+
+
+def chunk_key(study_json, k, code):
+    return hashlib.sha256(f"{study_json}|{k}|{code}".encode()).hexdigest()
+
+
+def run_chunk(study_json, k):
+    """Worker side: the table of chunk ``k`` and the generated-C hash linked."""
+    study = S.Study.from_json(study_json)
+    n = S.n_cases(study)
+    lo, hi = k * study.chunk, min((k + 1) * study.chunk, n)
+    inputs, arr = S.case_block(study, range(lo, hi))
+    res = batch.run(arr)
+    return T.chunk_table(inputs, res), batch.generated_hash(), os.getpid()
+
+
+class Progress:
+    """Progress bar on stderr (redrawn on a terminal, one line per 10 % otherwise)."""
+
+    def __init__(self, total, label, stream=None):
+        self.total, self.label, self.done = max(int(total), 1), label, 0
+        self.stream = stream or sys.stderr
+        self.tty = self.stream.isatty()
+        self._last = -1
+        self.t0 = time.perf_counter()
+
+    def step(self, n=1):
+        self.done += n
+        pct = int(100 * self.done / self.total)
+        if self.tty and pct != self._last:
+            fill = pct * 30 // 100
+            self.stream.write(f"\r{self.label:20s} [{'#' * fill}{'.' * (30 - fill)}] "
+                              f"{self.done}/{self.total} chunks")
+        elif not self.tty and pct // 10 != self._last // 10:
+            self.stream.write(f"{self.label}: {self.done}/{self.total} chunks "
+                              f"({time.perf_counter() - self.t0:.0f} s)\n")
+        self._last = pct
+        self.stream.flush()
+
+    def close(self):
+        if self.tty:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def security_from(tls_ca=None, tls_cert=None, tls_key=None):
+    """A Dask ``Security`` for TLS, or None (plain TCP) if no file is given."""
+    files = {"--tls-ca": tls_ca, "--tls-cert": tls_cert, "--tls-key": tls_key}
+    if not any(files.values()):
+        return None
+    missing = [k for k, v in files.items() if not v]
+    if missing:
+        raise StudyError(f"TLS needs all of --tls-ca, --tls-cert, --tls-key (missing {', '.join(missing)})")
+    for k, v in files.items():
+        if not pathlib.Path(v).is_file():
+            raise StudyError(f"{k} {v}: no such file")
+    from distributed.security import Security
+    return Security(tls_ca_file=str(tls_ca), tls_client_cert=str(tls_cert),
+                    tls_client_key=str(tls_key), require_encryption=True)
+
+
+def connect(scheduler=None, workers=2, security=None, timeout=10):
+    """(client, cluster or None): an existing scheduler, or a LocalCluster on 127.0.0.1."""
+    from distributed import Client, LocalCluster
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=None, protocol="tcp",
+                               worker_dashboard_address=None)
+        return Client(cluster), cluster
+    if security is None and str(scheduler).startswith("tls://"):
+        raise StudyError(f"{scheduler}: a tls:// scheduler needs --tls-ca, --tls-cert, --tls-key")
+    try:
+        client = Client(scheduler, security=security, timeout=timeout)
+    except (OSError, TimeoutError) as exc:
+        raise StudyError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
+    return client, None
+
+
+def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, log=None,
+        stop_after=None):
+    """Run ``study`` (validated first); return the path of its Parquet table.
+
+    Parameters
+    ----------
+    study : Study
+    scheduler : str, optional
+        Address of an existing scheduler; None: a LocalCluster of ``workers`` processes.
+    security : distributed.security.Security, optional
+    out : path
+        Output folder (``build/studies``).
+    cache : bool
+        Reuse cached chunks (False: recompute every chunk and overwrite the cache).
+    stop_after : int, optional
+        Stop after this many chunks have arrived (tests of the resumption).
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    from distributed import as_completed
+    log = log or (lambda m: print(m, file=sys.stderr))
+    S.validate(study)
+    out = pathlib.Path(out)
+    sj = study.to_json()
+    batch.build()                        # compile once here; local workers find it built
+    code = code_hash()
+    n = S.n_cases(study)
+    nchunks = -(-n // study.chunk)
+    cdir = out / "cache" / f"{study.name}-{study.digest()[:12]}"
+    cdir.mkdir(parents=True, exist_ok=True)
+    files = {k: cdir / f"chunk-{k:06d}-{chunk_key(sj, k, code)[:16]}.parquet" for k in range(nchunks)}
+    todo = [k for k in range(nchunks) if not (cache and files[k].is_file())]
+    log(f"studies: {study.name}: {n} cases in {nchunks} chunks of {study.chunk}; "
+        f"{nchunks - len(todo)} cached, {len(todo)} to run")
+    t0 = time.perf_counter()
+    pids = set()
+    if todo:
+        client, cluster = connect(scheduler, workers, security)
+        try:
+            nw = max(1, len(client.scheduler_info(n_workers=-1)["workers"]))
+            window = 2 * nw
+            bar = Progress(len(todo), f"study {study.name}")
+            pending = list(todo)
+            futs = {}
+
+            def submit(k):
+                f = client.submit(run_chunk, sj, k, key=f"studies-{chunk_key(sj, k, code)}",
+                                  pure=False, retries=2)
+                futs[f.key] = k
+                return f
+            ac = as_completed([submit(pending.pop(0)) for _ in range(min(window, len(pending)))])
+            got = 0
+            for fut in ac:
+                k = futs.pop(fut.key)
+                try:
+                    tab, ghash, pid = fut.result()
+                except Exception as exc:
+                    raise StudyError(f"chunk {k} failed: {type(exc).__name__}: {exc}") from exc
+                fut.release()
+                if ghash != batch.generated_hash():
+                    raise StudyError(f"a worker (pid {pid}) linked other generated C "
+                                     f"({ghash[:12]} != {batch.generated_hash()[:12]}): run "
+                                     f"the workers from the same checkout")
+                pids.add(pid)
+                T.write_atomic(tab, files[k])
+                bar.step()
+                got += 1
+                if stop_after is not None and got >= stop_after:
+                    break
+                if pending:
+                    ac.add(submit(pending.pop(0)))
+            bar.close()
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+        if stop_after is not None and any(not files[k].is_file() for k in range(nchunks)):
+            raise StudyError(f"stopped after {stop_after} chunks (resumable)")
+    wall = time.perf_counter() - t0
+    path = out / f"{study.name}-{study.digest()[:12]}.parquet"
+    prov = T.provenance(study, code, n, nchunks)
+    T.concat(files, nchunks, path, prov)
+    log(f"studies: {study.name}: {len(todo)} chunks in {wall:.1f} s on "
+        f"{'a LocalCluster' if scheduler is None else scheduler}"
+        + (f" ({len(pids)} worker processes)" if pids else ""))
+    return path

@@ -1,0 +1,60 @@
+"""The shipped studies (data).  Adding a controller variant or mode is one entry of a list.
+
+``posture``     region of attraction: forward_parking (Table 1 plant, Table 2 posture gains),
+                a grid of starts x0, y0 in [-5, 5] m, 10 heading bands, 30 s.
+``mismatch``    circle tracking (74) with the controller's (r, L, m, I, d) off by uniform
+                factors in [1 - rel, 1 + rel], without and with |tau| <= 1.5 N m.
+``saturation``  circle tracking from perturbed starts (+-0.2 m, +-0.3 rad) at torque
+                limits from none to 0.5 N m.
+``noise``       lemniscate tracking with wheel-speed noise of power 0 .. 0.05 per wheel,
+                20 seeds per level.
+"""
+from __future__ import annotations
+
+import math
+
+from .spec import Study
+
+#: every controller variant and mode the project has, per task (one line to add one)
+POSTURE_VARIANTS = ("exact:park", "exact:raw", "paper", "aicardi")
+TRACKING_VARIANTS = ("exact", "paper", "kanayama")
+BACKSTEPPING_VARIANTS = ("exact", "paper")
+
+POSTURE_NTH = 10
+MISMATCH_SEED = 20240611
+TAU_MAX_SAT = 1.5           # N m per wheel (30 N of traction with 5 cm wheels)
+
+
+def posture(cases=100_000, controllers=POSTURE_VARIANTS, horizon=30.0, chunk=500):
+    """Posture grid with about ``cases`` starts per variant (nxy^2 x 10 headings)."""
+    nxy = max(2, int(round(math.sqrt(cases / POSTURE_NTH))))
+    return Study("posture", "forward_parking", tuple(controllers),
+                 {"kind": "posture_grid", "nxy": nxy, "nth": POSTURE_NTH, "half_width": 5.0},
+                 horizon=horizon, chunk=chunk)
+
+
+def mismatch(cases=10_000, rel=0.2, controllers=BACKSTEPPING_VARIANTS, horizon=20.0,
+             chunk=250, tau_max=(0.0, TAU_MAX_SAT)):
+    """``cases`` mismatch draws per variant and torque limit."""
+    return Study(f"mismatch_{int(round(100 * rel))}", "circle", tuple(controllers),
+                 {"kind": "mismatch", "draws": int(cases), "rel": float(rel), "seed": MISMATCH_SEED,
+                  "params": ["r", "L", "m", "I", "d"]},
+                 levels={"tau_max": list(tau_max)}, horizon=horizon, chunk=chunk,
+                 overrides={"noise_power": [0.0, 0.0]})
+
+
+def saturation(cases=50, controllers=TRACKING_VARIANTS, horizon=20.0, chunk=100):
+    return Study("saturation", "circle", tuple(controllers),
+                 {"kind": "start_offsets", "n": int(cases), "radius": 0.2, "heading": 0.3, "seed": 7},
+                 levels={"tau_max": [0.0, 10.0, 3.0, 1.5, 1.0, 0.5]}, horizon=horizon,
+                 chunk=chunk, overrides={"noise_power": [0.0, 0.0]})
+
+
+def noise(cases=20, controllers=TRACKING_VARIANTS, horizon=20.0, chunk=50):
+    return Study("noise", "lemniscate", tuple(controllers), {"kind": "seeds", "n": int(cases), "seed": 1},
+                 levels={"noise_power": [[0.0, 0.0], [1e-4, 1e-4], [1e-3, 1e-3], [1e-2, 1e-2],
+                                         [5e-2, 5e-2]]},
+                 horizon=horizon, chunk=chunk)
+
+
+SHIPPED = {"posture": posture, "mismatch": mismatch, "saturation": saturation, "noise": noise}
