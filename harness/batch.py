@@ -197,6 +197,16 @@ def cases(sc: Scenario, n=1, **columns):
     return a
 
 
+def check(case_array, lib=None):
+    """Raise :class:`BatchError` naming the first case the loop would refuse."""
+    c = np.ascontiguousarray(case_array, dtype=CASE)
+    lib = lib or load()
+    for i in range(len(c)):
+        msg = lib.wmr_batch_check(c[i:i + 1].ctypes.data).decode()
+        if msg:
+            raise BatchError(f"case {i}: {msg}")
+
+
 def run(case_array, lib=None):
     """Run the cases; returns their :data:`RESULT` array (same order).
 

@@ -68,6 +68,8 @@ def main(argv=None):
     r.add_argument("--tls-ca", help="CA certificate (PEM) of the cluster")
     r.add_argument("--tls-cert", help="client certificate (PEM)")
     r.add_argument("--tls-key", help="client key (PEM)")
+    r.add_argument("--connect-timeout", type=float, default=10.0,
+                   help="seconds to wait for an existing scheduler (default 10)")
     r.add_argument("--no-cache", action="store_true", help="recompute every chunk")
     r.add_argument("--out", help="output folder (default build/studies)")
     rp = sub.add_parser("report", help="figures and docs/studies.md from the tables")
@@ -98,7 +100,8 @@ def main(argv=None):
         return 2
     try:
         path = engine.run(st, scheduler=args.scheduler, workers=args.workers, security=sec,
-                          out=args.out or engine.OUT, cache=not args.no_cache)
+                          out=args.out or engine.OUT, cache=not args.no_cache,
+                          timeout=args.connect_timeout)
     except engine.StudyError as exc:
         print(f"studies: error: {exc}", file=sys.stderr)
         return 1

@@ -60,7 +60,12 @@ def run_chunk(study_json, k):
     lo, hi = k * study.chunk, min((k + 1) * study.chunk, n)
     inputs, arr = S.case_block(study, range(lo, hi))
     res = batch.run(arr)
-    return T.chunk_table(inputs, res), batch.generated_hash(), os.getpid()
+    return T.chunk_table(inputs, res), batch.generated_hash(), os.getpid(), _peak_rss_mb()
+
+
+def _peak_rss_mb():
+    import resource
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
 class Progress:
@@ -113,7 +118,7 @@ def connect(scheduler=None, workers=2, security=None, timeout=10):
     from distributed import Client, LocalCluster
     if scheduler is None:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address=None, protocol="tcp",
+                               host="127.0.0.1", dashboard_address=":0", protocol="tcp",
                                worker_dashboard_address=None)
         return Client(cluster), cluster
     if security is None and str(scheduler).startswith("tls://"):
@@ -126,7 +131,7 @@ def connect(scheduler=None, workers=2, security=None, timeout=10):
 
 
 def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, log=None,
-        stop_after=None):
+        stop_after=None, timeout=10):
     """Run ``study`` (validated first); return the path of its Parquet table.
 
     Parameters
@@ -163,8 +168,9 @@ def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, lo
         f"{nchunks - len(todo)} cached, {len(todo)} to run")
     t0 = time.perf_counter()
     pids = set()
+    worker_rss = 0.0
     if todo:
-        client, cluster = connect(scheduler, workers, security)
+        client, cluster = connect(scheduler, workers, security, timeout)
         try:
             nw = max(1, len(client.scheduler_info(n_workers=-1)["workers"]))
             window = 2 * nw
@@ -182,7 +188,7 @@ def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, lo
             for fut in ac:
                 k = futs.pop(fut.key)
                 try:
-                    tab, ghash, pid = fut.result()
+                    tab, ghash, pid, rss = fut.result()
                 except Exception as exc:
                     raise StudyError(f"chunk {k} failed: {type(exc).__name__}: {exc}") from exc
                 fut.release()
@@ -191,6 +197,7 @@ def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, lo
                                      f"({ghash[:12]} != {batch.generated_hash()[:12]}): run "
                                      f"the workers from the same checkout")
                 pids.add(pid)
+                worker_rss = max(worker_rss, rss)
                 T.write_atomic(tab, files[k])
                 bar.step()
                 got += 1
@@ -211,5 +218,9 @@ def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, lo
     T.concat(files, nchunks, path, prov)
     log(f"studies: {study.name}: {len(todo)} chunks in {wall:.1f} s on "
         f"{'a LocalCluster' if scheduler is None else scheduler}"
-        + (f" ({len(pids)} worker processes)" if pids else ""))
+        + (f" ({len(pids)} worker processes)" if pids else "")
+        + (f"; peak RSS: client {_peak_rss_mb():.0f} MB, worker {worker_rss:.0f} MB"
+           if pids else ""))
+    run.last = {"wall_s": wall, "chunks_run": len(todo), "worker_processes": len(pids),
+                "client_peak_rss_mb": _peak_rss_mb(), "worker_peak_rss_mb": worker_rss, "cases": n}
     return path

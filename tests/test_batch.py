@@ -111,3 +111,12 @@ def test_bad_case_is_refused_before_running():
     arr = batch.cases(sc, 2, p_ctrl=np.array([sc.p, [0.0, *sc.p[1:]]]))
     with pytest.raises(batch.BatchError, match="case 1: controller parameters"):
         batch.run(arr)
+
+
+def test_controller_parameters_are_the_controllers_own():
+    """p_ctrl reaches the controller and only it: 20 % off changes the run, the plant keeps p."""
+    sc = scenario("circle", "exact", noise_power=(0.0, 0.0), t_end=T_END)
+    a, b = batch.run(np.concatenate([batch.cases(sc), batch.cases(sc, p_ctrl=np.array(sc.p) * 1.2)]))
+    assert abs(a["rmse_x"] - b["rmse_x"]) > 1e-6
+    c = batch.run(batch.cases(sc, p=np.array(sc.p) * 1.2))[0]     # both: a different plant
+    assert c["rmse_x"] != a["rmse_x"] and c["rmse_x"] != b["rmse_x"]

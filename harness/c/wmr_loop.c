@@ -322,7 +322,7 @@ int wmr_loop_run(const wmr_case *c, wmr_result *res, wmr_row_fn row_fn, void *us
     double x[WMR_NX], xm[WMR_NX] = {0}, ref[WMR_NREF] = {0}, tau[2] = {0, 0}, diag[WMR_NDIAG] = {0};
     double cmd[2] = {0, 0}, noise[2] = {0, 0}, sigma[2], th_ref = 0.0, tau_sq_int = 0.0;
     double tau_abs_max_win = 0.0, peak = 0.0, t = 0.0, t_stop = 0.0, nan = NAN;
-    long nsub, nsteps, i, ctrl_idx = 0, noise_idx = -1, rows = 0;
+    long nsub, nsteps, i, ctrl_idx = 0, noise_idx = -1, rows = 0, sub = 0, row_ctr = 0;
     int j, status = 0, status_worst_win = 0, worst = 0, diverged = 0, stop = 0, mode = -1;
     long parked = 0;
     wmr_loop_ctrl cs;
@@ -347,7 +347,7 @@ int wmr_loop_run(const wmr_case *c, wmr_result *res, wmr_row_fn row_fn, void *us
 
     for (i = 0; ; i++) {
         t = (double)i * c->dt;
-        if (i % nsub == 0) {
+        if (sub == 0) {   /* i % nsub == 0, counted instead of divided */
             /* ---- control sample: measure, compute, hold */
             if (sigma[0] > 0 || sigma[1] > 0) {
                 long idx = (long)floor(t / c->noise_dt + 1e-9);
@@ -373,7 +373,7 @@ int wmr_loop_run(const wmr_case *c, wmr_result *res, wmr_row_fn row_fn, void *us
                 }
             for (j = 0; j < 2; j++)
                 if (fabs(tau[j]) > tau_abs_max_win) tau_abs_max_win = fabs(tau[j]);
-            if (ctrl_idx % c->out_every == 0 || i == nsteps) {
+            if (row_ctr == 0 || i == nsteps) {   /* ctrl_idx % out_every == 0 */
                 acc_row(&a, c, t, x, ref, th_ref);
                 if (tau_abs_max_win > peak) peak = tau_abs_max_win;
                 if (row_fn) {
@@ -386,7 +386,9 @@ int wmr_loop_run(const wmr_case *c, wmr_result *res, wmr_row_fn row_fn, void *us
                 status_worst_win = 0;
             }
             ctrl_idx++;
+            if (++row_ctr == c->out_every) row_ctr = 0;
         }
+        if (++sub == nsub) sub = 0;
         if (i >= nsteps) { t_stop = t; break; }
         {
             double xn[WMR_NX];

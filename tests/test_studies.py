@@ -1,0 +1,128 @@
+"""Studies: validation before anything runs, deterministic cases, the cache, the CLI."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from harness import batch, csim
+from studies import engine, shipped, spec, table
+from studies.spec import InvalidStudy, Study
+
+GRID = {"kind": "posture_grid", "nxy": 4, "nth": 2, "half_width": 2.0}
+
+
+def _posture(**kw):
+    d = dict(name="p", scenario="forward_parking", controllers=("exact:park", "aicardi"),
+             samples=GRID, horizon=1.0, chunk=7)
+    d.update(kw)
+    return Study(**d)
+
+
+@pytest.mark.parametrize("kw,msg", [
+    ({"scenario": "nope"}, "unknown scenario 'nope'"),
+    ({"controllers": ("exact", "pid")}, "unknown controller 'pid'"),
+    ({"controllers": ()}, "controllers: empty list"),
+    ({"controllers": ("exact:fly",)}, "unknown posture mode 'fly'"),
+    ({"controllers": ("kanayama",)}, "kanayama is a tracking controller"),
+    ({"samples": {**GRID, "nxy": 0}}, "nxy must be an integer >= 1"),
+    ({"samples": {**GRID, "half_width": -1.0}}, "half_width must be > 0"),
+    ({"samples": {"kind": "lattice"}}, "samples: kind must be one of"),
+    ({"samples": {**GRID, "nth": 3}, "controllers": ("exact:raw",)}, "odd nth"),
+    ({"levels": {"tau_max": []}}, "level tau_max: empty list"),
+    ({"levels": {"tau_max": [-1.0]}}, "level tau_max: -1.0 out of range"),
+    ({"levels": {"wind": [1.0]}}, "unknown level 'wind'"),
+    ({"horizon": 0.0}, "horizon 0.0 must be > 0"),
+    ({"chunk": 0}, "chunk 0 must be an integer >= 1"),
+    ({"overrides": {"k": [1.0, -2.0, 1.0, 1.0, 1.0]}}, "gain k2=-2.0 must be a finite number > 0"),
+])
+def test_invalid_study_is_refused(kw, msg):
+    with pytest.raises(InvalidStudy, match=msg.replace("(", r"\(").replace(")", r"\)")):
+        spec.validate(_posture(**kw))
+
+
+def test_mismatch_ranges_are_checked():
+    st = shipped.mismatch(cases=10, rel=1.5)
+    with pytest.raises(InvalidStudy, match="rel must be > 0 and < 1.0"):
+        spec.validate(st)
+    with pytest.raises(InvalidStudy, match="aicardi is a posture regulator"):
+        spec.validate(shipped.mismatch(cases=10, controllers=("aicardi",)))
+
+
+def test_cases_depend_on_the_index_only():
+    st = shipped.mismatch(cases=40, rel=0.3)
+    n = spec.n_cases(st)
+    assert n == 2 * 2 * 40
+    a_in, a = spec.case_block(st, range(n))
+    b_in, b = spec.case_block(st, list(range(77, n)) + list(range(77)))
+    order = np.argsort(b_in["case"])
+    for name in batch.CASE.names:
+        np.testing.assert_array_equal(a[name], b[order][name], err_msg=name)
+    f = np.column_stack([a_in[f"factor_{p}"] for p in spec.PARAM_NAMES])
+    assert f.min() >= 0.7 and f.max() <= 1.3 and np.unique(f[:40], axis=0).shape[0] == 40
+    # the controller believes p * factor, the plant keeps p
+    np.testing.assert_array_equal(a["p_ctrl"], a["p"] * f)
+    # variants and levels: the same draws for every (controller, tau_max)
+    np.testing.assert_array_equal(f[:40], f[120:160])
+
+
+def test_posture_grid_layout():
+    st = shipped.posture(cases=1000, controllers=("exact:park",))
+    inp, arr = spec.case_block(st, range(spec.n_cases(st)))
+    assert spec.n_cases(st) == 1000
+    assert sorted(set(inp["x0"])) == pytest.approx(np.linspace(-5, 5, 10).tolist())
+    th = sorted(set(inp["theta0"]))
+    assert len(th) == 10 and 0.0 not in th and -np.pi < th[0] and th[-1] < np.pi
+    assert (arr["park_mode"] == 1).all() and (arr["t_end"] == 30.0).all()
+
+
+def test_chunked_run_equals_one_batch_and_resumes(tmp_path):
+    st = _posture()
+    n = spec.n_cases(st)
+    with pytest.raises(engine.StudyError, match="resumable"):
+        engine.run(st, workers=1, out=tmp_path, stop_after=2)
+    cached = list((tmp_path / "cache").rglob("chunk-*.parquet"))
+    assert len(cached) >= 2
+    stamps = {p: p.stat().st_mtime_ns for p in cached}
+    logs = []
+    path = engine.run(st, workers=1, out=tmp_path, log=logs.append)
+    assert f"{len(cached)} cached, {-(-n // st.chunk) - len(cached)} to run" in logs[0]
+    assert all(p.stat().st_mtime_ns == t for p, t in stamps.items())     # not recomputed
+    tab, prov = table.read(path)
+    assert tab.column("case").to_pylist() == list(range(n))
+    _, arr = spec.case_block(st, range(n))
+    ref = batch.run(arr)
+    for m in ("final_position_error", "rmse_x", "peak_abs_tau", "reached_at"):
+        np.testing.assert_array_equal(tab.column(m).to_numpy(), ref[m])
+    assert prov["study"] == json.loads(st.to_json())
+    assert prov["generated_c_sha256"] == batch.generated_hash()
+    assert len(prov["git_commit"]) in (40, 7) or prov["git_commit"] == "unknown"
+
+
+def _cli(*args, timeout=120):
+    return subprocess.run([sys.executable, "-m", "studies", *args], capture_output=True,
+                          text=True, cwd=csim.ROOT, timeout=timeout)
+
+
+def test_cli_refuses_bad_input_before_running(tmp_path):
+    for args, msg in ((["run", "nope"], "unknown study 'nope'"),
+                      (["run", "posture", "--cases", "0"], "--cases 0"),
+                      (["run", "posture", "--rel", "0.2"], "--rel applies to the mismatch study only"),
+                      (["run", "posture", "--controllers", "exact,kanayama"], "kanayama is a tracking"),
+                      (["run", "mismatch", "--rel", "0"], "rel must be > 0"),
+                      (["run", "posture", "--tls-ca", "x.pem"], "TLS needs all of")):
+        res = _cli(*args, "--out", str(tmp_path))
+        assert res.returncode == 2, (args, res.stderr)
+        assert msg in res.stderr, (args, res.stderr)
+    assert not list(tmp_path.rglob("*.parquet"))
+
+
+def test_cli_runs_and_prints_the_table_last(tmp_path):
+    res = _cli("run", "mismatch", "--cases", "3", "--rel", "0.3", "--horizon", "0.5",
+               "--controllers", "exact", "--out", str(tmp_path))
+    assert res.returncode == 0, res.stderr
+    path = res.stdout.strip().splitlines()[-1]
+    tab = pq.read_table(path)
+    assert tab.num_rows == 6 and set(tab.column("tau_max").to_pylist()) == {0.0, shipped.TAU_MAX_SAT}
