@@ -2,7 +2,8 @@
 
 Engine
     A :class:`distributed.LocalCluster` by default (processes, one thread each, scheduler,
-    workers and nannies bound to 127.0.0.1, no dashboard), or an existing cluster given by
+    workers, nannies and the scheduler's HTTP endpoint all bound to 127.0.0.1), or an
+    existing cluster given by
     its scheduler address (``tcp://HOST:8786``; ``tls://HOST:PORT`` with
     :class:`distributed.security.Security` from ``--tls-ca/--tls-cert/--tls-key``).
     Workers of an existing cluster need this checkout (same commit) on their
@@ -50,7 +51,7 @@ def code_hash():
 
 
 def chunk_key(study_json, k, code):
-    return hashlib.sha256(f"{study_json}|{k}|{code}".encode()).hexdigest()
+    return hashlib.sha256(f"{study_json}|{k}|{code}|{T.FORMAT}".encode()).hexdigest()
 
 
 def run_chunk(study_json, k):
@@ -118,7 +119,7 @@ def connect(scheduler=None, workers=2, security=None, timeout=10):
     from distributed import Client, LocalCluster
     if scheduler is None:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address=":0", protocol="tcp",
+                               host="127.0.0.1", dashboard_address="127.0.0.1:0", protocol="tcp",
                                worker_dashboard_address=None)
         return Client(cluster), cluster
     if security is None and str(scheduler).startswith("tls://"):

@@ -15,6 +15,13 @@ from harness import batch, csim
 METRIC_COLUMNS = (*batch.METRICS, *(f"status_count_{i}" for i in range(batch.NSTATUS + 1)))
 
 
+#: version of the table layout (part of every chunk's cache key)
+FORMAT = 2
+
+#: times that may not exist (not settled, never reached): null in the table, NaN in C
+NULL_IF_NAN = ("settling_time", "first_time_band", "reached_at", "held_since")
+
+
 def chunk_table(inputs, res):
     """A pyarrow table from the input columns and the batch results of one chunk."""
     cols = {}
@@ -22,7 +29,12 @@ def chunk_table(inputs, res):
         cols[k] = pa.array(v) if k != "variant" else pa.array(v, pa.string())
     for m in batch.METRICS:
         v = res[m]
-        cols[m] = pa.array(v.astype(bool) if m in ("diverged", "ever_reached", "held_to_end") else v)
+        if m in ("diverged", "ever_reached", "held_to_end"):
+            cols[m] = pa.array(v.astype(bool))
+        elif m in NULL_IF_NAN:
+            cols[m] = pa.array(v, mask=np.isnan(v))      # null: never happened
+        else:
+            cols[m] = pa.array(v)
     for i in range(batch.NSTATUS + 1):
         cols[f"status_count_{i}"] = pa.array(res["status_count"][:, i])
     for i, name in enumerate(("x", "y", "theta", "omega_r", "omega_l")):

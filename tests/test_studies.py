@@ -94,8 +94,11 @@ def test_chunked_run_equals_one_batch_and_resumes(tmp_path):
     assert tab.column("case").to_pylist() == list(range(n))
     _, arr = spec.case_block(st, range(n))
     ref = batch.run(arr)
-    for m in ("final_position_error", "rmse_x", "peak_abs_tau", "reached_at"):
+    for m in ("final_position_error", "rmse_x", "peak_abs_tau"):
         np.testing.assert_array_equal(tab.column(m).to_numpy(), ref[m])
+    reached = tab.column("reached_at").to_numpy(zero_copy_only=False)    # null -> NaN
+    np.testing.assert_array_equal(reached.astype(float), ref["reached_at"])
+    assert tab.column("reached_at").null_count == int(np.isnan(ref["reached_at"]).sum())
     assert prov["study"] == json.loads(st.to_json())
     assert prov["generated_c_sha256"] == batch.generated_hash()
     assert len(prov["git_commit"]) in (40, 7) or prov["git_commit"] == "unknown"
