@@ -45,6 +45,7 @@ CASE = np.dtype([
     ("controller", "i4"), ("precision_float", "i4"), ("reference", "i4"),
     ("rp", "f8", NRP), ("p", "f8", NP), ("p_ctrl", "f8", NP), ("k", "f8", NK), ("x0", "f8", NX),
     ("goal", "f8", 3), ("park", "f8", NPARK), ("have_park", "i4"), ("park_mode", "i4"),
+    ("speed_pose", "i4"),
     ("d_min", "f8"),
     ("dt", "f8"), ("dt_ctrl", "f8"), ("t_end", "f8"), ("tau_max", "f8"), ("out_every", "i8"),
     ("noise_power", "f8", 2), ("noise_dt", "f8"), ("seed", "u8"),
@@ -136,6 +137,9 @@ def _layout_ok(lib):
 
 def load(path=None):
     """The batch library (built if needed, loaded once per process, layout checked)."""
+    if path is None and "default" in _LIBS:
+        return _LIBS["default"]     # built and checked once per process
+    default = path is None
     path = str(path or build())
     if path not in _LIBS:
         lib = ctypes.CDLL(path)
@@ -148,6 +152,8 @@ def load(path=None):
         lib.wmr_batch_check.argtypes = (ctypes.c_void_p,)
         _layout_ok(lib)
         _LIBS[path] = lib
+    if default:
+        _LIBS["default"] = _LIBS[path]
     return _LIBS[path]
 
 
@@ -181,6 +187,7 @@ def cases(sc: Scenario, n=1, **columns):
             "ak": g.get("aicardi_k", 0.0), "ah": g.get("aicardi_h", 0.0), "kw": sc.inner_kw,
             "goal": sc.goal, "park": sc.park or (0.0,) * NPARK, "have_park": int(bool(sc.park)),
             "park_mode": int(sc.posture_mode == "park"), "d_min": sc.d_min,
+            "speed_pose": int(sc.speed_estimate == "pose"),
             "bound_pos": sc.bound_pos, "bound_omega": sc.bound_omega, "pos_tol": POS_TOL,
             "th_tol": TH_TOL, "settle_band": SETTLE_BAND}
     if "p" in columns and "p_ctrl" not in columns:

@@ -134,7 +134,7 @@ def base_scenario(study, ctrl, mode):
     over = {k: (tuple(v) if isinstance(v, list) else v) for k, v in study.overrides.items()}
     sc = hs.scenario(study.scenario, ctrl, t_end=float(study.horizon), **over)
     if mode:
-        sc = sc.with_(posture_mode=mode)
+        sc = sc.with_(posture_mode=mode, speed_estimate="pose" if mode == "park" else "measured")
     return sc
 
 

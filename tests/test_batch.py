@@ -22,7 +22,8 @@ def _cases():
         th = rng.uniform(-3, 3)
         ctrl, mode = [("exact", "park"), ("exact", "raw"), ("paper", "raw"), ("aicardi", "raw")][i % 4]
         out.append(scenario("forward_parking", ctrl, x0=(x, y, th, 0.0, 0.0), t_end=T_END,
-                            posture_mode=mode))
+                            posture_mode=mode,
+                            speed_estimate=("pose", "measured")[i % 8 == 4 or mode == "raw"]))
     for i in range(10):
         name = ("circle", "lemniscate")[i % 2]
         ctrl = ("exact", "paper", "kanayama")[i % 3]

@@ -44,6 +44,7 @@ const char *wmr_batch_check(const wmr_case *c)
     X(wmr_case, park) \
     X(wmr_case, have_park) \
     X(wmr_case, park_mode) \
+    X(wmr_case, speed_pose) \
     X(wmr_case, d_min) \
     X(wmr_case, dt) \
     X(wmr_case, dt_ctrl) \
