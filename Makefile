@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed-$(shell cat requirements.txt | md5sum | cut -c1-12)
 export PYTHONPATH := $(CURDIR)
 export PYTHONHASHSEED := 0
 
-.PHONY: all venv sysdeps derive codegen check-generated sim figures bench mcu fuzz test clean
+.PHONY: all venv sysdeps derive codegen check-generated sim figures bench mcu fuzz studies test clean
 
 all: derive codegen sim figures
 
@@ -43,6 +43,17 @@ mcu: venv sysdeps
 # Benchmarks + robustness sweeps -> build/bench, build/sweep, docs/benchmarks.md (~5-10 min).
 bench: venv sysdeps
 	$(PY) -m bench
+
+# The shipped studies on a LocalCluster (127.0.0.1) -> build/studies/*.parquet, then
+# docs/studies.md and its figures.  STUDY_CASES scales the posture grid (default 100000).
+STUDY_CASES ?= 100000
+studies: venv
+	$(PY) -m studies run posture --cases $(STUDY_CASES)
+	$(PY) -m studies run mismatch --cases 10000 --rel 0.2
+	$(PY) -m studies run mismatch --cases 10000 --rel 0.3
+	$(PY) -m studies run saturation
+	$(PY) -m studies run noise
+	$(PY) -m studies report
 
 # libFuzzer + ASan + UBSan over every generated entry point, bounded time; corpus bench/corpus.
 FUZZ_SECONDS ?= 60

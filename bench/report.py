@@ -88,6 +88,13 @@ def _throughput(t):
             f"| C harness (`wmr_sim`) | {c['steps']} RK4 steps ({c['t_end']:.1f} s), CSV reduced "
             f"to 2 rows, median of {len(c['wall_runs'])} | {c['steps_per_s']:.3g} | "
             f"{c['wall_median']:.3f} s | 1 |",
+            *([f"| batch driver (`harness/c/wmr_batch.c`, the same loop, metrics in C, no "
+               f"files; target >= 1e7) | {t['batch_driver']['cases']} cases x "
+               f"{t['batch_driver']['t_end']:.1f} s in one call, one core, median of "
+               f"{len(t['batch_driver']['wall_runs'])} | {t['batch_driver']['steps_per_s']:.3g} | "
+               f"{t['batch_driver']['wall_median']:.3f} s | "
+               f"{c['steps_per_s'] / t['batch_driver']['steps_per_s']:.2f} |"]
+              if "batch_driver" in t else []),
             f"| C harness, default CSV (`out_every` 10) | same, 1 row per 10 ms | "
             f"{cc['steps_per_s']:.3g} | {cc['wall_median']:.3f} s | "
             f"{c['steps_per_s'] / cc['steps_per_s']:.2f} |",

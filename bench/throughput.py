@@ -115,18 +115,45 @@ def scipy_ivp(horizon=10.0):
             "success": bool(sol.success)}
 
 
+def batch_driver(reps=5, cases=8, t_end=None):
+    """Median wall time and RK4 steps/s of the batch driver (``harness/batch.py``), one core.
+
+    ``cases`` copies of the circle scenario in one call (the metrics computed in C, no
+    files); the library is loaded before timing.  The target of the batch driver is
+    >= 1e7 steps/s.
+    """
+    from harness import batch
+    kw = {"t_end": t_end} if t_end else {}
+    sc = _scenario(**kw)
+    arr = batch.cases(sc, cases)
+    batch.load()
+    walls, steps = [], 0
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        res = batch.run(arr)
+        walls.append(time.perf_counter() - t0)
+        steps = int(res["steps"].sum())
+    wall = statistics.median(walls)
+    return {"t_end": sc.t_end, "dt": sc.dt, "cases": cases, "steps": steps,
+            "wall_runs": walls, "wall_median": wall, "steps_per_s": steps / wall,
+            "target_steps_per_s": 1e7}
+
+
 def measure(reps=5, py_steps=2000, ivp_horizon=10.0, log=print):
     """The ``throughput`` section of bench.json, with the ratios."""
     c = c_harness(reps)
     c_csv = c_harness(reps, out_every=10)
     py = python_loop(py_steps)
     ivp = scipy_ivp(ivp_horizon)
+    bd = batch_driver(reps)
     c_wall_per_s = c["wall_median"] / c["t_end"]
     res = {"c_harness": c, "c_harness_csv10": c_csv, "python_loop": py, "solve_ivp": ivp,
+           "batch_driver": bd,
            "ratio_c_vs_python_steps": c["steps_per_s"] / py["steps_per_s"],
            "ratio_c_vs_python_steps_csv10": c_csv["steps_per_s"] / py["steps_per_s"],
            "ratio_c_vs_solve_ivp_wall_per_simulated_s": ivp["wall_per_simulated_s"] / c_wall_per_s,
            "ratio_c_vs_solve_ivp_steps": c["steps_per_s"] / ivp["steps_per_s"]}
+    log(f"bench: batch driver {bd['steps_per_s']:.3g} RK4 steps/s (target 1e7)")
     log(f"bench: C harness {c['steps_per_s']:.3g} RK4 steps/s; Python loop "
         f"{py['steps_per_s']:.3g} steps/s (x{res['ratio_c_vs_python_steps']:.0f}); solve_ivp "
         f"{ivp['steps_per_s']:.3g} steps/s, wall/sim-s ratio x"

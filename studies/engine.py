@@ -168,6 +168,7 @@ def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, lo
     log(f"studies: {study.name}: {n} cases in {nchunks} chunks of {study.chunk}; "
         f"{nchunks - len(todo)} cached, {len(todo)} to run")
     t0 = time.perf_counter()
+    load0 = list(os.getloadavg())
     pids = set()
     worker_rss = 0.0
     if todo:
@@ -222,6 +223,11 @@ def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, lo
         + (f" ({len(pids)} worker processes)" if pids else "")
         + (f"; peak RSS: client {_peak_rss_mb():.0f} MB, worker {worker_rss:.0f} MB"
            if pids else ""))
-    run.last = {"wall_s": wall, "chunks_run": len(todo), "worker_processes": len(pids),
-                "client_peak_rss_mb": _peak_rss_mb(), "worker_peak_rss_mb": worker_rss, "cases": n}
+    run.last = {"wall_s": wall, "chunks_run": len(todo), "chunks": nchunks,
+                "worker_processes": len(pids), "client_peak_rss_mb": _peak_rss_mb(),
+                "worker_peak_rss_mb": worker_rss, "cases": n,
+                "engine": "LocalCluster" if scheduler is None else str(scheduler),
+                "load_average_start": load0, "load_average_end": list(os.getloadavg())}
+    import json
+    path.with_suffix(".run.json").write_text(json.dumps(run.last, indent=1) + "\n")
     return path

@@ -10,6 +10,7 @@ ls /usr/lib/llvm-14/lib/clang/*/lib/linux/libclang_rt.fuzzer-x86_64.a >/dev/null
 command -v cppcheck >/dev/null || need+=(cppcheck)
 command -v valgrind >/dev/null || need+=(valgrind)
 command -v cc >/dev/null || need+=(gcc)
+command -v openssl >/dev/null || need+=(openssl)   # self-made certificates of the Dask TLS test
 if [ ${#need[@]} -eq 0 ]; then exit 0; fi
 echo "sysdeps: installing ${need[*]}"
 if [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null; then

@@ -1,0 +1,209 @@
+"""Figures and ``docs/studies.md`` from the study tables in ``build/studies/``.
+
+For every shipped study name the most recent table is used (``<name>-<hash>.parquet``;
+its provenance says which study, commit and generated C it comes from; the run record
+``<name>-<hash>.run.json`` gives the wall time, engine, worker processes, peak memory and
+the machine's load average).
+"""
+from __future__ import annotations
+
+import json
+import math
+import pathlib
+
+import numpy as np
+
+from harness import csim
+
+from . import engine, shipped, table
+from .sweeps import TRACK_TOL
+
+DOC = csim.ROOT / "docs" / "studies.md"
+FIG = csim.ROOT / "docs" / "figures"
+
+
+def _tables(out):
+    found = {}
+    for p in sorted(pathlib.Path(out).glob("*.parquet"), key=lambda p: p.stat().st_mtime):
+        tab, prov = table.read(p)
+        name = prov.get("study", {}).get("name")
+        if name:
+            found.setdefault(name, []).append((p, tab, prov))
+    return found
+
+
+def _cols(tab):
+    return {n: tab.column(n).to_numpy(zero_copy_only=False) for n in tab.column_names}
+
+
+def _f(x, nd=3):
+    return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{nd}g}"
+
+
+def _run_record(p):
+    r = p.with_suffix(".run.json")
+    return json.loads(r.read_text()) if r.is_file() else None
+
+
+def _posture(entries, lines):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    lines += ["## Posture: region of attraction", "",
+              "forward_parking family: Table 1 plant, Table 2 posture gains, no noise, RK4 1 ms, "
+              "controller every 1 ms (ZOH), 30 s; goal the origin. Starts: x0, y0 on an nxy x nxy "
+              "grid of [-5, 5] m, theta0 in 10 heading bands theta_j = -pi + (j + 1/2) 2 pi / 10, "
+              "zero wheel speeds. **held**: within 1 cm / 1 deg at the last row (10 ms grid) and "
+              "not diverged; **ever**: within the tolerance at some row; **status**: a non-zero "
+              "controller status at some sample; **diverged**: stopped at a non-finite state, "
+              "|x|, |y| > 100 m or a wheel speed > 1e4 rad/s.", "",
+              "| variant | starts | held % | ever reached % | status != 0 % | diverged % | "
+              "median reached-at [s] | median peak abs(tau) [N m] | table |", "|---|---|---|---|---|---|---|---|---|"]
+    figs = []
+    for p, tab, prov in entries:
+        c = _cols(tab)
+        for v in dict.fromkeys(c["variant"].tolist()):
+            s = c["variant"] == v
+            n = int(s.sum())
+            ra = c["reached_at"][s].astype(float)
+            lines.append(f"| {v} | {n} | {100 * c['held_to_end'][s].mean():.1f} | "
+                         f"{100 * c['ever_reached'][s].mean():.1f} | "
+                         f"{100 * (c['worst_status'][s] != 0).mean():.1f} | "
+                         f"{100 * c['diverged'][s].mean():.1f} | "
+                         f"{_f(float(np.nanmedian(ra)) if np.isfinite(ra).any() else None)} | "
+                         f"{_f(float(np.median(c['peak_abs_tau'][s])))} | `{p.name}` |")
+            g = prov["study"]["samples"]
+            nxy, nth = g["nxy"], g["nth"]
+            err = c["final_position_error"][s].reshape(nth, nxy, nxy)
+            held = c["held_to_end"][s].reshape(nth, nxy, nxy)
+            div = c["diverged"][s].reshape(nth, nxy, nxy)
+            fig, axes = plt.subplots(2, 5, figsize=(16, 6.8), squeeze=False)
+            ext = (-5, 5, -5, 5)
+            for j in range(nth):
+                ax = axes[j // 5, j % 5]
+                img = np.log10(np.clip(err[j], 1e-6, 1e2))
+                img = np.where(div[j], 2.0, img)
+                im = ax.imshow(img, origin="lower", extent=ext, vmin=-6, vmax=2, cmap="viridis")
+                th = math.degrees(-math.pi + (j + 0.5) * 2 * math.pi / nth)
+                ax.set_title(f"theta0 = {th:.0f} deg: held {100 * held[j].mean():.0f} %", fontsize=9)
+                ax.set_xlabel("x0 [m]", fontsize=8)
+                ax.set_ylabel("y0 [m]", fontsize=8)
+            fig.colorbar(im, ax=axes, fraction=0.02, label="log10 final position error [m] (diverged: 2)")
+            fig.suptitle(f"posture, {v}: {n} starts, 30 s (batch driver)")
+            name = f"studies_posture_{v.replace(':', '_')}.png"
+            fig.savefig(FIG / name, dpi=70)
+            plt.close(fig)
+            figs.append((v, name))
+    lines.append("")
+    for v, name in figs:
+        lines += [f"![posture {v}](figures/{name})", ""]
+
+
+def _mismatch(entries, lines):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    lines += ["## Model mismatch", "",
+              "circle (74), Table 1 plant, Table 2 tracking gains, no noise. The controller's "
+              "(r, L, m, I, d) are the plant's times independent factors uniform in "
+              "[1 - rel, 1 + rel] (one draw per case from `default_rng([seed, draw])`), without "
+              f"saturation and with abs(tau) <= {shipped.TAU_MAX_SAT} N m per wheel. **success**: "
+              f"not diverged, status always 0, final position error <= {TRACK_TOL} m.", "",
+              "| rel | variant | abs(tau) max | draws | horizon [s] | success % | diverged | "
+              "status != 0 | final error p50 / p95 [m] | corr(final error, abs(b/b0 - 1)) |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+    fig, ax = plt.subplots(figsize=(8, 4.2))
+    for p, tab, prov in entries:
+        c = _cols(tab)
+        st = prov["study"]
+        rel = st["samples"]["rel"]
+        for v in dict.fromkeys(c["variant"].tolist()):
+            for tm in sorted(set(c["tau_max"].tolist())):
+                s = (c["variant"] == v) & (c["tau_max"] == tm)
+                div = c["diverged"][s]
+                fin = c["final_position_error"][s]
+                ok = (~div) & (c["worst_status"][s] == 0) & (fin <= TRACK_TOL)
+                b = np.abs(c["factor_r"][s] / c["factor_L"][s] - 1.0)
+                corr = float(np.corrcoef(b[~div], fin[~div])[0, 1]) if (~div).sum() > 2 else None
+                lines.append(f"| +-{100 * rel:.0f} % | {v} | {tm:g} | {int(s.sum())} | "
+                             f"{st['horizon']:g} | {100 * ok.mean():.1f} | {int(div.sum())} | "
+                             f"{int((c['worst_status'][s] != 0).sum())} | "
+                             f"{_f(float(np.median(fin)))} / {_f(float(np.percentile(fin, 95)))} | "
+                             f"{_f(corr, 2)} |")
+                if v == "exact" and tm == 0 and (~div).any():
+                    ax.hist(np.log10(np.clip(fin[~div], 1e-6, None)), bins=60, histtype="step",
+                            label=f"+-{100 * rel:.0f} % ({int(s.sum())} draws)")
+    ax.set_xlabel("log10 final position error [m] (exact, no saturation)")
+    ax.set_ylabel("draws")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(FIG / "studies_mismatch.png", dpi=80)
+    plt.close(fig)
+    lines += ["", "![mismatch](figures/studies_mismatch.png)", ""]
+
+
+def _levels(entries, lines, title, text, key, label):
+    lines += [f"## {title}", "", text, "",
+              f"| variant | {label} | cases | position RMSE mean / p95 [m] | diverged | status != 0 | "
+              "median peak abs(tau) [N m] |", "|---|---|---|---|---|---|---|"]
+    for p, tab, prov in entries[-1:]:
+        c = _cols(tab)
+        rp = np.hypot(c["rmse_x"], c["rmse_y"])
+        for v in dict.fromkeys(c["variant"].tolist()):
+            for lev in sorted(set(c["level"].tolist())):
+                s = (c["variant"] == v) & (c["level"] == lev)
+                val = c[key][s][0]
+                lines.append(f"| {v} | {val:g} | {int(s.sum())} | {_f(float(rp[s].mean()))} / "
+                             f"{_f(float(np.percentile(rp[s], 95)))} | {int(c['diverged'][s].sum())} | "
+                             f"{int((c['worst_status'][s] != 0).sum())} | "
+                             f"{_f(float(np.median(c['peak_abs_tau'][s])))} |")
+    lines.append("")
+
+
+def _runs(found, lines):
+    lines += ["## Runs: time, throughput, memory", "",
+              "Each row is one `python -m studies run` on this 2-core VM, shared with other jobs "
+              "while it ran (load average at start and end given: a load of 2 means both cores "
+              "busy with other work, so the study got a fraction of them). RK4 steps/s = "
+              "simulated steps of all cases / wall time of the engine. Peak RSS: resident "
+              "memory high-water mark of the client process and of the largest worker.", "",
+              "| table | cases | chunks run | engine | workers | wall [s] | RK4 steps/s | "
+              "peak RSS client / worker [MB] | load avg start / end |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    for name, entries in found.items():
+        for p, tab, prov in entries:
+            r = _run_record(p)
+            if not r or not r.get("chunks_run"):
+                continue
+            steps = int(np.sum(tab.column("steps").to_numpy()))
+            lines.append(f"| `{p.name}` | {r['cases']} | {r['chunks_run']} / {r['chunks']} | "
+                         f"{r['engine']} | {r['worker_processes']} | {r['wall_s']:.0f} | "
+                         f"{steps / r['wall_s']:.3g} | {r['client_peak_rss_mb']:.0f} / "
+                         f"{r['worker_peak_rss_mb']:.0f} | {r['load_average_start'][0]:.1f} / "
+                         f"{r['load_average_end'][0]:.1f} |")
+    lines.append("")
+
+
+def main(out=None):
+    out = pathlib.Path(out or engine.OUT)
+    FIG.mkdir(parents=True, exist_ok=True)
+    found = _tables(out)
+    head = (csim.ROOT / "studies" / "studies_head.md").read_text().rstrip().split("\n")
+    lines = head + [""]
+    _runs(found, lines)
+    if "posture" in found:
+        _posture(found["posture"], lines)
+    mm = [e for k in sorted(found) if k.startswith("mismatch_") for e in found[k][-2:]]
+    if mm:
+        _mismatch(mm, lines)
+    if "saturation" in found:
+        _levels(found["saturation"], lines, "Torque saturation",
+                "circle (74) from perturbed starts (+-0.2 m, +-0.3 rad around the Sec. 6 start), "
+                "no noise, 20 s, abs(tau) <= tau_max per wheel (0 = none).", "tau_max", "tau_max [N m]")
+    if "noise" in found:
+        _levels(found["noise"], lines, "Measurement noise",
+                "lemniscate (75), Sec. 6 start, 20 s; band-limited white noise on both wheel-speed "
+                "readings (new sample every 1 ms, power P per wheel), 20 seeds per level.",
+                "noise_power_r", "P per wheel")
+    DOC.write_text("\n".join(lines).rstrip() + "\n")
+    return DOC
