@@ -192,7 +192,7 @@ def main(out=None):
     lines = head + [""]
     _runs(found, lines)
     if "posture" in found:
-        _posture(found["posture"], lines)
+        _posture(sorted(found["posture"], key=lambda e: e[1].num_rows), lines)
     mm = [e for k in sorted(found) if k.startswith("mismatch_") for e in found[k][-2:]]
     if mm:
         _mismatch(mm, lines)

@@ -121,3 +121,33 @@ def test_controller_parameters_are_the_controllers_own():
     assert abs(a["rmse_x"] - b["rmse_x"]) > 1e-6
     c = batch.run(batch.cases(sc, p=np.array(sc.p) * 1.2))[0]     # both: a different plant
     assert c["rmse_x"] != a["rmse_x"] and c["rmse_x"] != b["rmse_x"]
+
+
+def test_hostile_fields_are_refused_or_run_safely():
+    """One field of a valid case set to NaN, +-Inf, 0, -1 or 1e300: the loop's check refuses
+    it with a message, or the run ends with a status, a divergence or finite metrics."""
+    sc = scenario("forward_parking", "exact", t_end=0.2)
+    base = batch.cases(sc)
+    bad_values = (np.nan, np.inf, -np.inf, 0.0, -1.0, 1e300)
+    fields = [n for n in batch.CASE.names if batch.CASE.fields[n][0].kind == "f"
+              and n not in ("t_end", "dt", "dt_ctrl", "noise_dt")]
+    refused = ran = 0
+    for name in fields:
+        width = batch.CASE.fields[name][0].shape[0] if batch.CASE.fields[name][0].shape else 1
+        for j in range(width):
+            for v in bad_values:
+                c = base.copy()
+                if width > 1:
+                    c[name][0, j] = v
+                else:
+                    c[name][0] = v
+                try:
+                    batch.check(c)
+                except batch.BatchError as exc:
+                    assert "case 0: " in str(exc) and len(str(exc)) > 10
+                    refused += 1
+                    continue
+                r = batch.run(c)[0]
+                ran += 1
+                assert r["diverged"] or r["worst_status"] != 0 or np.isfinite(r["rmse_x"]), (name, j, v)
+    assert refused > 20 and ran > 10
