@@ -38,7 +38,7 @@ CFLAGS = (*csim.CFLAGS, "-fPIC", "-shared")
 
 CONTROLLERS = {"paper": 0, "exact": 1, "kanayama": 2, "aicardi": 3}
 REFERENCES = {"circle": 0, "lemniscate": 1, "posture": 2}
-NX, NP, NK, NRP, NPARK = 5, 5, 5, 4, 6
+NX, NP, NK, NRP, NPARK = 5, 5, 5, 4, 8   # WMR_NPARK of generated_c/wmr.h (checked at load)
 NSTATUS = 6                          # status codes 0..5 (WMR_OK .. WMR_E_BAD_CTX)
 
 CASE = np.dtype([

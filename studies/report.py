@@ -16,8 +16,8 @@ import numpy as np
 from harness import csim
 
 from . import engine, shipped, table
-from .sweeps import TRACK_TOL
 
+TRACK_TOL = 0.05    # m, final position error of a successful tracking run (as bench/sweep.py)
 DOC = csim.ROOT / "docs" / "studies.md"
 FIG = csim.ROOT / "docs" / "figures"
 
