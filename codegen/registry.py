@@ -78,6 +78,9 @@ class CFunction:
         Output port holding the denominator (-1 without one).
     den_index : int
         Entry of that port (-1 without one).
+    tau : casadi.Function or None
+        For a controller: the torques and the singularity-rule entries only
+        (:func:`codegen.lean.kernels` ``"tau"``), for calls without diagnostics.
     """
 
     spec: object
@@ -85,6 +88,7 @@ class CFunction:
     den: ca.Function | None
     den_port: int = -1
     den_index: int = -1
+    tau: ca.Function | None = None
 
     @property
     def name(self):
@@ -115,8 +119,19 @@ class CFunction:
 
 
 def cfunction(spec):
-    """The :class:`CFunction` of one :class:`~derive.model.FunctionSpec`."""
-    fun = _cse_function(function_to_casadi(spec))
+    """The :class:`CFunction` of one :class:`~derive.model.FunctionSpec`.
+
+    A controller (``ctrl_<variant>``) is emitted from the lean graph of
+    :mod:`codegen.lean` (the same recursion with CasADi derivatives; tests check it against
+    ``spec``'s SymPy outputs); every other function from the SymPy expressions of ``spec``.
+    """
+    from . import lean
+    tau = None
+    if spec.name in lean.VARIANT_OF:
+        kern = lean.kernels_for(spec)
+        fun, tau = kern["full"], kern["tau"]
+    else:
+        fun = _cse_function(function_to_casadi(spec))
     if spec.singular_denominator is None:
         return CFunction(spec, fun, None)
     for j, port in enumerate(spec.outputs):
@@ -136,7 +151,7 @@ def cfunction(spec):
     outs = full.call(ins)
     den = ca.Function(f"{spec.name}_den", ins, [ca.vertcat(outs[j][i], outs[-1][0])],
                       fun.name_in(), ["den"])
-    return CFunction(spec, fun, den, j, i)
+    return CFunction(spec, fun, den, j, i, tau)
 
 
 class GenerateContext:

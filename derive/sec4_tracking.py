@@ -43,6 +43,46 @@ VARIANTS = ("paper", "exact")
 
 
 @dataclass(frozen=True)
+class Algebra:
+    """The few symbolic operations the recursion needs beyond arithmetic.
+
+    The recursion of :func:`backstepping` is written once; it runs on SymPy expressions
+    (:data:`SYMPY`, the derivation) and, in :mod:`codegen.lean`, on CasADi SX graphs whose
+    total derivatives come from CasADi's automatic differentiation.
+
+    Attributes
+    ----------
+    gains : tuple
+        (k1, ..., k5) in the algebra.
+    u : tuple
+        (u1, u2), the symbolic inputs of the normal form (30).
+    partial : callable
+        ``partial(f, at)``: d f(e)/de evaluated at ``e = at``, for a one-argument ``f``.
+    depends : callable
+        ``depends(expr, sym)``: whether ``expr`` depends on the symbol ``sym``.
+    subs : callable
+        ``subs(expr, sym, value)``: ``expr`` with ``sym`` replaced by ``value``.
+    """
+
+    gains: tuple
+    u: tuple
+    partial: Callable
+    depends: Callable
+    subs: Callable
+
+
+def _sympy_partial(f, at):
+    e = sp.Dummy("e")
+    return sp.diff(f(e), e).subs(e, at)
+
+
+#: The SymPy algebra (the derivation).
+SYMPY = Algebra(gains=(k1, k2, k3, k4, k5), u=(u1, u2), partial=_sympy_partial,
+                depends=lambda e, s: s in sp.sympify(e).free_symbols,
+                subs=lambda e, s, v: sp.sympify(e).subs(s, v))
+
+
+@dataclass(frozen=True)
 class Signals:
     """What the backstepping recursion needs, as SymPy expressions.
 
@@ -53,6 +93,7 @@ class Signals:
     u1r, u2r : xi2r-dot and xi4r-dot (the reference inputs of (31))
     eta_e_dot_actual : the true d(eta_e)/dt
     dt : callable, total time derivative along the plant with u1, u2 symbolic
+    alg : Algebra, the symbolic operations (SymPy unless stated)
     """
 
     eta_e: sp.Expr
@@ -66,6 +107,7 @@ class Signals:
     u2r: sp.Expr
     eta_e_dot_actual: sp.Expr
     dt: Callable[[sp.Expr], sp.Expr]
+    alg: Algebra = SYMPY
 
 
 def eta_e_dot_model(s: Signals):
@@ -102,12 +144,13 @@ def backstepping(s: Signals, variant: str):
     if variant not in VARIANTS:
         raise ValueError(f"unknown variant {variant!r}; expected one of {VARIANTS}")
     out = {}
+    k1, k2, k3, k4, k5 = s.alg.gains
+    u1, u2 = s.alg.u
     phi1 = -k1 * s.xi1e                                  # (35)
     z1_ = s.xi2e - phi1
     phi1_dot = s.dt(phi1)                                # exact; printed as k1^2 xi1e - k1 z1
     u1_law = -s.xi1e + phi1_dot + s.u1r - k2 * z1_       # (39)
     D = s.xi2r - k1 * s.xi1e                             # denominator of (43) / (62)
-    E = sp.Dummy("eta_e")
 
     def phi2_of(e):
         return -k3 * e / D                               # (43)
@@ -116,14 +159,14 @@ def backstepping(s: Signals, variant: str):
     if variant == "exact":
         phi2_dot = s.dt(phi2)
     else:
-        phi2_dot = sp.diff(phi2_of(E), E) * eta_e_dot_model(s)  # dphi2/deta_e * eta_e_dot, below (58)
+        phi2_dot = s.alg.partial(phi2_of, s.eta_e) * eta_e_dot_model(s)  # dphi2/deta_e * eta_e_dot, below (58)
     phi3 = -s.eta_e * s.xi2r + phi2_dot - k4 * z2_       # (50)
     z3_ = s.xi4e - phi3
     if variant == "exact":
         phi3_dot = s.dt(phi3)
-        if u2 in phi3_dot.free_symbols:
+        if s.alg.depends(phi3_dot, u2):
             raise AssertionError("phi3dot must not depend on u2 (algebraic loop)")
-        phi3_dot = phi3_dot.subs(u1, u1_law)
+        phi3_dot = s.alg.subs(phi3_dot, u1, u1_law)
     else:
         z2_dot = s.xi4e - phi2_dot                       # (49)
         phi3_dot = -(s.xi2r + k3 * k4 / D) * eta_e_dot_model(s) - k4 * z2_dot  # below (58)
@@ -239,7 +282,7 @@ def controller(variant):
 DIAGNOSTICS = ("D", "xi1e", "z1", "z2", "z3", "eta_e", "V")
 """Diagnostic outputs of the controller, in this order (see :func:`controller`)."""
 
-__all__ = ["VARIANTS", "Signals", "eta_e_dot_model", "backstepping", "abstract_signals",
+__all__ = ["VARIANTS", "Algebra", "SYMPY", "Signals", "eta_e_dot_model", "backstepping", "abstract_signals",
            "abstract_laws", "reference_normal_coordinates", "reference_feasibility_residual",
            "concrete_signals", "controller", "DIAGNOSTICS", "STATE", "xi1r", "xi4r", "u1r_d"]
 

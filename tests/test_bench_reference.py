@@ -113,3 +113,15 @@ def test_mismatch_driver_matches_harness_at_zero_mismatch(tmp_path):
     line2 = sweep.case_line("exact", 0.0, sc, np.array(sc.p), np.array(sc.p) * 1.2)
     (row2,) = sweep.run_batch(exe, [line2], jobs=1)
     assert abs(float(row2[3]) - m["rmse_x"]) > 1e-6
+
+
+@pytest.mark.parametrize("variant", ("paper", "exact"))
+def test_direct_casadi_construction_matches_the_derivation(variant):
+    """Reference (c), the hand-built CasADi graph of bench/direct.py, is the derived law."""
+    from bench import direct
+    spec = build_model().function(f"ctrl_{variant}")
+    ins = sampling.sample_inputs(spec, 1000, 13)
+    want = sampling.sympy_eval(spec, ins)
+    tau, den = sampling.casadi_eval(direct.function(variant), ins)
+    assert sampling.rel_error(tau, want[0]).max() < 1e-12
+    np.testing.assert_allclose(den[:, 0], want[1][:, 0], rtol=1e-12)
