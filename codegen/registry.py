@@ -34,6 +34,11 @@ PRECISIONS = {"double": "", "float": "_f"}
 HEADER = "wmr.h"
 #: the hand-written context/state file (wmr_init, wmr_set_goal, wmr_set_park, wmr_state_init)
 CTX = "ctx"
+#: Version of the library in its CMake package and pkg-config files.
+LIB_VERSION = "0.1.0"
+#: Build-system files emitted next to the C (output path -> template in codegen/c/buildsys/).
+BUILD_FILES = {"CMakeLists.txt": "CMakeLists.txt.in", "wmr.pc.in": "wmr.pc.in",
+               "cmake/arm-none-eabi-cortex-m4f.cmake": "arm-none-eabi-cortex-m4f.cmake.in"}
 #: ports whose entries are physical parameters or gains, checked before evaluation.
 CHECKED_PORTS = ("p", "k", "dt")
 #: entries of the checked ports that may be zero (all others must be > 0).
@@ -184,7 +189,31 @@ class GenerateContext:
         for cf in self.functions:
             for real in PRECISIONS:
                 files[cf.filename(real)] = self._source(cf, real)
+        files.update(self._build_files(sorted(files)))
         return dict(sorted(files.items()))
+
+    def _build_files(self, names):
+        """CMakeLists.txt, the pkg-config template and the Cortex-M4F toolchain file.
+
+        Filled from the templates in ``codegen/c/buildsys/`` with the source lists and the
+        target flags of :data:`codegen.mcu.ARCH` (one definition of the M4F flags).
+        """
+        from .mcu import ARCH
+
+        def srcs(real):
+            cs = [n for n in names if n.endswith(".c")]
+            return "\n".join(f"  {n}" for n in cs if n.endswith("_f.c") == (real == "float"))
+        fields = {"BANNER": banner(), "VERSION": LIB_VERSION, "ARCH": " ".join(ARCH),
+                  "SOURCES_DOUBLE": srcs("double"), "SOURCES_FLOAT": srcs("float")}
+        out = {}
+        for name, tmpl in BUILD_FILES.items():
+            text = (TEMPLATES / "buildsys" / tmpl).read_text()
+            for key, val in fields.items():
+                text = text.replace(f"%%{key}%%", val)
+            if "%%" in text:
+                raise ValueError(f"unfilled field in {tmpl}")
+            out[name] = text
+        return out
 
     def generate(self, outdir):
         """Write :meth:`render` into ``outdir``; remove stale ``wmr*.c``/``wmr*.h`` there.
@@ -203,6 +232,7 @@ class GenerateContext:
         written = []
         for name, text in files.items():
             path = outdir / name
+            path.parent.mkdir(parents=True, exist_ok=True)
             if not path.exists() or path.read_text() != text:
                 path.write_text(text)
             written.append(path)

@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Installs the Debian packages the pipeline needs when any is missing (as root, with apt-get).
+# Installs the Debian packages the pipeline needs when any is missing (as root, with apt-get):
+# cross toolchain + newlib, QEMU, clang + libFuzzer, cppcheck, valgrind, cmake, pkg-config,
+# llvm (llvm-mca).
 set -euo pipefail
 need=()
 command -v arm-none-eabi-gcc >/dev/null || need+=(gcc-arm-none-eabi)
@@ -11,6 +13,9 @@ command -v cppcheck >/dev/null || need+=(cppcheck)
 command -v valgrind >/dev/null || need+=(valgrind)
 command -v cc >/dev/null || need+=(gcc)
 command -v openssl >/dev/null || need+=(openssl)   # self-made certificates of the Dask TLS test
+command -v cmake >/dev/null || need+=(cmake)
+command -v pkg-config >/dev/null || need+=(pkg-config)
+command -v llvm-mca >/dev/null || ls /usr/bin/llvm-mca-* >/dev/null 2>&1 || need+=(llvm)
 if [ ${#need[@]} -eq 0 ]; then exit 0; fi
 echo "sysdeps: installing ${need[*]}"
 if [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null; then
