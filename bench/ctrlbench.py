@@ -26,10 +26,12 @@ import subprocess
 
 import numpy as np
 
-from . import common, refgen
+from . import common, direct, refgen
 
 IMPLS = ("gen_paper", "gen_exact", "gen_paper_f", "gen_exact_f", "sym_paper", "sym_exact",
-         "sym_paper_f", "sym_exact_f", "hand_paper", "hand_paper_f")
+         "sym_paper_f", "sym_exact_f", "hand_paper", "hand_paper_f",
+         "gen_paper_step", "gen_exact_step", "gen_exact_step_diag", "gen_paper_step_f",
+         "gen_exact_step_f", "direct_paper", "direct_exact")
 
 
 def build(outdir=common.BUILD, compiler=None):
@@ -38,13 +40,15 @@ def build(outdir=common.BUILD, compiler=None):
     outdir.mkdir(parents=True, exist_ok=True)
     compiler = compiler or common.cc()
     csrc, info = refgen.generate(outdir)
+    dsrc, dinfo = direct.generate(outdir)
+    info = {**info, "direct": dinfo}
     exe = outdir / "bench_ctrl"
     hand_f = outdir / "ref_hand_f.o"
     common.run([compiler, *common.HOST_CFLAGS, "-DHAND_FLOAT", "-c",
                 common.BENCH_C / "ref_hand.c", "-o", hand_f])
     common.run([compiler, *common.HOST_CFLAGS, f"-I{common.GENERATED}", f"-I{outdir}",
                 "-o", exe, common.BENCH_C / "bench_ctrl.c", common.BENCH_C / "ref_hand.c",
-                hand_f, csrc, *common.generated_sources(), "-lm"])
+                hand_f, csrc, dsrc, *common.generated_sources(), "-lm"])
     inputs = outdir / "ctrl_inputs.bin"
     write_inputs(inputs)
     return exe, inputs, info
@@ -65,7 +69,7 @@ def build_kernels(outdir=common.BUILD, compiler=None):
     exe = outdir / "bench_ctrl_kernels"
     common.run([compiler, *common.HOST_CFLAGS, "-DBENCH_KERNELS", f"-I{common.GENERATED}",
                 f"-I{outdir}", "-o", exe, common.BENCH_C / "bench_ctrl.c",
-                common.BENCH_C / "ref_hand.c", outdir / "ref_hand_f.o", outdir / "ref_sympy.c",
+                common.BENCH_C / "ref_hand.c", outdir / "ref_hand_f.o", outdir / "ref_sympy.c", outdir / "ref_direct.c",
                 *objs, *rest, "-lm"])
     return exe
 

@@ -141,18 +141,22 @@ _ARG_GUARD = re.compile(r"\barg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0")
 _RES_GUARD = re.compile(r"\bif \(res\[(\d+)\]!=0\) res\[\1\]")
 
 
-def strip_null_guards(text):
+def strip_null_guards(text, keep_res=()):
     """Drop CasADi's null-pointer tests on ``arg[i]`` / ``res[i]``.
 
     The kernels are ``static`` and called only from the entry points, which pass a
     non-null pointer for every input and every output the kernel writes; the tests only
-    cost code size (about 8 % of the exact controller's text on a Cortex-M4F).
+    cost code size (about 8 % of the exact controller's text on a Cortex-M4F).  The tests
+    on the output ports in ``keep_res`` stay: the entry point passes NULL there when that
+    output is not wanted (the controller's diagnostics), and the compiler then sinks the
+    computations only those outputs use into the tests.
     """
     text = _ARG_GUARD.sub(lambda mt: f"arg[{mt.group(1)}][{mt.group(2)}]", text)
-    return _RES_GUARD.sub(lambda mt: f"res[{mt.group(1)}]", text)
+    return _RES_GUARD.sub(lambda mt: mt.group(0) if int(mt.group(1)) in keep_res
+                          else f"res[{mt.group(1)}]", text)
 
 
-def kernel_source(src, names, prefix, real, cint="int"):
+def kernel_source(src, names, prefix, real, cint="int", keep_res=None):
     """The post-processed kernels of one CasADi file, ready to paste into a C file.
 
     Parameters
@@ -166,6 +170,9 @@ def kernel_source(src, names, prefix, real, cint="int"):
     real : {"double", "float"}
     cint : str
         C type for ``casadi_int``.
+    keep_res : dict, optional
+        New kernel name -> output ports whose null-pointer tests stay
+        (:func:`strip_null_guards`).
 
     Returns
     -------
@@ -178,13 +185,15 @@ def kernel_source(src, names, prefix, real, cint="int"):
     mapping.update({b: n for (b, _), n in zip(bodies, names)})
     mapping.update({"casadi_real": real, "casadi_int": cint})
     mapping.update(LIBM_ALIASES)
+    keep_res = keep_res or {}
     parts = []
     for _, text in helpers:
-        parts.append("static " + text)
-    for _, text in bodies:
+        parts.append(rename("static " + text, mapping))
+    for (body, text), name in zip(bodies, names):
         head, rest = text.split("{", 1)
-        parts.append(head + "{\n  (void)iw; (void)w; (void)mem;" + rest)
-    out = strip_null_guards(rename("\n\n".join(parts), mapping))
+        parts.append(strip_null_guards(rename(head + "{\n  (void)iw; (void)w; (void)mem;" + rest,
+                                              mapping), keep_res.get(name, ())))
+    out = "\n\n".join(parts)
     if real == "float":
         out = to_float(out)
     validate(out, set(mapping.values()) | (set(MATH_FLOAT.values()) if real == "float"

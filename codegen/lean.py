@@ -14,14 +14,25 @@ The result is the same function as the SymPy-derived ``ctrl_<variant>`` of
 :func:`derive.model.build_model` (tests/test_codegen_lean.py checks both at 1000 random
 points to 1e-12), with a graph that shares the sub-expressions the chain rule produces.
 
-Kernels of one variant (all with inputs ``x, ref, p, k``):
+Kernels of one variant, emitted into the controller's C file:
 
+``den``
+    inputs ``x, ref, p, k``; output ``den = (D, N, carry)``: the denominator D and the
+    numerator N of phi2 = -N/D (43) from the model's SymPy expressions (what the entry
+    point tests before anything divides by D), and the :data:`CARRY` values they need
+    anyway (sin and cos of theta and theta_r);
 ``full``
-    outputs ``tau[2]`` and ``diag[WMR_NDIAG]`` (the order of
-    :data:`derive.sec4_tracking.DIAGNOSTICS`);
+    inputs ``x, ref, p, k, carry``; outputs ``tau[2]`` and ``diag[WMR_NDIAG]`` (the order
+    of :data:`derive.sec4_tracking.DIAGNOSTICS`); the C entry points pass a NULL ``diag``
+    when the caller does not want it, and the C compiler then drops what only the
+    diagnostics need (CasADi's null test on that port is kept, :mod:`codegen.cpost`);
 ``tau``
-    outputs ``tau[2]`` and ``guard[2] = (D, eta_e)``, the two quantities of the singularity
-    rule, for calls that do not want the diagnostics.
+    the same law with ``tau[2]`` only (the smallest graph; used to measure what the
+    diagnostics cost, not emitted).
+
+Passing the carry from ``den`` to the law means every sine and cosine is computed once
+per call.  ``fun`` is the composition (full kernel with the carry substituted), a function
+of ``x, ref, p, k`` with the outputs of the model's ``ctrl_<variant>``.
 """
 from __future__ import annotations
 
@@ -36,8 +47,9 @@ from derive import symbols as S
 
 from .sx import to_sx
 
-#: Outputs of the ``tau`` kernel after the torques: the entries of the singularity rule.
-GUARD = ("D", "eta_e")
+#: Values computed once by the ``den`` kernel and passed to the law (sin, cos of the two
+#: angles of the inputs).
+CARRY = (sp.sin(S.theta), sp.cos(S.theta), sp.sin(S.thr), sp.cos(S.thr))
 #: Model functions emitted from the lean graph, and their variant.
 VARIANT_OF = {f"ctrl_{v}": v for v in trk.VARIANTS}
 
@@ -53,7 +65,7 @@ def _algebra(k, u):
                        subs=lambda e, s, v: ca.substitute(e, s, v))
 
 
-def sx_signals(z, jet, k, u):
+def sx_signals(z, jet, k, u, seed=None):
     """The :class:`~derive.sec4_tracking.Signals` of the concrete setting in CasADi SX.
 
     Parameters
@@ -64,6 +76,9 @@ def sx_signals(z, jet, k, u):
         Reference jet in the order of :data:`derive.symbols.REF`.
     k, u : casadi.SX (5x1), (2x1)
         Gains and the normal-form inputs (u1, u2) as symbols.
+    seed : dict, optional
+        SymPy sub-expression -> SX value to use for it (e.g. ``sin(theta_r)`` -> a carry
+        input) when converting the reference quantities.
 
     Notes
     -----
@@ -72,22 +87,25 @@ def sx_signals(z, jet, k, u):
     :data:`derive.symbols.REF_RATE`, computed by ``casadi.jtimes``.  A derivative that
     needs a jet entry beyond the jet raises :class:`derive.symbols.ReferenceJetTooShort`.
     """
-    table = {s: jet[i] for i, s in enumerate(S.REF)}
+    table = {**(seed or {}), **{s: jet[i] for i, s in enumerate(S.REF)}}
     ref = {key: to_sx(v, table) for key, v in trk.reference_normal_coordinates().items()}
+    missing = [(s, jet[i]) for i, s in enumerate(S.REF) if S.REF_RATE[s] is None]
+    jet_rate = [ca.SX(0) if S.REF_RATE[s] is None else jet[S.REF.index(S.REF_RATE[s])]
+                for s in S.REF]
     eta_, xi1_, xi2_, xi3_, xi4_ = (z[i] for i in range(5))
     zrate = {S.eta: S.xi2 * S.xi3, S.xi1: S.xi2, S.xi2: S.u1, S.xi3: S.xi4, S.xi4: S.u2}
     if {s: zrate[s] for s in S.NORMAL} != {s: trk.CONCRETE_RATES[s] for s in S.NORMAL}:
         raise AssertionError("normal-form rates differ from derive.sec4_tracking")
     ztab = {**dict(zip(S.NORMAL, (z[i] for i in range(5)))), S.u1: u[0], S.u2: u[1]}
     rates = [to_sx(trk.CONCRETE_RATES[s], ztab) for s in S.NORMAL]
-    missing = []
-    for i, s in enumerate(S.REF):
-        nxt = S.REF_RATE[s]
-        rates.append(ca.SX(0) if nxt is None else jet[S.REF.index(nxt)])
-        if nxt is None:
-            missing.append((s, jet[i]))
-    v = ca.vertcat(z, jet)
-    vdot = ca.vertcat(*rates)
+    # seeded sub-expressions of the jet (e.g. sin(theta_r) as a carry input) are variables
+    # too, with their rates from the derivation
+    v, vdot = [z, jet], rates + jet_rate
+    for e, val in (seed or {}).items():
+        if e.free_symbols <= set(S.REF):
+            v.append(val)
+            vdot.append(to_sx(S.time_derivative(e, S.REF_RATE), table))
+    v, vdot = ca.vertcat(*v), ca.vertcat(*vdot)
 
     def dt(e):
         for s, sym in missing:
@@ -110,8 +128,9 @@ def controller_sx(variant):
     Returns
     -------
     dict
-        ``inputs`` (x, ref, p, k as SX), ``tau`` (2x1), ``diag`` (7x1, order of
-        :data:`derive.sec4_tracking.DIAGNOSTICS`), ``guard`` (2x1, :data:`GUARD`).
+        ``inputs`` (x, ref, p, k as SX), ``carry`` (SX symbols of :data:`CARRY`), ``tau``
+        (2x1), ``diag`` (7x1, order of :data:`derive.sec4_tracking.DIAGNOSTICS`), both in
+        the inputs and the carry symbols.
 
     Notes
     -----
@@ -120,13 +139,15 @@ def controller_sx(variant):
     """
     x, ref, p, k = (ca.SX.sym(n, m) for n, m in (("x", 5), ("ref", 10), ("p", 5), ("k", 5)))
     z, u = ca.SX.sym("z", 5), ca.SX.sym("u", 2)
-    s = sx_signals(z, ref, k, u)
+    c = ca.SX.sym("carry", len(CARRY))
+    seed = {e: c[i] for i, e in enumerate(CARRY)}
+    s = sx_signals(z, ref, k, u, seed)
     law = trk.backstepping(s, variant)
     diag = {"D": law["D"], "xi1e": s.xi1e, "z1": law["z1"], "z2": law["z2"], "z3": law["z3"],
             "eta_e": s.eta_e, "V": law["V"]}
     if tuple(diag) != trk.DIAGNOSTICS:
         raise AssertionError("diagnostics order differs from derive.sec4_tracking")
-    xtab = {**dict(zip(S.STATE, (x[i] for i in range(5)))),
+    xtab = {**seed, **dict(zip(S.STATE, (x[i] for i in range(5)))),
             **dict(zip(S.PARAMS, (p[i] for i in range(5))))}
     Tx = ca.vertcat(*[to_sx(e, dict(xtab)) for e in nf.diffeomorphism()])
     uvec = ca.vertcat(law["u1"], law["u2"])
@@ -136,30 +157,71 @@ def controller_sx(variant):
     fb = beta.inv() * (sp.Matrix([S.u1, S.u2]) - alpha)
     ftab = {**xtab, S.u1: uvec[0], S.u2: uvec[1]}
     tau = ca.vertcat(*[to_sx(e, ftab) for e in fb])
-    guard = ca.vertcat(*[dvec[trk.DIAGNOSTICS.index(n)] for n in GUARD])
-    return {"inputs": (x, ref, p, k), "tau": tau, "diag": dvec, "guard": guard}
+    return {"inputs": (x, ref, p, k), "carry": c, "tau": tau, "diag": dvec}
+
+
+def den_function(spec):
+    """The ``den`` kernel of the model function ``spec``: (x, ref, p, k) -> (D, N, carry).
+
+    D is ``spec``'s diagnostic ``singular_denominator`` and N its ``singular_numerator``,
+    converted from SymPy; the carry values share their sine and cosine nodes.
+    """
+    ins = [ca.SX.sym(pt.name, pt.size) for pt in spec.inputs]
+    table = {}
+    for port, v in zip(spec.inputs, ins):
+        for i, sym in enumerate(port.entries):
+            table[sym] = v[i]
+    carry = [to_sx(e, table) for e in CARRY]
+    diag = spec.outputs[1]
+    d = to_sx(diag.entries[diag.names.index(spec.singular_denominator)], table)
+    n = to_sx(spec.singular_numerator, table)
+    return ca.Function(f"{spec.name}_den", ins, [ca.vertcat(d, n, *carry)],
+                       [pt.name for pt in spec.inputs], ["den"])
 
 
 def _shorter(f):
+    """``f`` after CasADi's common-subexpression elimination over all outputs jointly, if
+    that shortens it (structural merging only, values unchanged)."""
     ins = f.sx_in()
-    g = ca.Function(f.name(), ins, [ca.cse(o) for o in f.call(ins)], f.name_in(), f.name_out())
+    g = ca.Function(f.name(), ins, ca.cse(f.call(ins)), f.name_in(), f.name_out())
     return g if g.n_instructions() < f.n_instructions() else f
 
 
 @functools.lru_cache(maxsize=None)
 def kernels(variant):
-    """The ``full`` and ``tau`` :class:`casadi.Function` of ``variant`` (see module doc)."""
+    """The lean :class:`casadi.Function` objects of ``variant``.
+
+    Returns
+    -------
+    dict
+        ``full`` (x, ref, p, k, carry) -> (tau, diag); ``tau`` (x, ref, p, k, carry) -> tau;
+        ``fun`` (x, ref, p, k) -> (tau, diag), the full kernel with the carry computed
+        (:data:`CARRY` substituted).
+    """
     c = controller_sx(variant)
-    names = ["x", "ref", "p", "k"]
-    full = _shorter(ca.Function(f"lean_{variant}_full", list(c["inputs"]),
+    x, ref, p, k = c["inputs"]
+    names = ["x", "ref", "p", "k", "carry"]
+    full = _shorter(ca.Function(f"lean_{variant}_full", [x, ref, p, k, c["carry"]],
                                 [c["tau"], c["diag"]], names, ["tau", "diag"]))
-    tau = _shorter(ca.Function(f"lean_{variant}_tau", list(c["inputs"]),
-                               [c["tau"], c["guard"]], names, ["tau", "guard"]))
-    return {"full": full, "tau": tau}
+    tau = _shorter(ca.Function(f"lean_{variant}_tau", [x, ref, p, k, c["carry"]],
+                               [c["tau"]], names, ["tau"]))
+    table = {**dict(zip(S.STATE, (x[i] for i in range(5)))),
+             **dict(zip(S.REF, (ref[i] for i in range(10))))}
+    actual = ca.vertcat(*[to_sx(e, table) for e in CARRY])
+    tau_x, diag_x = ca.substitute([c["tau"], c["diag"]], [c["carry"]], [actual])
+    fun = _shorter(ca.Function(f"lean_{variant}", [x, ref, p, k], [tau_x, diag_x],
+                               names[:4], ["tau", "diag"]))
+    return {"full": full, "tau": tau, "fun": fun}
 
 
 def kernels_for(spec):
-    """:func:`kernels` of the model function ``spec`` (``ctrl_<variant>``), with its port names.
+    """The lean functions of the model function ``spec`` (``ctrl_<variant>``).
+
+    Returns
+    -------
+    dict
+        ``fun``, ``full``, ``tau`` of :func:`kernels` (renamed after ``spec``) and ``den``
+        (:func:`den_function`).
 
     Raises
     ------
@@ -168,18 +230,20 @@ def kernels_for(spec):
     """
     variant = VARIANT_OF[spec.name]
     ks = kernels(variant)
-    full = ks["full"]
-    if ([p.name for p in spec.inputs] != full.name_in()
-            or [p.size for p in spec.inputs] != [full.size1_in(i) for i in range(full.n_in())]
-            or [p.size for p in spec.outputs] != [full.size1_out(i) for i in range(full.n_out())]
+    fun = ks["fun"]
+    if ([p.name for p in spec.inputs] != fun.name_in()
+            or [p.size for p in spec.inputs] != [fun.size1_in(i) for i in range(fun.n_in())]
+            or [p.size for p in spec.outputs] != [fun.size1_out(i) for i in range(fun.n_out())]
             or tuple(spec.outputs[1].names) != trk.DIAGNOSTICS):
         raise ValueError(f"{spec.name}: ports differ from the lean graph")
-    names_out = [p.name for p in spec.outputs]
-    f = ca.Function(spec.name, full.sx_in(), full.call(full.sx_in()), full.name_in(), names_out)
-    t = ks["tau"]
-    g = ca.Function(f"{spec.name}_tau", t.sx_in(), t.call(t.sx_in()), t.name_in(),
-                    [names_out[0], "guard"])
-    return {"full": f, "tau": g}
+    out_names = [p.name for p in spec.outputs]
+
+    def renamed(f, name, outs):
+        return ca.Function(name, f.sx_in(), f.call(f.sx_in()), f.name_in(), outs)
+    return {"fun": renamed(fun, spec.name, out_names),
+            "full": renamed(ks["full"], f"{spec.name}_full", out_names),
+            "tau": renamed(ks["tau"], f"{spec.name}_tau", out_names[:1]),
+            "den": den_function(spec)}
 
 
-__all__ = ["GUARD", "VARIANT_OF", "sx_signals", "controller_sx", "kernels", "kernels_for"]
+__all__ = ["CARRY", "VARIANT_OF", "den_function", "sx_signals", "controller_sx", "kernels", "kernels_for"]

@@ -83,9 +83,10 @@ class CFunction:
         Output port holding the denominator (-1 without one).
     den_index : int
         Entry of that port (-1 without one).
-    tau : casadi.Function or None
-        For a controller: the torques and the singularity-rule entries only
-        (:func:`codegen.lean.kernels` ``"tau"``), for calls without diagnostics.
+    law : casadi.Function or None
+        For a controller from the lean graph (:func:`codegen.lean.kernels_for`): the law,
+        inputs (x, ref, p, k, carry), outputs (tau, diag); :attr:`fun` is the same with the
+        carry computed, and :attr:`den` returns (D, N, carry).
     """
 
     spec: object
@@ -93,7 +94,19 @@ class CFunction:
     den: ca.Function | None
     den_port: int = -1
     den_index: int = -1
-    tau: ca.Function | None = None
+    law: ca.Function | None = None
+
+    def emitted(self):
+        """The CasADi functions emitted into the C file, with their kernel-name suffixes.
+
+        A controller from the lean graph has ``_kernel`` (the law, :attr:`law`; its
+        diagnostics port may be NULL) and ``_kernel_den`` (D, N and the carry); the other
+        functions have ``_kernel`` (:attr:`fun`) and, when guarded, ``_kernel_den``.
+        """
+        if self.law is not None:
+            return [("_kernel", self.law), ("_kernel_den", self.den)]
+        return [("_kernel", self.fun)] + ([("_kernel_den", self.den)] if self.den is not None
+                                          else [])
 
     @property
     def name(self):
@@ -131,22 +144,14 @@ def cfunction(spec):
     ``spec``'s SymPy outputs); every other function from the SymPy expressions of ``spec``.
     """
     from . import lean
-    tau = None
     if spec.name in lean.VARIANT_OF:
         kern = lean.kernels_for(spec)
-        fun, tau = kern["full"], kern["tau"]
-    else:
-        fun = _cse_function(function_to_casadi(spec))
+        j, i = _den_position(spec)
+        return CFunction(spec, kern["fun"], kern["den"], j, i, kern["full"])
+    fun = _cse_function(function_to_casadi(spec))
     if spec.singular_denominator is None:
         return CFunction(spec, fun, None)
-    for j, port in enumerate(spec.outputs):
-        if spec.singular_denominator in port.names:
-            i = port.names.index(spec.singular_denominator)
-            break
-    else:
-        raise ValueError(f"{spec.name}: no output named {spec.singular_denominator}")
-    if len(spec.outputs) != 2 or j != 1:
-        raise ValueError(f"{spec.name}: a guarded function must have outputs (u, diag)")
+    j, i = _den_position(spec)
     # the denominator D and the numerator N of the guarded quotient, alone
     from derive.model import Port
     ext = dataclasses.replace(spec, outputs=spec.outputs + (
@@ -156,7 +161,20 @@ def cfunction(spec):
     outs = full.call(ins)
     den = ca.Function(f"{spec.name}_den", ins, [ca.vertcat(outs[j][i], outs[-1][0])],
                       fun.name_in(), ["den"])
-    return CFunction(spec, fun, den, j, i, tau)
+    return CFunction(spec, fun, den, j, i)
+
+
+def _den_position(spec):
+    """(output port, entry) of ``spec``'s singular denominator among its outputs."""
+    for j, port in enumerate(spec.outputs):
+        if spec.singular_denominator in port.names:
+            i = port.names.index(spec.singular_denominator)
+            break
+    else:
+        raise ValueError(f"{spec.name}: no output named {spec.singular_denominator}")
+    if len(spec.outputs) != 2 or j != 1:
+        raise ValueError(f"{spec.name}: a guarded function must have outputs (u, diag)")
+    return j, i
 
 
 class GenerateContext:
@@ -322,9 +340,9 @@ class GenerateContext:
 
     # ------------------------------------------------------------------ C source
     def _kernels(self, cf, real):
-        funs = [cf.fun] + ([cf.den] if cf.den is not None else [])
+        funs = [f for _, f in cf.emitted()]
         base = cf.cname(real)
-        names = [base + "_kernel"] + ([base + "_kernel_den"] if cf.den is not None else [])
+        names = [base + sfx for sfx, _ in cf.emitted()]
         gen = ca.CodeGenerator(base, {"with_header": False, "main": False, "with_mem": False,
                                       "casadi_real": real, "casadi_int": "int", "indent": 2,
                                       "cpp": False})
@@ -333,13 +351,16 @@ class GenerateContext:
         with tempfile.TemporaryDirectory() as tmp:
             gen.generate(tmp + "/")
             src = (pathlib.Path(tmp) / (base + ".c")).read_text()
-        return cpost.kernel_source(src, names, base, real), names, cpost.work_usage(src)
+        # the law of a controller may be called with a NULL diagnostics port
+        keep = {names[0]: (1,)} if cf.law is not None else {}
+        return (cpost.kernel_source(src, names, base, real, keep_res=keep), names,
+                cpost.work_usage(src))
 
     def _source(self, cf, real):
         spec = cf.spec
         kern, names, (uses_iw, uses_w) = self._kernels(cf, real)
         pfx = cf.cname(real) + "_"
-        funs = [cf.fun] + ([cf.den] if cf.den is not None else [])
+        funs = [f for _, f in cf.emitted()]
         # compile-time work sizes: CasADi's, or a 1-element dummy when the kernels never
         # touch the vector (CasADi 3.8 keeps temporaries in locals)
         sizes = {"SZ_ARG": max(f.sz_arg() for f in funs),
@@ -368,8 +389,11 @@ class GenerateContext:
                           wheel_speeds="wmr_wheel_speeds" + PRECISIONS[real])
             entry = _template("posture.c.in").substitute(fields)
         elif cf.den is not None:
+            if cf.law is None:
+                raise ValueError(f"{spec.name}: a guarded controller needs the lean kernels")
             tau, diag = spec.outputs
-            fields.update(kernel_den=names[1], NTAU=tau.size, NDIAG=diag.size,
+            fields.update(kernel_den=names[1], NDEN=cf.den.size1_out(0),
+                          NTAU=tau.size, NDIAG=diag.size,
                           out_tau=tau.name, out_diag=diag.name, DIAG_DEN=cf.den_index,
                           fabs="fabs" if real == "double" else "fabsf",
                           step_proto=cf.step_prototype(real), NX=spec.inputs[0].size,
@@ -392,9 +416,11 @@ class GenerateContext:
         prec = "double" if real == "double" else "single precision (float only)"
         head = (f"/* {banner()}\n *\n * {cf.cname(real)}: {spec.doc}\n"
                 f" * Equations: {spec.equations}.\n * Precision: {prec}.\n"
-                f" * CasADi work sizes: sz_arg {cf.fun.sz_arg()}, sz_res {cf.fun.sz_res()}, "
-                f"sz_iw {cf.fun.sz_iw()}, sz_w {cf.fun.sz_w()}; "
-                f"{cf.fun.n_instructions()} SX instructions.\n */\n"
+                f" * CasADi work sizes: sz_arg {sizes['SZ_ARG']}, sz_res {sizes['SZ_RES']}, "
+                f"sz_iw {max(f.sz_iw() for f in funs)}, sz_w {max(f.sz_w() for f in funs)}; "
+                "SX instructions: " + ", ".join(f"{n[len(cf.cname(real)):]} {f.n_instructions()}"
+                                                for n, f in zip(names, funs))
+                + (" (lean graph, codegen/lean.py)" if cf.law is not None else "") + ".\n */\n"
                 "#include <math.h>\n\n#include \"wmr.h\"\n\n")
         kern_head = (f"/* ---- CasADi kernels of {spec.name} ({spec.equations}); "
                      f"arg/res/iw/w convention, generated */\n")

@@ -88,7 +88,8 @@ def _den_function(spec):
 def denominator(spec, inputs, numerator=False):
     """D = theta_r' - k1 (theta - theta_r) for each row of the controller's inputs.
 
-    Evaluated from the model's own expression (the ``singular_denominator`` output), via
+    Evaluated from the model's own expressions (the first two entries of the denominator
+    kernel: the ``singular_denominator`` output and the ``singular_numerator``), via
     CasADi, so nothing is retyped here.  With ``numerator``, returns ``(D, N)`` where
     phi2 = -N / D (43).
     """

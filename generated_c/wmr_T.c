@@ -3,7 +3,7 @@
  * wmr_T: Diffeomorphism z = T(x).
  * Equations: eq. (27).
  * Precision: double.
- * CasADi work sizes: sz_arg 2, sz_res 1, sz_iw 0, sz_w 10; 31 SX instructions.
+ * CasADi work sizes: sz_arg 2, sz_res 1, sz_iw 0, sz_w 10; SX instructions: _kernel 31.
  */
 #include <math.h>
 
@@ -48,15 +48,17 @@ static int wmr_T_kernel(const double** arg, double** res, int* iw, double* w, in
 }
 
 /* ---- status helpers (hand-written template codegen/c/common.c.in; no formulas) */
+/* 1 when every entry is finite: v - v is +0 for a finite v and NaN for NaN or +-Inf, so
+ * the sum is finite (0) exactly when all are (IEEE 754 arithmetic; no branch per entry).
+ * Like isfinite, it assumes no -ffast-math / -ffinite-math-only. */
 static int wmr_T_all_finite(const double *v, int n)
 {
+  double acc = 0;
   int i;
   for (i = 0; i < n; ++i) {
-    if (!isfinite(v[i])) {
-      return 0;
-    }
+    acc += v[i] - v[i];
   }
-  return 1;
+  return isfinite(acc);
 }
 
 /* dst = src when ok, else dst = 0 */

@@ -3,7 +3,7 @@
  * wmr_Tinv: Inverse diffeomorphism x = T^-1(z).
  * Equations: eq. (28).
  * Precision: double.
- * CasADi work sizes: sz_arg 2, sz_res 1, sz_iw 0, sz_w 7; 27 SX instructions.
+ * CasADi work sizes: sz_arg 2, sz_res 1, sz_iw 0, sz_w 7; SX instructions: _kernel 27.
  */
 #include <math.h>
 
@@ -44,15 +44,17 @@ static int wmr_Tinv_kernel(const double** arg, double** res, int* iw, double* w,
 }
 
 /* ---- status helpers (hand-written template codegen/c/common.c.in; no formulas) */
+/* 1 when every entry is finite: v - v is +0 for a finite v and NaN for NaN or +-Inf, so
+ * the sum is finite (0) exactly when all are (IEEE 754 arithmetic; no branch per entry).
+ * Like isfinite, it assumes no -ffast-math / -ffinite-math-only. */
 static int wmr_Tinv_all_finite(const double *v, int n)
 {
+  double acc = 0;
   int i;
   for (i = 0; i < n; ++i) {
-    if (!isfinite(v[i])) {
-      return 0;
-    }
+    acc += v[i] - v[i];
   }
-  return 1;
+  return isfinite(acc);
 }
 
 /* dst = src when ok, else dst = 0 */

@@ -3,7 +3,7 @@
  * wmr_ctrl_paper_f: Backstepping controller with the virtual-control derivatives as printed below eq. (58) (tracking; posture stabilization (69) with a zero reference).
  * Equations: eq. (23), (27), (32), (35), (39), (43), (50), (54); closed forms (57), (58).
  * Precision: single precision (float only).
- * CasADi work sizes: sz_arg 4, sz_res 2, sz_iw 0, sz_w 30; 228 SX instructions.
+ * CasADi work sizes: sz_arg 5, sz_res 2, sz_iw 0, sz_w 31; SX instructions: _kernel 199, _kernel_den 32 (lean graph, codegen/lean.py).
  */
 #include <math.h>
 
@@ -16,7 +16,7 @@ static int wmr_ctrl_paper_f_kernel(const float** arg, float** res, int* iw, floa
   (void)iw; (void)w; (void)mem;
   float a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   float a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
-  float a24, a25, a26, a27, a28, a29;
+  float a24, a25, a26, a27, a28, a29, a30;
   a00=5.0000000000000000e-01f;
   a01=arg[2][2];
   a02=(a00*a01);
@@ -24,233 +24,204 @@ static int wmr_ctrl_paper_f_kernel(const float** arg, float** res, int* iw, floa
   a02=(a02*a03);
   a04=arg[1][7];
   a05=arg[1][4];
-  a06=arg[1][6];
-  a07=cosf(a06);
-  a08=(a05*a07);
-  a09=arg[1][0];
-  a10=(a09*a07);
-  a11=arg[1][3];
-  a12=sinf(a06);
-  a13=(a11*a12);
-  a10=(a10+a13);
-  a10=(a04*a10);
-  a08=(a08-a10);
-  a10=arg[1][1];
-  a13=(a10*a12);
-  a08=(a08-a13);
-  a08=(a04*a08);
-  a13=arg[1][8];
-  a14=(a11*a07);
-  a15=(a09*a12);
-  a14=(a14-a15);
-  a15=(a13*a14);
-  a08=(a08+a15);
-  a15=arg[1][2];
-  a15=(a15*a07);
-  a08=(a08+a15);
-  a15=arg[1][5];
-  a15=(a15*a12);
-  a08=(a08+a15);
-  a15=(a04*a05);
-  a15=(a15*a07);
-  a08=(a08+a15);
-  a15=(a04*a10);
-  a15=(a15*a12);
-  a08=(a08-a15);
-  a15=arg[3][4];
-  a16=(a00*a03);
-  a17=arg[2][1];
-  a16=(a16/a17);
-  a18=arg[0][4];
-  a19=arg[0][3];
-  a20=(a18+a19);
-  a20=(a17*a20);
-  a21=(a18-a19);
-  a22=arg[0][0];
-  a23=arg[0][2];
-  a24=sinf(a23);
-  a24=(a22*a24);
-  a25=arg[0][1];
-  a26=cosf(a23);
-  a26=(a25*a26);
-  a24=(a24-a26);
-  a21=(a21*a24);
-  a20=(a20+a21);
-  a16=(a16*a20);
-  a14=(a04*a14);
-  a10=(a10*a07);
-  a14=(a14+a10);
-  a05=(a05*a12);
-  a14=(a14+a05);
-  a16=(a16-a14);
-  a14=sinf(a23);
-  a14=(a22*a14);
-  a05=cosf(a23);
-  a05=(a25*a05);
-  a14=(a14-a05);
-  a05=(a09*a12);
-  a10=(a11*a07);
-  a05=(a05-a10);
-  a14=(a14-a05);
-  a05=(a14*a04);
-  a10=arg[3][2];
-  a20=arg[3][0];
-  a06=(a23-a06);
-  a21=(a20*a06);
-  a21=(a04-a21);
-  a24=(a10/a21);
-  a26=(a00*a03);
-  a26=(a26/a17);
-  a27=(a19-a18);
-  a26=(a26*a27);
-  a27=cosf(a23);
-  a27=(a22*a27);
-  a28=sinf(a23);
-  a28=(a25*a28);
-  a27=(a27+a28);
+  a06=arg[4][3];
+  a07=(a05*a06);
+  a08=arg[1][0];
+  a09=(a08*a06);
+  a10=arg[1][3];
+  a11=arg[4][2];
+  a12=(a10*a11);
+  a09=(a09+a12);
+  a12=(a04*a09);
+  a07=(a07-a12);
+  a13=arg[1][1];
+  a14=(a13*a11);
+  a07=(a07-a14);
+  a07=(a04*a07);
+  a14=arg[1][8];
+  a10=(a10*a06);
+  a08=(a08*a11);
+  a15=(a10-a08);
+  a16=(a14*a15);
+  a07=(a07+a16);
+  a16=arg[1][2];
+  a16=(a16*a06);
+  a07=(a07+a16);
+  a16=arg[1][5];
+  a16=(a16*a11);
+  a07=(a07+a16);
+  a16=(a04*a05);
+  a16=(a16*a06);
+  a07=(a07+a16);
+  a16=(a04*a13);
+  a16=(a16*a11);
+  a07=(a07-a16);
+  a16=arg[3][4];
+  a17=(a00*a03);
+  a18=arg[2][1];
+  a17=(a17/a18);
+  a19=arg[0][4];
+  a20=arg[0][3];
+  a21=(a19+a20);
+  a21=(a18*a21);
+  a22=(a19-a20);
+  a23=arg[0][0];
+  a24=arg[4][0];
+  a25=(a23*a24);
+  a26=arg[0][1];
+  a27=arg[4][1];
   a28=(a26*a27);
-  a09=(a09*a07);
-  a11=(a11*a12);
-  a09=(a09+a11);
-  a11=(a04*a09);
-  a28=(a28-a11);
-  a24=(a24*a28);
-  a05=(a05+a24);
-  a28=arg[3][3];
-  a11=(a27-a09);
-  a12=(a10*a14);
-  a12=(a12/a21);
-  a11=(a11+a12);
-  a12=(a28*a11);
-  a05=(a05+a12);
-  a05=(a16+a05);
-  a15=(a15*a05);
-  a15=(a15+a11);
-  a08=(a08-a15);
-  a10=(a10*a28);
-  a10=(a10/a21);
-  a10=(a04+a10);
-  a27=(a26*a27);
-  a09=(a04*a09);
-  a27=(a27-a09);
-  a10=(a10*a27);
-  a16=(a16+a24);
-  a28=(a28*a16);
-  a10=(a10+a28);
+  a25=(a25-a28);
+  a28=(a22*a25);
+  a21=(a21+a28);
+  a21=(a17*a21);
+  a15=(a04*a15);
+  a13=(a13*a06);
+  a15=(a15+a13);
+  a05=(a05*a11);
+  a15=(a15+a05);
+  a21=(a21-a15);
   a08=(a08-a10);
+  a25=(a25-a08);
+  a08=(a25*a04);
+  a10=arg[3][2];
+  a15=arg[3][0];
+  a05=arg[0][2];
+  a11=arg[1][6];
+  a05=(a05-a11);
+  a11=(a15*a05);
+  a13=(a04-a11);
+  a06=(a10/a13);
+  a28=(a20-a19);
+  a17=(a17*a28);
+  a28=(a23*a27);
+  a29=(a26*a24);
+  a28=(a28+a29);
+  a29=(a17*a28);
+  a29=(a29-a12);
+  a06=(a06*a29);
+  a08=(a08+a06);
+  a12=arg[3][3];
+  a09=(a28-a09);
+  a30=(a10*a25);
+  a30=(a30/a13);
+  a09=(a09+a30);
+  a30=(a12*a09);
+  a08=(a08+a30);
+  a08=(a21+a08);
+  a16=(a16*a08);
+  a16=(a16+a09);
+  a07=(a07-a16);
+  a10=(a10*a12);
+  a10=(a10/a13);
+  a10=(a04+a10);
+  a10=(a10*a29);
+  a21=(a21+a06);
+  a12=(a12*a21);
+  a10=(a10+a12);
+  a07=(a07-a10);
   a10=-2.5000000000000000e-01f;
-  a28=arg[2][3];
-  a16=(a10/a28);
-  a24=wmr_ctrl_paper_f_sq(a17);
-  a16=(a16/a24);
-  a24=wmr_ctrl_paper_f_sq(a03);
-  a16=(a16*a24);
-  a27=(a18-a19);
-  a16=(a16*a27);
-  a09=arg[2][4];
-  a15=(a19*a28);
-  a12=(a18*a28);
-  a15=(a15-a12);
-  a12=(a18*a22);
-  a12=(a12*a17);
-  a12=(a12*a01);
-  a07=sinf(a23);
-  a12=(a12*a07);
-  a15=(a15+a12);
-  a12=(a19*a22);
-  a12=(a12*a17);
-  a12=(a12*a01);
-  a12=(a12*a07);
-  a15=(a15+a12);
-  a12=(a18*a25);
-  a12=(a12*a17);
-  a12=(a12*a01);
-  a23=cosf(a23);
-  a12=(a12*a23);
-  a15=(a15-a12);
-  a12=(a19*a25);
-  a12=(a12*a17);
-  a12=(a12*a01);
-  a12=(a12*a23);
-  a15=(a15-a12);
-  a15=(a09*a15);
-  a27=(a28*a27);
-  a12=(a22*a23);
-  a29=(a25*a07);
-  a12=(a12+a29);
-  a27=(a27*a12);
-  a15=(a15-a27);
-  a16=(a16*a15);
-  a08=(a08+a16);
-  a02=(a02*a08);
-  a08=(a00/a17);
-  a16=(a26-a04);
-  a16=(a20*a16);
-  a16=(a06+a16);
-  a13=(a13-a16);
-  a16=arg[3][1];
-  a26=(a26-a04);
-  a20=(a20*a06);
-  a26=(a26+a20);
-  a16=(a16*a26);
-  a13=(a13-a16);
-  a10=(a10*a09);
+  a12=arg[2][3];
+  a21=(a10/a12);
+  a06=wmr_ctrl_paper_f_sq(a18);
+  a21=(a21/a06);
+  a06=wmr_ctrl_paper_f_sq(a03);
+  a21=(a21*a06);
+  a21=(a21*a22);
+  a29=arg[2][4];
+  a16=(a20*a12);
+  a30=(a19*a12);
+  a16=(a16-a30);
+  a30=(a19*a23);
+  a30=(a30*a18);
+  a30=(a30*a01);
+  a30=(a30*a24);
+  a16=(a16+a30);
+  a30=(a20*a23);
+  a30=(a30*a18);
+  a30=(a30*a01);
+  a30=(a30*a24);
+  a16=(a16+a30);
+  a30=(a19*a26);
+  a30=(a30*a18);
+  a30=(a30*a01);
+  a30=(a30*a27);
+  a16=(a16-a30);
+  a30=(a20*a26);
+  a30=(a30*a18);
+  a30=(a30*a01);
+  a30=(a30*a27);
+  a16=(a16-a30);
+  a16=(a29*a16);
+  a22=(a12*a22);
+  a22=(a22*a28);
+  a16=(a16-a22);
+  a21=(a21*a16);
+  a07=(a07+a21);
+  a02=(a02*a07);
+  a00=(a00/a18);
+  a17=(a17-a04);
+  a15=(a15*a17);
+  a15=(a05+a15);
+  a14=(a14-a15);
+  a15=arg[3][1];
+  a17=(a17+a11);
+  a15=(a15*a17);
+  a14=(a14-a15);
+  a10=(a10*a29);
   a10=(a10*a01);
-  a10=(a10/a28);
-  a10=(a10/a17);
-  a10=(a10*a24);
+  a10=(a10/a12);
+  a10=(a10/a18);
+  a10=(a10*a06);
+  a20=wmr_ctrl_paper_f_sq(a20);
   a19=wmr_ctrl_paper_f_sq(a19);
-  a18=wmr_ctrl_paper_f_sq(a18);
-  a19=(a19-a18);
-  a10=(a10*a19);
-  a13=(a13+a10);
-  a08=(a08*a13);
-  a10=(a28*a03);
-  a22=(a22*a17);
-  a22=(a22*a01);
-  a22=(a22*a03);
-  a22=(a22*a07);
-  a10=(a10+a22);
-  a25=(a25*a17);
-  a25=(a25*a01);
-  a25=(a25*a03);
-  a25=(a25*a23);
-  a10=(a10-a25);
-  a08=(a08*a10);
-  a08=(a02+a08);
-  res[0][0]=a08;
-  a00=(a00/a17);
-  a00=(a00*a13);
-  a28=(a28*a03);
-  a22=(a22-a28);
-  a22=(a22-a25);
-  a00=(a00*a22);
+  a20=(a20-a19);
+  a10=(a10*a20);
+  a14=(a14+a10);
+  a00=(a00*a14);
+  a12=(a12*a03);
+  a23=(a23*a18);
+  a23=(a23*a01);
+  a23=(a23*a03);
+  a23=(a23*a24);
+  a24=(a12+a23);
+  a26=(a26*a18);
+  a26=(a26*a01);
+  a26=(a26*a03);
+  a26=(a26*a27);
+  a24=(a24-a26);
+  a24=(a00*a24);
+  a24=(a02+a24);
+  res[0][0]=a24;
+  a23=(a23-a12);
+  a23=(a23-a26);
+  a00=(a00*a23);
   a02=(a02+a00);
   res[0][1]=a02;
-  res[1][0]=a21;
-  res[1][1]=a06;
-  res[1][2]=a26;
-  res[1][3]=a11;
-  res[1][4]=a05;
-  res[1][5]=a14;
-  a06=wmr_ctrl_paper_f_sq(a06);
-  a26=wmr_ctrl_paper_f_sq(a26);
-  a06=(a06+a26);
-  a14=wmr_ctrl_paper_f_sq(a14);
-  a06=(a06+a14);
-  a11=wmr_ctrl_paper_f_sq(a11);
-  a06=(a06+a11);
+  if (res[1]!=0) res[1][0]=a13;
+  if (res[1]!=0) res[1][1]=a05;
+  if (res[1]!=0) res[1][2]=a17;
+  if (res[1]!=0) res[1][3]=a09;
+  if (res[1]!=0) res[1][4]=a08;
+  if (res[1]!=0) res[1][5]=a25;
   a05=wmr_ctrl_paper_f_sq(a05);
-  a06=(a06+a05);
-  a05=2.f;
-  a06=(a06/a05);
-  res[1][6]=a06;
+  a17=wmr_ctrl_paper_f_sq(a17);
+  a05=(a05+a17);
+  a25=wmr_ctrl_paper_f_sq(a25);
+  a05=(a05+a25);
+  a09=wmr_ctrl_paper_f_sq(a09);
+  a05=(a05+a09);
+  a08=wmr_ctrl_paper_f_sq(a08);
+  a05=(a05+a08);
+  a08=2.f;
+  a05=(a05/a08);
+  if (res[1]!=0) res[1][6]=a05;
   return 0;
 }
 
 static int wmr_ctrl_paper_f_kernel_den(const float** arg, float** res, int* iw, float* w, int mem) {
   (void)iw; (void)w; (void)mem;
-  float a0, a1, a2, a3, a4;
+  float a0, a1, a2, a3, a4, a5, a6;
   a0=arg[1][7];
   a1=arg[3][0];
   a2=arg[0][2];
@@ -263,35 +234,41 @@ static int wmr_ctrl_paper_f_kernel_den(const float** arg, float** res, int* iw, 
   a1=arg[0][0];
   a4=sinf(a2);
   a1=(a1*a4);
-  a4=arg[0][1];
+  a5=arg[0][1];
   a2=cosf(a2);
-  a4=(a4*a2);
-  a1=(a1-a4);
+  a5=(a5*a2);
+  a1=(a1-a5);
   a1=(a0*a1);
-  a4=arg[1][3];
-  a4=(a4*a0);
-  a2=cosf(a3);
-  a4=(a4*a2);
-  a1=(a1+a4);
-  a4=arg[1][0];
-  a4=(a4*a0);
+  a5=arg[1][3];
+  a5=(a5*a0);
+  a6=cosf(a3);
+  a5=(a5*a6);
+  a1=(a1+a5);
+  a5=arg[1][0];
+  a5=(a5*a0);
   a3=sinf(a3);
-  a4=(a4*a3);
-  a1=(a1-a4);
+  a5=(a5*a3);
+  a1=(a1-a5);
   res[0][1]=a1;
+  res[0][2]=a4;
+  res[0][3]=a2;
+  res[0][4]=a3;
+  res[0][5]=a6;
   return 0;
 }
 
 /* ---- status helpers (hand-written template codegen/c/common.c.in; no formulas) */
+/* 1 when every entry is finite: v - v is +0 for a finite v and NaN for NaN or +-Inf, so
+ * the sum is finite (0) exactly when all are (IEEE 754 arithmetic; no branch per entry).
+ * Like isfinite, it assumes no -ffast-math / -ffinite-math-only. */
 static int wmr_ctrl_paper_f_all_finite(const float *v, int n)
 {
+  float acc = 0;
   int i;
   for (i = 0; i < n; ++i) {
-    if (!isfinite(v[i])) {
-      return 0;
-    }
+    acc += v[i] - v[i];
   }
-  return 1;
+  return isfinite(acc);
 }
 
 /* dst = src when ok, else dst = 0 */
@@ -308,20 +285,23 @@ static void wmr_ctrl_paper_f_put(float *dst, const float *src, int n, int ok)
 /* The law with its singularity test, for checked x, ref and an initialised p, k.
  * Refuses (WMR_E_SINGULAR) only where phi2 = -N / D of (43) is undefined or beyond
  * WMR_PHI2_MAX: D or N not finite, |N| > WMR_PHI2_MAX |D| (no division), or D = 0
- * (N/0 or 0/0).  Outputs written only on success; den = D when computed. */
+ * (N/0 or 0/0).  Outputs written only on success; den = D when computed.
+ * out_diag NULL: the kernel skips the diagnostics (what only they need is not computed). */
 static int wmr_ctrl_paper_f_eval(const float *x, const float *ref, const float *p, const float *k,
-                      float out_tau[2], float out_diag[7], float *den)
+                      float out_tau[2], float *out_diag, float *den)
 {
-  const float *arg[4];
+  const float *arg[5];
   float *res[2];
   int iw[1] = {0};
   float w[1] = {0};
-  float dn[2] = {0, 0};
+  float dn[6] = {0};
   arg[0] = x;
   arg[1] = ref;
   arg[2] = p;
   arg[3] = k;
-
+  /* dn = (D, N, carry): the carry (values the test needs anyway, e.g. sin and cos of the
+   * angles) is passed on to the law, so nothing is computed twice */
+  arg[4] = dn + 2;
   /* the denominator D and the numerator N of phi2 alone, before anything divides by D */
   res[0] = dn;
   res[1] = 0;
@@ -337,7 +317,8 @@ static int wmr_ctrl_paper_f_eval(const float *x, const float *ref, const float *
   res[0] = out_tau;
   res[1] = out_diag;
   (void)wmr_ctrl_paper_f_kernel(arg, res, iw, w, 0);
-  if (!wmr_ctrl_paper_f_all_finite(out_tau, 2) || !wmr_ctrl_paper_f_all_finite(out_diag, 7)) {
+  if (!wmr_ctrl_paper_f_all_finite(out_tau, 2)
+      || (out_diag != 0 && !wmr_ctrl_paper_f_all_finite(out_diag, 7))) {
     return WMR_E_NONFINITE_OUTPUT;
   }
   return WMR_OK;
@@ -354,7 +335,7 @@ int wmr_ctrl_paper_step_f(const wmr_ctx_f *ctx, const float x[5], const float re
   } else if (!(wmr_ctrl_paper_f_all_finite(x, 5) && wmr_ctrl_paper_f_all_finite(ref, 10))) {
     status = WMR_E_NONFINITE_INPUT;
   } else {
-    status = wmr_ctrl_paper_f_eval(x, ref, ctx->p, ctx->k, out_tau, out_diag, &den);
+    status = wmr_ctrl_paper_f_eval(x, ref, ctx->p, ctx->k, out_tau, diag != 0 ? out_diag : 0, &den);
   }
   if (tau != 0) {
     wmr_ctrl_paper_f_put(tau, out_tau, 2, status == WMR_OK);

@@ -3,7 +3,7 @@
  * wmr_plant_f: Plant of the WMR: kinematics (8) cascaded with dynamics (12).
  * Equations: eq. (8), (12), (13).
  * Precision: single precision (float only).
- * CasADi work sizes: sz_arg 3, sz_res 1, sz_iw 0, sz_w 12; 60 SX instructions.
+ * CasADi work sizes: sz_arg 3, sz_res 1, sz_iw 0, sz_w 12; SX instructions: _kernel 60.
  */
 #include <math.h>
 
@@ -79,15 +79,17 @@ static int wmr_plant_f_kernel(const float** arg, float** res, int* iw, float* w,
 }
 
 /* ---- status helpers (hand-written template codegen/c/common.c.in; no formulas) */
+/* 1 when every entry is finite: v - v is +0 for a finite v and NaN for NaN or +-Inf, so
+ * the sum is finite (0) exactly when all are (IEEE 754 arithmetic; no branch per entry).
+ * Like isfinite, it assumes no -ffast-math / -ffinite-math-only. */
 static int wmr_plant_f_all_finite(const float *v, int n)
 {
+  float acc = 0;
   int i;
   for (i = 0; i < n; ++i) {
-    if (!isfinite(v[i])) {
-      return 0;
-    }
+    acc += v[i] - v[i];
   }
-  return 1;
+  return isfinite(acc);
 }
 
 /* dst = src when ok, else dst = 0 */

@@ -3,7 +3,7 @@
  * wmr_posture_f: Posture mode: the exact law (62)/(69) in the frame of a goal pose, with a terminal (parked) mode near the goal (extension, not in the paper).
  * Equations: eq. (62), (69) in the goal frame; terminal mode (extension).
  * Precision: single precision (float only).
- * CasADi work sizes: sz_arg 4, sz_res 3, sz_iw 0, sz_w 9; 46 SX instructions.
+ * CasADi work sizes: sz_arg 4, sz_res 3, sz_iw 0, sz_w 9; SX instructions: _kernel 46.
  */
 #include <math.h>
 

@@ -184,7 +184,8 @@ def test_generation_is_deterministic(tmp_path):
         env = dict(os.environ, PYTHONHASHSEED=seed, PYTHONPATH=str(ROOT))
         subprocess.run([sys.executable, "-m", "codegen", "--out", str(d)], check=True,
                        env=env, cwd=tmp_path, capture_output=True)
-        outs.append({p.name: p.read_bytes() for p in sorted(d.iterdir())})
+        outs.append({p.relative_to(d).as_posix(): p.read_bytes()
+                     for p in sorted(d.rglob("*")) if p.is_file()})
     assert outs[0] == outs[1]
     assert {k: v.decode() for k, v in outs[0].items()} == first
     for name, text in first.items():

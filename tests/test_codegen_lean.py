@@ -22,11 +22,15 @@ def case(request):
     return v, spec, ins, sympy_eval(spec.name, ins)
 
 
+def _kernels(v):
+    return lean.kernels_for(model().function(f"ctrl_{v}"))
+
+
 def test_full_kernel_matches_sympy(case):
     """tau and every diagnostic (D among them) at N_POINTS >= 1000 points to 1e-12."""
     v, spec, ins, want = case
     assert N_POINTS >= 1000
-    got = sampling.casadi_eval(lean.kernels(v)["full"], ins)
+    got = sampling.casadi_eval(_kernels(v)["fun"], ins)
     for port, g, w in zip(spec.outputs, got, want):
         assert sampling.rel_error(g, w).max() <= REL_DOUBLE, (v, port.name)
     # D alone, entry by entry (relative to |D|, which is >= 0.05 on this domain)
@@ -35,21 +39,40 @@ def test_full_kernel_matches_sympy(case):
     assert rel_d.max() <= REL_DOUBLE
 
 
-def test_tau_kernel_matches_sympy(case):
-    """The kernel without diagnostics: tau and the guard entries (D, eta_e)."""
+def test_emitted_kernels_compose_to_the_law(case):
+    """The C path: den -> (D, N, carry); the law kernels fed with that carry."""
     v, spec, ins, want = case
-    tau, guard = sampling.casadi_eval(lean.kernels(v)["tau"], ins)
+    ks = _kernels(v)
+    (den,) = sampling.casadi_eval(ks["den"], ins)
+    d = trk.DIAGNOSTICS.index("D")
+    np.testing.assert_allclose(den[:, 0], want[1][:, d], rtol=REL_DOUBLE, atol=0)
+    num = sampling.sympy_eval(
+        __import__("dataclasses").replace(spec, outputs=(spec.outputs[0].__class__(
+            "n", (spec.singular_numerator,), ("N",), ("-",), "N"),)), ins)[0][:, 0]
+    np.testing.assert_allclose(den[:, 1], num, rtol=REL_DOUBLE, atol=1e-15)
+    carry = den[:, 2:]
+    assert carry.shape[1] == len(lean.CARRY)
+    tau_full, diag = sampling.casadi_eval(ks["full"], ins + [carry])
+    (tau,) = sampling.casadi_eval(ks["tau"], ins + [carry])
+    assert sampling.rel_error(tau_full, want[0]).max() <= REL_DOUBLE
+    assert sampling.rel_error(diag, want[1]).max() <= REL_DOUBLE
     assert sampling.rel_error(tau, want[0]).max() <= REL_DOUBLE
-    for j, name in enumerate(lean.GUARD):
-        w = want[1][:, trk.DIAGNOSTICS.index(name)]
-        assert np.abs(guard[:, j] - w).max() <= REL_DOUBLE * max(np.abs(w).max(), 1.0), name
+
+
+def test_carry_is_what_it_claims(case):
+    """The carry entries are sin/cos of theta and theta_r (the inputs named in CARRY)."""
+    v, spec, ins, _ = case
+    (den,) = sampling.casadi_eval(_kernels(v)["den"], ins)
+    th, thr = ins[0][:, S.STATE.index(S.theta)], ins[1][:, S.REF.index(S.thr)]
+    want = np.column_stack([np.sin(th), np.cos(th), np.sin(thr), np.cos(thr)])
+    np.testing.assert_allclose(den[:, 2:], want, rtol=0, atol=1e-15)
 
 
 def test_lean_graph_against_sympy_converted_graph(case):
     """Same check against the SymPy expressions converted to SX (another evaluator)."""
     v, spec, ins, _ = case
     want = sampling.casadi_eval(function_to_casadi(spec), ins)
-    got = sampling.casadi_eval(lean.kernels(v)["full"], ins)
+    got = sampling.casadi_eval(_kernels(v)["fun"], ins)
     for g, w in zip(got, want):
         assert sampling.rel_error(g, w).max() <= REL_DOUBLE
 
@@ -59,7 +82,7 @@ def test_lean_graph_is_smaller_than_the_expanded_one():
     for v in VARIANTS:
         spec = model().function(f"ctrl_{v}")
         big = function_to_casadi(spec).n_instructions()
-        ks = lean.kernels(v)
+        ks = _kernels(v)
         assert ks["tau"].n_instructions() < ks["full"].n_instructions() < big, v
 
 
@@ -67,8 +90,9 @@ def test_registry_emits_the_lean_kernels():
     from codegen.registry import cfunction
     for v in VARIANTS:
         cf = cfunction(model().function(f"ctrl_{v}"))
-        assert cf.fun.n_instructions() == lean.kernels(v)["full"].n_instructions()
-        assert cf.tau is not None and cf.tau.n_out() == 2
+        names = [sfx for sfx, _ in cf.emitted()]
+        assert names == ["_kernel", "_kernel_den"]
+        assert cf.law.n_in() == 5 and cf.law.n_out() == 2 and cf.den.size1_out(0) == 6
 
 
 def test_derivative_beyond_the_jet_is_refused():

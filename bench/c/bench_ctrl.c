@@ -7,7 +7,11 @@
  * made by bench/ctrlbench.py from codegen.sampling.  IMPL: gen_paper, gen_exact,
  * gen_paper_f, gen_exact_f (the generated entry points, with their checks), sym_paper,
  * sym_exact, sym_paper_f, sym_exact_f (reference (a), SymPy cse + C99 printer), hand_paper,
- * hand_paper_f (reference (b), the hand-written (57)/(58)), or none (the loop alone).
+ * hand_paper_f (reference (b), the hand-written (57)/(58)), gen_paper_step, gen_exact_step,
+ * gen_paper_step_f, gen_exact_step_f (the step functions on a context initialised once per
+ * input row, diag NULL), gen_exact_step_diag (the same with diagnostics), direct_paper,
+ * direct_exact (reference (c), the direct CasADi construction of bench/direct.py, CasADi's
+ * own generated entry point), or none (the loop alone).
  * Each repetition makes NCALLS calls cycling over the input rows (so the compiler cannot
  * hoist the call) and adds tau[0] + tau[1] to a volatile sink (so it cannot drop it); it
  * prints one line "ns_per_call <value>" per repetition (CLOCK_MONOTONIC).  With NCALLS = 0
@@ -21,6 +25,7 @@
 
 #include "wmr.h"
 #include "ref_sympy.h"
+#include "ref_direct.h"
 
 void hand_ctrl_paper(const double x[5], const double ref[10], const double p[5],
                      const double k[5], double tau[2]);
@@ -32,6 +37,8 @@ void hand_ctrl_paper_f(const float x[5], const float ref[10], const float p[5],
 
 static double din[NSET][ROW];
 static float fin[NSET][ROW];
+static wmr_ctx dctx[NSET];
+static wmr_ctx_f fctx[NSET];
 volatile double sink;
 
 #define LOOP_D(NAME, CALL)                                                \
@@ -71,6 +78,48 @@ LOOP_D(loop_hand_paper, hand_ctrl_paper(r, r + 5, r + 15, r + 20, tau))
 LOOP_F(loop_hand_paper_f, hand_ctrl_paper_f(r, r + 5, r + 15, r + 20, tau))
 LOOP_D(loop_none, (tau[0] = r[0], tau[1] = r[1]))
 
+#define STEP_D(NAME, FN, DIAG)                                            \
+  static __attribute__((noinline)) void NAME(long n)                      \
+  {                                                                       \
+    double tau[2], diag[7];                                               \
+    long i;                                                               \
+    (void)diag;                                                           \
+    for (i = 0; i < n; ++i) {                                             \
+      const double *r = din[i & (NSET - 1)];                              \
+      (void)FN(&dctx[i & (NSET - 1)], r, r + 5, tau, DIAG);               \
+      sink += tau[0] + tau[1];                                            \
+    }                                                                     \
+  }
+#define STEP_F(NAME, FN)                                                  \
+  static __attribute__((noinline)) void NAME(long n)                      \
+  {                                                                       \
+    float tau[2];                                                         \
+    long i;                                                               \
+    for (i = 0; i < n; ++i) {                                             \
+      const float *r = fin[i & (NSET - 1)];                               \
+      (void)FN(&fctx[i & (NSET - 1)], r, r + 5, tau, 0);                  \
+      sink += (double)(tau[0] + tau[1]);                                  \
+    }                                                                     \
+  }
+STEP_D(loop_gen_paper_step, wmr_ctrl_paper_step, 0)
+STEP_D(loop_gen_exact_step, wmr_ctrl_exact_step, 0)
+STEP_D(loop_gen_exact_step_diag, wmr_ctrl_exact_step, diag)
+STEP_F(loop_gen_paper_step_f, wmr_ctrl_paper_step_f)
+STEP_F(loop_gen_exact_step_f, wmr_ctrl_exact_step_f)
+
+#define DIRECT(FN)                                                         \
+  do {                                                                     \
+    const double *arg[4];                                                  \
+    double *res[2];                                                        \
+    casadi_int iw[1];                                                      \
+    double w[1];                                                           \
+    arg[0] = r; arg[1] = r + 5; arg[2] = r + 15; arg[3] = r + 20;          \
+    res[0] = tau; res[1] = diag;                                           \
+    (void)FN(arg, res, iw, w, 0);                                          \
+  } while (0)
+LOOP_D(loop_direct_paper, DIRECT(ref_direct_paper))
+LOOP_D(loop_direct_exact, DIRECT(ref_direct_exact))
+
 #ifdef BENCH_KERNELS
 int wmr_ctrl_paper_kernel(const double **arg, double **res, int *iw, double *w, int mem);
 int wmr_ctrl_exact_kernel(const double **arg, double **res, int *iw, double *w, int mem);
@@ -95,6 +144,10 @@ static const struct { const char *name; void (*fn)(long); } IMPLS[] = {
   {"sym_paper_f", loop_sym_paper_f}, {"sym_exact_f", loop_sym_exact_f},
   {"hand_paper", loop_hand_paper}, {"hand_paper_f", loop_hand_paper_f},
   {"none", loop_none},
+  {"gen_paper_step", loop_gen_paper_step}, {"gen_exact_step", loop_gen_exact_step},
+  {"gen_exact_step_diag", loop_gen_exact_step_diag},
+  {"gen_paper_step_f", loop_gen_paper_step_f}, {"gen_exact_step_f", loop_gen_exact_step_f},
+  {"direct_paper", loop_direct_paper}, {"direct_exact", loop_direct_exact},
 #ifdef BENCH_KERNELS
   {"kern_paper", loop_kern_paper}, {"kern_exact", loop_kern_exact},
 #endif
@@ -126,6 +179,13 @@ int main(int argc, char **argv)
   fclose(fh);
   for (i = 0; i < NSET; ++i)
     for (j = 0; j < ROW; ++j) fin[i][j] = (float)din[i][j];
+  for (i = 0; i < NSET; ++i) {
+    if (wmr_init(&dctx[i], din[i] + 15, din[i] + 20) != WMR_OK ||
+        wmr_init_f(&fctx[i], fin[i] + 15, fin[i] + 20) != WMR_OK) {
+      fprintf(stderr, "bench_ctrl: wmr_init failed on row %lu\n", (unsigned long)i);
+      return 2;
+    }
+  }
   if (n == 0) return 0;
   fn(n < 1000 ? n : 1000); /* warm-up */
   for (rep = 0; rep < reps; ++rep) {
