@@ -28,6 +28,10 @@ from . import common
 #: Targets of issue 5 for the exact controller as float on the Cortex-M4F.
 TARGET_TEXT = 2048
 TARGET_STACK = 256
+#: Targets of the exact step function (float, diag NULL) on the Cortex-M4F: text linked for
+#: a program that calls only the step (reachable functions of its object), stack
+#: (measured, with libm) and instructions per call.
+STEP_TARGET = {"text": 1536, "stack": 200, "instructions": 900}
 
 
 def _inputs_source(path):
@@ -64,6 +68,17 @@ def build_and_run(outdir=common.BUILD / "mcu"):
         sizes[name] = {"text": text, "data": data, "bss": bss, "stack_static": stack,
                        "stack_static_excludes": ext}
         objs.append(obj)
+        if name in ("ctrl_paper_f", "ctrl_exact_f"):
+            step = f"wmr_{name[:-2]}_step_f"
+            text_s, fns = mcu.reachable_text(obj, obj.with_suffix(".ci"), step)
+            stack_s, ext_s = mcu.static_stack(obj.with_suffix(".ci"), step)
+            entry = {"text": text_s, "text_functions": fns, "data": data, "bss": bss,
+                     "stack_static": stack_s, "stack_static_excludes": ext_s}
+            sizes[name[:-2] + "_step_f"] = entry
+            sizes[name[:-2] + "_step_diag_f"] = dict(entry)
+    objs.append(outdir / "obj" / "wmr_ctx_f.o")
+    common.run(["arm-none-eabi-gcc", *flags, *inc, "-c", common.GENERATED / "wmr_ctx_f.c",
+                "-o", objs[-1]])
     _inputs_source(outdir / "bench_inputs.c")
     from . import refgen
     rsrc, _ = refgen.generate(outdir)
@@ -122,4 +137,10 @@ def build_and_run(outdir=common.BUILD / "mcu"):
     res["targets"] = {"text": TARGET_TEXT, "stack": TARGET_STACK,
                       "text_met": ex["text"] <= TARGET_TEXT,
                       "stack_met": max(ex["stack_static"], ex["stack_measured"]) <= TARGET_STACK}
+    st = res["functions"]["ctrl_exact_step_f"]
+    res["step_targets"] = {**STEP_TARGET, "text_met": st["text"] <= STEP_TARGET["text"],
+                           "stack_met": max(st["stack_static"], st["stack_measured"])
+                           <= STEP_TARGET["stack"],
+                           "instructions_met": st["instructions_per_call"]
+                           <= STEP_TARGET["instructions"]}
     return res

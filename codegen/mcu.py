@@ -118,6 +118,39 @@ def static_stack(ci_path, entry):
     return depth(entry, frozenset()), sorted(used_ext)
 
 
+def reachable_text(obj, ci_path, entry):
+    """Bytes of code a program calling only ``entry`` links from one object.
+
+    With ``-ffunction-sections`` and ``--gc-sections`` the linker keeps the functions of the
+    object reachable from ``entry`` (call graph of ``-fcallgraph-info``); their sizes come
+    from ``arm-none-eabi-nm -S``.  libm callees are not counted.
+
+    Returns
+    -------
+    bytes : int
+    functions : list of str
+        The functions counted (``entry`` first).
+    """
+    text = pathlib.Path(ci_path).read_text()
+    edges = {}
+    for mt in re.finditer(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"', text):
+        # static functions are titled "file:name"
+        edges.setdefault(mt.group(1).split(":")[-1], set()).add(mt.group(2).split(":")[-1])
+    size = {}
+    for line in _run(["arm-none-eabi-nm", "-S", obj]).stdout.splitlines():
+        parts = line.split()
+        if len(parts) == 4 and parts[2].lower() == "t":
+            size[parts[3]] = int(parts[1], 16)
+    seen, todo = [], [entry]
+    while todo:
+        fn = todo.pop()
+        if fn in seen or fn not in size:
+            continue
+        seen.append(fn)
+        todo += sorted(edges.get(fn, ()))
+    return sum(size[f] for f in seen), seen
+
+
 # ---------------------------------------------------------------------------- goldens
 def _c_float(v):
     v = float(np.float32(v))

@@ -123,9 +123,39 @@ static int hand_paper_f(const float *x, const float *r, const float *p, const fl
   return 0;
 }
 
+/* the step functions on contexts initialised once per input row (wmr_init_f) */
+static wmr_ctx_f ctx_f[NROWS];
+
+static const wmr_ctx_f *row_ctx(const float *x)
+{
+  return &ctx_f[(unsigned)(x - bench_in_f[0]) / 25u];
+}
+
+static int exact_step_f(const float *x, const float *r, const float *p, const float *k,
+                        float *tau, float *diag)
+{
+  (void)p; (void)k; (void)diag;
+  return wmr_ctrl_exact_step_f(row_ctx(x), x, r, tau, 0);
+}
+
+static int exact_step_diag_f(const float *x, const float *r, const float *p, const float *k,
+                             float *tau, float *diag)
+{
+  (void)p; (void)k;
+  return wmr_ctrl_exact_step_f(row_ctx(x), x, r, tau, diag);
+}
+
+static int paper_step_f(const float *x, const float *r, const float *p, const float *k,
+                        float *tau, float *diag)
+{
+  (void)p; (void)k; (void)diag;
+  return wmr_ctrl_paper_step_f(row_ctx(x), x, r, tau, 0);
+}
+
 int main(void)
 {
   uint32_t t0, t1;
+  unsigned row;
   SYST_RVR = 0xFFFFFFu;
   SYST_CVR = 0u;
   SYST_CSR = 5u; /* enable, processor clock, no interrupt */
@@ -137,7 +167,16 @@ int main(void)
   mcu_puts(" ");
   mcu_put_uint(elapsed(t0, t1));
   mcu_puts("\n");
+  for (row = 0; row < NROWS; ++row) {
+    if (wmr_init_f(&ctx_f[row], bench_in_f[row] + 15, bench_in_f[row] + 20) != WMR_OK) {
+      mcu_puts("mcu_bench: wmr_init_f failed\n");
+      return 1;
+    }
+  }
   bench_f("empty_loop", empty_f, NCALLS);
+  bench_f("ctrl_exact_step_f", exact_step_f, NCALLS);
+  bench_f("ctrl_exact_step_diag_f", exact_step_diag_f, NCALLS);
+  bench_f("ctrl_paper_step_f", paper_step_f, NCALLS);
   bench_f("ctrl_paper_f", wmr_ctrl_paper_f, NCALLS);
   bench_f("ctrl_exact_f", wmr_ctrl_exact_f, NCALLS);
   bench_f("sym_ctrl_paper_f", sym_paper_f, NCALLS);
