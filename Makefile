@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed-$(shell cat requirements.txt | md5sum | cut -c1-12)
 export PYTHONPATH := $(CURDIR)
 export PYTHONHASHSEED := 0
 
-.PHONY: all venv sysdeps derive codegen check-generated sim figures bench mcu fuzz studies test clean
+.PHONY: all venv sysdeps derive codegen check-generated sim figures bench mcu pil fuzz studies test clean
 
 all: derive codegen sim figures
 
@@ -39,6 +39,12 @@ figures: venv
 
 mcu: venv sysdeps
 	$(PY) -m codegen.mcu
+
+# Processor-in-the-loop: the float controller on QEMU mps2-an386 in closed loop with the
+# host plant (circle and forward parking, PIL_SECONDS each at 1 ms), against the host float run.
+PIL_SECONDS ?= 10
+pil: venv sysdeps
+	$(PY) -m harness.pil --t-end $(PIL_SECONDS)
 
 # Benchmarks + robustness sweeps -> build/bench, build/sweep, docs/benchmarks.md (~5-10 min).
 bench: venv sysdeps

@@ -144,6 +144,13 @@ def main(argv=None):
             for n, f in res["mcu"]["functions"].items():
                 log(f"bench: M4F {n:13s} {f['instructions_per_call']:9.1f} instructions/call, "
                     f"text {f['text']} B, stack {f['stack_static']}/{f['stack_measured']} B")
+            from . import cycles
+            res["cycles"] = cycles.estimate(res["mcu"])
+            for n, f in res["cycles"]["steps"].items():
+                log(f"bench: M4F {n} ~{f['cycles_per_call']:.0f} cycles/call (llvm-mca CPI "
+                    f"{f['mca_cpi']:.2f}), {f['us_at_f_cpu']:.2f} us at "
+                    f"{res['cycles']['f_cpu_hz'] / 1e6:.0f} MHz, "
+                    f"{100 * f['share_of_period']:.2f} % of a 1 ms period")
         if "walltime" not in args.skip:
             res["wall_times"] = wall_times()
             log("bench: wall time " + ", ".join(f"{k} {v['wall_s']:.1f} s"
@@ -158,6 +165,12 @@ def main(argv=None):
         print(f"bench: error: {exc}", file=sys.stderr)
         return 1
     res["bench_wall_s"] = time.perf_counter() - t0
+    pj = common.ROOT / "build" / "pil" / "pil.json"
+    if pj.exists():
+        try:
+            res["pil"] = json.loads(pj.read_text())
+        except ValueError:
+            pass
     fz = common.ROOT / "build" / "fuzz" / "fuzz.json"
     if fz.is_file():
         try:

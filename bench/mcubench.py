@@ -127,12 +127,15 @@ def build_and_run(outdir=common.BUILD / "mcu"):
     calls0, ticks0, _ = fns.pop("empty_loop")
     res = {"qemu": " ".join(cmd[:-1]) + " <elf>", "cflags": " ".join(flags),
            "instructions_per_tick": per_tick, "calibration": {"nops": nops, "ticks": ticks},
-           "empty_loop_instructions_per_call": ticks0 * per_tick / calls0, "functions": {}}
+           "empty_loop_instructions_per_call": ticks0 * per_tick / calls0, "functions": {},
+           "libm": {}}
     for name, (calls, tk, stack) in fns.items():
         ipc = (tk - ticks0 * calls / calls0) * per_tick / calls
-        res["functions"][name] = {"calls": calls, "ticks": tk, "instructions_per_call": ipc,
-                                  "resolution_instructions": per_tick / calls,
-                                  "stack_measured": stack, **sizes[name]}
+        entry = {"calls": calls, "ticks": tk, "instructions_per_call": ipc,
+                 "resolution_instructions": per_tick / calls, "stack_measured": stack,
+                 **sizes.get(name, {})}
+        res["libm" if name.startswith("libm_") else "functions"].setdefault(name, {})
+        res["libm" if name.startswith("libm_") else "functions"][name] = entry
     ex = res["functions"]["ctrl_exact_f"]
     res["targets"] = {"text": TARGET_TEXT, "stack": TARGET_STACK,
                       "text_met": ex["text"] <= TARGET_TEXT,

@@ -5,6 +5,9 @@ from . import common
 
 NS_TARGET = 100.0     # ns/call, exact controller, double, host
 PY_RATIO_TARGET = 1000.0
+STEP_RATIO_TARGET = 1.0   # wmr_ctrl_exact_step (double, diag NULL) / direct CasADi construction
+STEP_NS_TARGET = 45.0     # ns/call, wmr_ctrl_exact_step, double, diag NULL
+PAPER_STEP_NS_TARGET = 25.0  # ns/call, wmr_ctrl_paper_step, double, diag NULL
 
 
 def _f(v, fmt="{:.1f}"):
@@ -75,6 +78,88 @@ def _controller(c):
         lines.append(f"| `{name}` | {s['n_instructions']} | {s['arithmetic_ops']} | {hist} |")
     lines += ["", "SymPy cse temporaries of reference (a): " + ", ".join(
         f"`{k}` {v['cse_temporaries']}" for k, v in c["refgen"].items()) + ".", ""]
+    return lines
+
+
+def _steps(c):
+    """The step functions against reference (c), the direct CasADi construction."""
+    im = c["impls"]
+    if "gen_exact_step" not in im:
+        return []
+    rows = [("`wmr_ctrl_exact_step`, diag NULL", "gen_exact_step", "direct_exact"),
+            ("`wmr_ctrl_exact_step`, diag", "gen_exact_step_diag", "direct_exact"),
+            ("`wmr_ctrl_paper_step`, diag NULL", "gen_paper_step", "direct_paper"),
+            ("`wmr_ctrl_exact_step_f`, diag NULL", "gen_exact_step_f", None),
+            ("`wmr_ctrl_paper_step_f`, diag NULL", "gen_paper_step_f", None),
+            ("`wmr_ctrl_exact` (pure function, diag)", "gen_exact", "direct_exact")]
+    lines = ["## Step functions and the direct CasADi construction", "",
+             "The step functions on a context made once per input row by `wmr_init` (checks "
+             "of x and ref, singularity test, output check; the law of the lean graph "
+             "`codegen/lean.py`). Reference **(c) direct**: `bench/direct.py`, the same law built "
+             "by hand straight in CasADi SX (virtual-control derivatives by `jtimes`, outputs "
+             "tau and D, no checks, no SymPy) and emitted by CasADi's plain code generator, "
+             "built with the same compiler and flags and timed in the same interleaved run.", "",
+             "| call | ns/call (median) | ns/call (min) | Ir/call | (c) ns (median) | (c) Ir | "
+             "ratio ns (median) | ratio Ir |", "|---|---|---|---|---|---|---|---|"]
+    for label, g, r in rows:
+        gi = im[g]
+        ri = im.get(r) if r else None
+        lines.append(
+            f"| {label} | {gi['ns_median']:.1f} | {gi['ns_min']:.1f} | "
+            f"{_f(gi.get('ir_per_call'), '{:.0f}')} | "
+            f"{_f(ri['ns_median']) if ri else '-'} | "
+            f"{_f(ri.get('ir_per_call'), '{:.0f}') if ri else '-'} | "
+            f"{(gi['ns_median'] / ri['ns_median']) if ri else float('nan'):.2f} | "
+            f"{_f(gi['ir_per_call'] / ri['ir_per_call'] if ri and gi.get('ir_per_call') and ri.get('ir_per_call') else None, '{:.2f}')} |".replace("| nan |", "| - |"))
+    d = c.get("refgen", {}).get("direct")
+    if d:
+        lines += ["", "SX instructions of reference (c): " + ", ".join(
+            f"`{k}` {v['n_instructions']}" for k, v in d.items()) + "."]
+    lines.append("")
+    return lines
+
+
+def _cycles(cy, m):
+    lines = ["## Cycles on a real Cortex-M4F (estimate)", "",
+             f"`{cy['tool']}` on the assembly of the float step (`arm-none-eabi-gcc -S`, flags of "
+             "`make mcu`; the functions the step links, their `bl` calls to newlib removed): "
+             "cycles of one pass and the model's cycles per instruction (CPI). Cycles per call = "
+             "CPI x the instructions per call counted on QEMU (step and newlib's `sinf`/`cosf`, "
+             "whose instructions per call were measured alone on QEMU: "
+             + ", ".join(f"`{k}` {v:.0f}" for k, v in cy["libm_instructions_per_call"].items())
+             + "; the CPI of the controller code is applied to them too, and no flash wait "
+             "states are assumed). Microseconds at "
+             f"{cy['f_cpu_hz'] / 1e6:.0f} MHz (STM32F4 class) and the share of a "
+             f"{cy['period_s'] * 1e3:.0f} ms control period.", "",
+             "| step (float, diag NULL) | QEMU instructions/call | of which libm | llvm-mca "
+             "instructions/pass | llvm-mca cycles/pass | CPI | est. cycles/call | us/call | "
+             "share of 1 ms |", "|---|---|---|---|---|---|---|---|---|"]
+    for n, f in cy["steps"].items():
+        lines.append(f"| `{n}` | {f['qemu_instructions_per_call']:.0f} | "
+                     f"{f['qemu_libm_instructions']:.0f} ({', '.join(f'{k} x{v}' for k, v in f['libm_calls'].items())}) | "
+                     f"{f['mca_instructions_per_pass']:.0f} | {f['mca_cycles_per_pass']:.0f} | "
+                     f"{f['mca_cpi']:.2f} | {f['cycles_per_call']:.0f} | "
+                     f"{f['us_at_f_cpu']:.2f} | {100 * f['share_of_period']:.2f} % |")
+    lines += ["", "The model is path-insensitive (every instruction of the step once, error "
+              "branches included, the finiteness loops once), which is why its instruction count "
+              "differs from QEMU's; the estimate uses QEMU's count of what actually executes.", ""]
+    return lines
+
+
+def _pil(p):
+    lines = ["## Processor-in-the-loop (`make pil`)", "",
+             "The float step functions on QEMU `mps2-an386` (firmware `harness/c/pil_fw.c`, "
+             "UART0), in closed loop with the host plant (RK4 of `harness/c/wmr_rk4.h`, 1 ms, "
+             "zero-order hold), against the same controller code compiled for the host "
+             f"(float). Tolerance on the position deviation: {p['tol_m']:g} m.", "",
+             "| scenario | periods | max position deviation [m] | max heading deviation [rad] "
+             "| max torque deviation [N m] | status mismatches | verdict |",
+             "|---|---|---|---|---|---|---|"]
+    for n, r in p["scenarios"].items():
+        lines.append(f"| {n} | {r['steps']} | {r['max_position_deviation_m']:.3g} | "
+                     f"{r['max_heading_deviation_rad']:.3g} | {r['max_torque_deviation_Nm']:.3g} | "
+                     f"{r['status_mismatches']} | {_met(r['within_tol'])} |")
+    lines.append("")
     return lines
 
 
@@ -277,7 +362,32 @@ def render(res):
                      f"{ns:.1f} ns/call (median; runs {min(ge['ns_runs']):.1f} .. "
                      f"{max(ge['ns_runs']):.1f}; {_f(ge.get('ir_per_call'), '{:.0f}')} "
                      f"instructions) | {_met(ns <= NS_TARGET)} |")
+    if c and "gen_exact_step" in c["impls"]:
+        im = c["impls"]
+        st, dr, ps = im["gen_exact_step"], im["direct_exact"], im["gen_paper_step"]
+        ratio = st["ns_median"] / dr["ns_median"]
+        lines.append(f"| `wmr_ctrl_exact_step`, double, diag NULL: <= {STEP_RATIO_TARGET:.1f} x "
+                     f"the direct CasADi construction | {ratio:.2f} x ({st['ns_median']:.1f} vs "
+                     f"{dr['ns_median']:.1f} ns, medians of one interleaved run; Ir "
+                     f"{_f(st.get('ir_per_call'), '{:.0f}')} vs {_f(dr.get('ir_per_call'), '{:.0f}')}) "
+                     f"| {_met(ratio <= STEP_RATIO_TARGET)} |")
+        lines.append(f"| `wmr_ctrl_exact_step`, double, diag NULL: <= {STEP_NS_TARGET:.0f} ns/call | "
+                     f"{st['ns_median']:.1f} ns (median; min {st['ns_min']:.1f}) | "
+                     f"{_met(st['ns_median'] <= STEP_NS_TARGET)} |")
+        lines.append(f"| `wmr_ctrl_paper_step`, double, diag NULL: <= {PAPER_STEP_NS_TARGET:.0f} "
+                     f"ns/call | {ps['ns_median']:.1f} ns (median; min {ps['ns_min']:.1f}) | "
+                     f"{_met(ps['ns_median'] <= PAPER_STEP_NS_TARGET)} |")
     m = res.get("mcu")
+    if m and "step_targets" in m:
+        sf, stt = m["functions"]["ctrl_exact_step_f"], m["step_targets"]
+        lines.append(f"| `wmr_ctrl_exact_step_f`, Cortex-M4F: text <= {stt['text']} B (linked for a "
+                     f"step-only program) | {sf['text']} B | {_met(stt['text_met'])} |")
+        lines.append(f"| `wmr_ctrl_exact_step_f`, Cortex-M4F: stack <= {stt['stack']} B | "
+                     f"{sf['stack_static']} B own code / {sf['stack_measured']} B measured | "
+                     f"{_met(stt['stack_met'])} |")
+        lines.append(f"| `wmr_ctrl_exact_step_f`, Cortex-M4F: <= {stt['instructions']} "
+                     f"instructions/call | {sf['instructions_per_call']:.0f} | "
+                     f"{_met(stt['instructions_met'])} |")
     if m:
         ex, t = m["functions"]["ctrl_exact_f"], m["targets"]
         lines.append(f"| exact controller, float, Cortex-M4F: text <= {t['text']} B | {ex['text']} B "
@@ -296,11 +406,16 @@ def render(res):
                      f"{_met(w['derive']['met'])} |")
     lines.append("")
     if c:
+        lines += _steps(c)
         lines += _controller(c)
     if t:
         lines += _throughput(t)
     if m:
         lines += _mcu(m)
+    if res.get("cycles") and m:
+        lines += _cycles(res["cycles"], m)
+    if res.get("pil"):
+        lines += _pil(res["pil"])
     if w:
         lines += ["## Wall time of the pipeline steps", "", "| step | command | wall time | exit |",
                   "|---|---|---|---|"]

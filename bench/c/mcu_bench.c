@@ -9,6 +9,7 @@
  * ticks of the whole loop are reported:
  *   "cal <nops> <ticks>" and "fn <name> <calls> <ticks> <stack bytes>".
  */
+#include <math.h>
 #include <stdint.h>
 
 #include "mcu.h"
@@ -123,6 +124,23 @@ static int hand_paper_f(const float *x, const float *r, const float *p, const fl
   return 0;
 }
 
+/* newlib's float sine and cosine alone (the step calls each twice), for the cycle model */
+static int libm_sinf(const float *x, const float *r, const float *p, const float *k,
+                     float *tau, float *diag)
+{
+  (void)p; (void)k; (void)diag;
+  tau[0] = sinf(x[2] + r[6]);
+  return 0;
+}
+
+static int libm_cosf(const float *x, const float *r, const float *p, const float *k,
+                     float *tau, float *diag)
+{
+  (void)p; (void)k; (void)diag;
+  tau[0] = cosf(x[2] + r[6]);
+  return 0;
+}
+
 /* the step functions on contexts initialised once per input row (wmr_init_f) */
 static wmr_ctx_f ctx_f[NROWS];
 
@@ -177,6 +195,8 @@ int main(void)
   bench_f("ctrl_exact_step_f", exact_step_f, NCALLS);
   bench_f("ctrl_exact_step_diag_f", exact_step_diag_f, NCALLS);
   bench_f("ctrl_paper_step_f", paper_step_f, NCALLS);
+  bench_f("libm_sinf", libm_sinf, NCALLS);
+  bench_f("libm_cosf", libm_cosf, NCALLS);
   bench_f("ctrl_paper_f", wmr_ctrl_paper_f, NCALLS);
   bench_f("ctrl_exact_f", wmr_ctrl_exact_f, NCALLS);
   bench_f("sym_ctrl_paper_f", sym_paper_f, NCALLS);
