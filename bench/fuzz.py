@@ -61,8 +61,10 @@ def status_coverage(corpus_dir, outdir=OUT):
 
     Returns
     -------
-    dict
+    coverage : dict
         entry point -> list of 5 counts (status 0..4).
+    steps : dict
+        step function (``_garbage``: on a raw context image) -> list of 6 counts (0..5).
     """
     outdir = pathlib.Path(outdir)
     exe = outdir / "fuzz_wmr_replay"
@@ -72,8 +74,11 @@ def status_coverage(corpus_dir, outdir=OUT):
                 *common.generated_sources(), "-lm"])
     files = sorted(str(f) for f in pathlib.Path(corpus_dir).glob("*") if f.is_file())
     out = common.run([exe, *files]).stdout
-    return {m.group(1): [int(v) for v in m.group(2).split()]
-            for m in re.finditer(r"^status (\w+) ((?:\d+ ?){5})$", out, re.M)}
+    cov = {m.group(1): [int(v) for v in m.group(2).split()]
+           for m in re.finditer(r"^status (\w+) ((?:\d+ ?){5})$", out, re.M)}
+    steps = {m.group(1): [int(v) for v in m.group(2).split()]
+             for m in re.finditer(r"^stepstatus (\w+) ((?:\d+ ?){6})$", out, re.M)}
+    return cov, steps
 
 
 def _encode(sel, values, dbl):
@@ -113,6 +118,18 @@ def seed_corpus(path=CORPUS):
                 r = list(row)
                 r[j] = bad
                 blobs.append(_encode(i, r, True))
+    # init + step mode (selector bit 6, see fuzz_wmr.c)
+    spec = model.function("ctrl_exact")
+    ins = sampling.sample_inputs(spec, 1, 200)
+    x, ref, p, k = ([float(v) for v in a[0]] for a in ins)
+    for sel in range(8):
+        dbl = not (sel & 2)
+        blobs.append(_encode(0x40 | sel, p + k + x + ref, dbl))
+        blobs.append(_encode_scaled(0x40 | sel, p + k + x + ref))
+        blobs.append(_encode(0x40 | sel, [-p[0]] + p[1:] + k + x + ref, dbl))   # refused init
+        blobs.append(_encode(0x40 | sel, p + k + [float("nan")] + x[1:] + ref, dbl))
+        blobs.append(bytes([0x40 | 0x08 | sel]) + bytes(range(200)))          # garbage image
+        blobs.append(bytes([0x40 | 0x18 | sel]) + bytes(200))                 # zeros, marked valid
     for b in blobs:
         (path / f"seed-{hashlib.sha1(b).hexdigest()[:16]}").write_bytes(b)
     return len(blobs)
@@ -154,7 +171,7 @@ def run(seconds=None, runs=None, outdir=OUT, corpus=CORPUS, jobs=1, quiet=False)
                                        if "fuzz_wmr:" in l or "ERROR" in l or "runtime error" in l)
                              if p.returncode else "")
     if p.returncode == 0:
-        stats["status_coverage"] = status_coverage(work, outdir)
+        stats["status_coverage"], stats["step_status_coverage"] = status_coverage(work, outdir)
         stats["entry_points_reaching_all_their_codes"] = sum(
             all(c[s] > 0 for s in _codes(n)) for n, c in stats["status_coverage"].items())
     (outdir / "fuzz.json").write_text(json.dumps(stats, indent=2) + "\n")
@@ -169,6 +186,10 @@ def run(seconds=None, runs=None, outdir=OUT, corpus=CORPUS, jobs=1, quiet=False)
                   f"reached by {stats['entry_points_reaching_all_their_codes']}/16 entry points")
             for n, c in stats["status_coverage"].items():
                 print(f"  {n:22s} " + " ".join(f"{v:5d}" for v in c))
+            print("fuzz: init + step (status 0..5, 5 = bad context; _garbage: raw context "
+                  "images)")
+            for n, c in stats.get("step_status_coverage", {}).items():
+                print(f"  {n:30s} " + " ".join(f"{v:5d}" for v in c))
         if p.returncode:
             print(stats["crash_report"], file=sys.stderr)
             print(f"fuzz: crashing inputs in {crashes}", file=sys.stderr)

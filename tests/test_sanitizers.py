@@ -1,6 +1,7 @@
 """The C harness under AddressSanitizer + UndefinedBehaviorSanitizer: every scenario of
 Sec. 6 with paper, exact and its baseline, briefly; no sanitizer report, clean exit."""
 import os
+import re
 import shutil
 import subprocess
 
@@ -74,6 +75,12 @@ def test_libfuzzer_smoke_over_committed_corpus(tmp_path):
     for name in ("wmr_ctrl_paper", "wmr_ctrl_exact"):
         ok, nonfinite, singular, _overflow, badparam = cov[name]
         assert ok > 0 and nonfinite > 0 and singular > 0 and badparam > 0, cov[name]
+    steps = stats["step_status_coverage"]
+    assert len(steps) == 8
+    for name in ("wmr_ctrl_paper_step", "wmr_ctrl_exact_step_f"):
+        ok, nonfinite, _sing, _overflow, _bad, badctx = steps[name]
+        assert ok > 0 and nonfinite > 0 and badctx > 0, steps[name]
+        assert steps[name + "_garbage"][5] > 0, steps[name + "_garbage"]
 
 
 @needs_clang
@@ -93,4 +100,24 @@ def test_fuzzer_catches_a_broken_contract(tmp_path):
     res = subprocess.run([str(exe), "-runs=0", f"-artifact_prefix={tmp_path}/",
                           str(fuzz.CORPUS)], capture_output=True, text=True)
     assert res.returncode != 0
-    assert "fuzz_wmr: wmr_ctrl_paper returned" in res.stderr
+    assert re.search(r"fuzz_wmr: wmr_ctrl_paper(_step)? returned", res.stderr)
+
+
+@needs_clang
+def test_fuzzer_catches_a_step_that_accepts_a_bad_context(tmp_path):
+    """A copy whose exact step skips the validity word must crash the fuzzer on the
+    committed init + step seeds (refused init, garbage context image)."""
+    from bench import fuzz
+    broken = tmp_path / "gen"
+    shutil.copytree(common.GENERATED, broken)
+    f = broken / "wmr_ctrl_exact.c"
+    text = f.read_text()
+    assert "ctx->valid != WMR_CTX_VALID" in text
+    f.write_text(text.replace("ctx->valid != WMR_CTX_VALID", "0"))
+    exe = tmp_path / "fuzz_broken"
+    common.run([fuzz.clang(), "-std=c99", "-g", "-O1", *fuzz.SAN, f"-I{broken}", "-o", exe,
+                common.BENCH_C / "fuzz_wmr.c", *sorted(broken.glob("wmr_*.c")), "-lm"])
+    res = subprocess.run([str(exe), "-runs=0", f"-artifact_prefix={tmp_path}/",
+                          str(fuzz.CORPUS)], capture_output=True, text=True)
+    assert res.returncode != 0
+    assert "fuzz_wmr: wmr_ctrl_exact_step returned" in res.stderr

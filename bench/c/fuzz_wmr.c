@@ -14,6 +14,17 @@
  *   - status != 0: every output is 0, except the controllers' diag[WMR_DIAG_D], which may
  *     hold D (finite inputs and valid parameters);
  *   - WMR_E_SINGULAR (2) only from the controllers.
+ * Byte 0 with bit 6 set selects the init + step mode instead (fuzz_step below): bit 0 the
+ * variant (paper / exact), bit 1 the build (double / float), bit 2 diag (NULL / a buffer),
+ * bit 3 the context (made by wmr_init from decoded p, k / the next sizeof(ctx) input bytes
+ * as a raw, garbage context image), bit 4 (garbage image only) overwrite its validity word
+ * with WMR_CTX_VALID (a corrupted context that still looks initialised), bit 7 the decoding.
+ * Asserted: wmr_init returns 4 exactly for non-finite or out-of-range p, k and 0 otherwise;
+ * a step on a context that init refused, or on an image without the validity word, returns
+ * WMR_E_BAD_CTX (5) with zero torque (and zero diag); a step on an initialised context
+ * follows the contract above (status 0..3, 1 exactly for non-finite x or ref); a step on
+ * a corrupted context marked valid returns some status 0..5, finite torque on 0 and zero
+ * torque otherwise -- and never undefined behaviour (sanitizers).
  * Built with clang -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
  * (bench/fuzz.py), so out-of-bounds accesses and undefined behaviour abort as well.
  * With -DFUZZ_REPLAY_MAIN (no -fsanitize=fuzzer) it is a replay tool instead: it runs
@@ -60,6 +71,10 @@ static const Fn FNS[16] = {
 };
 
 static unsigned long status_count[16][5];
+/* init + step mode: [paper, exact, paper_f, exact_f][context made by init, garbage][status] */
+static unsigned long step_count[4][2][6];
+static const char *const STEP_NAMES[4] = {"wmr_ctrl_paper_step", "wmr_ctrl_exact_step",
+                                          "wmr_ctrl_paper_step_f", "wmr_ctrl_exact_step_f"};
 
 static void fail(const Fn *f, int st, const char *what)
 {
@@ -135,6 +150,122 @@ static void check(const Fn *f, int st, const double *in, const double *out)
   }
 }
 
+static void step_fail(int fn, int st, const char *what)
+{
+  fprintf(stderr, "fuzz_wmr: %s returned %d: %s\n", STEP_NAMES[fn], st, what);
+  abort();
+}
+
+/* next input entry as double (raw native double or float, or scaled int16 / 256) */
+static double next_value(const uint8_t *data, size_t size, size_t *pos, int scaled, int dbl)
+{
+  if (scaled) {
+    int16_t v = 0;
+    if (*pos + 2 <= size) v = (int16_t)(data[*pos] | (data[*pos + 1] << 8));
+    *pos += 2;
+    return (double)v / 256.0;
+  }
+  if (dbl) {
+    double v = 0.0;
+    if (*pos + sizeof v <= size) memcpy(&v, data + *pos, sizeof v);
+    *pos += sizeof v;
+    return v;
+  } else {
+    float v = 0.0f;
+    if (*pos + sizeof v <= size) memcpy(&v, data + *pos, sizeof v);
+    *pos += sizeof v;
+    return (double)v;
+  }
+}
+
+static void fuzz_step(const uint8_t *data, size_t size)
+{
+  const int exact = data[0] & 1, flt = (data[0] >> 1) & 1, want_diag = (data[0] >> 2) & 1;
+  const int garbage = (data[0] >> 3) & 1, force = (data[0] >> 4) & 1, scaled = data[0] >> 7;
+  const int fn = exact + 2 * flt;
+  wmr_ctx dc;
+  wmr_ctx_f fc;
+  double pk[10], xr[15], tau[2], diag[WMR_NDIAG];
+  int j, st, init_st = -1, bad_pk = 0, nonfinite = 0;
+  size_t pos = 1;
+  memset(&dc, 0, sizeof dc);
+  memset(&fc, 0, sizeof fc);
+  if (garbage) {
+    size_t n = flt ? sizeof fc : sizeof dc;
+    size_t avail = size > pos ? size - pos : 0;
+    memcpy(flt ? (void *)&fc : (void *)&dc, data + pos, avail < n ? avail : n);
+    pos += n;
+    if (force) {
+      dc.valid = WMR_CTX_VALID;
+      fc.valid = WMR_CTX_VALID;
+    }
+  } else {
+    for (j = 0; j < 10; ++j) {
+      pk[j] = next_value(data, size, &pos, scaled, !flt);
+      if (!isfinite(pk[j]) || (j == 4 ? pk[j] < 0 : !(pk[j] > 0))) bad_pk = 1;
+    }
+  }
+  for (j = 0; j < 15; ++j) {
+    xr[j] = next_value(data, size, &pos, scaled, !flt);
+    if (!isfinite(xr[j])) nonfinite = 1;
+  }
+  for (j = 0; j < 2; ++j) tau[j] = NAN;
+  for (j = 0; j < WMR_NDIAG; ++j) diag[j] = NAN;
+  if (!flt) {
+    if (!garbage) init_st = wmr_init(&dc, pk, pk + 5);
+    st = (exact ? wmr_ctrl_exact_step : wmr_ctrl_paper_step)(&dc, xr, xr + 5, tau,
+                                                             want_diag ? diag : 0);
+  } else {
+    float fpk[10], fxr[15], ftau[2] = {NAN, NAN}, fdiag[WMR_NDIAG];
+    for (j = 0; j < 10; ++j) fpk[j] = (float)pk[j];
+    for (j = 0; j < 15; ++j) fxr[j] = (float)xr[j];
+    for (j = 0; j < WMR_NDIAG; ++j) fdiag[j] = NAN;
+    if (!garbage) {
+      /* the float init sees the float-rounded values: re-derive the expectation */
+      bad_pk = 0;
+      for (j = 0; j < 10; ++j)
+        if (!isfinite(fpk[j]) || (j == 4 ? fpk[j] < 0 : !(fpk[j] > 0))) bad_pk = 1;
+      init_st = wmr_init_f(&fc, fpk, fpk + 5);
+    }
+    nonfinite = 0;
+    for (j = 0; j < 15; ++j)
+      if (!isfinite(fxr[j])) nonfinite = 1;
+    st = (exact ? wmr_ctrl_exact_step_f : wmr_ctrl_paper_step_f)(&fc, fxr, fxr + 5, ftau,
+                                                                 want_diag ? fdiag : 0);
+    for (j = 0; j < 2; ++j) tau[j] = (double)ftau[j];
+    for (j = 0; j < WMR_NDIAG; ++j) diag[j] = (double)fdiag[j];
+  }
+  if (st < 0 || st > 5) step_fail(fn, st, "status outside 0..5");
+  step_count[fn][garbage][st]++;
+  if (st == WMR_OK) {
+    for (j = 0; j < 2; ++j)
+      if (!isfinite(tau[j])) step_fail(fn, st, "status 0 with a non-finite torque");
+    if (want_diag)
+      for (j = 0; j < WMR_NDIAG; ++j)
+        if (!isfinite(diag[j])) step_fail(fn, st, "status 0 with a non-finite diag");
+  } else {
+    for (j = 0; j < 2; ++j)
+      if (tau[j] != 0.0) step_fail(fn, st, "non-zero torque on an error status");
+    if (want_diag)
+      for (j = 0; j < WMR_NDIAG; ++j)
+        if (j != WMR_DIAG_D && diag[j] != 0.0) step_fail(fn, st, "non-zero diag on an error");
+  }
+  if (!garbage) {
+    if (init_st != (bad_pk ? WMR_E_BAD_PARAM : WMR_OK))
+      step_fail(fn, init_st, "wmr_init status does not match the parameters and gains");
+    if (bad_pk) {
+      if (st != WMR_E_BAD_CTX) step_fail(fn, st, "step on a refused context not reported as 5");
+      if (want_diag && diag[WMR_DIAG_D] != 0.0) step_fail(fn, st, "diag[D] on a refused context");
+    } else {
+      if (st == WMR_E_BAD_CTX || st == WMR_E_BAD_PARAM) step_fail(fn, st, "valid context refused");
+      if (nonfinite != (st == WMR_E_NONFINITE_INPUT))
+        step_fail(fn, st, "non-finite x/ref and status 1 disagree");
+    }
+  } else if ((flt ? fc.valid : dc.valid) != WMR_CTX_VALID) {
+    if (st != WMR_E_BAD_CTX) step_fail(fn, st, "uninitialised context not reported as 5");
+  }
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
   double din[MAXIN], dout[MAXOUT + 4], win[MAXIN], wout[MAXOUT + 4];
@@ -145,6 +276,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
   int i, j, n = 0, nout = 0, st, scaled;
   size_t pos = 1;
   if (size < 1) return 0;
+  if (data[0] & 0x40) {
+    fuzz_step(data, size);
+    return 0;
+  }
   i = data[0] & 15;
   scaled = data[0] >> 7;
   f = &FNS[i];
@@ -212,6 +347,13 @@ int main(int argc, char **argv)
   for (i = 0; i < 16; ++i)
     printf("status %s %lu %lu %lu %lu %lu\n", FNS[i].name, status_count[i][0],
            status_count[i][1], status_count[i][2], status_count[i][3], status_count[i][4]);
+  for (i = 0; i < 4; ++i) {
+    int g;
+    for (g = 0; g < 2; ++g)
+      printf("stepstatus %s%s %lu %lu %lu %lu %lu %lu\n", STEP_NAMES[i], g ? "_garbage" : "",
+             step_count[i][g][0], step_count[i][g][1], step_count[i][g][2],
+             step_count[i][g][3], step_count[i][g][4], step_count[i][g][5]);
+  }
   return 0;
 }
 #endif
