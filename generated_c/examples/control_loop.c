@@ -1,5 +1,6 @@
-/* Control loop with the float build of the exact controller.  Compiled and run by
- * tests/test_codegen_example.py; the same text is shown in generated_c/README.md.
+/* Control loop with the float build of the exact controller: init once, step per period.
+ * Compiled and run by tests/test_codegen_example.py and, through CMake and pkg-config, by
+ * tests/test_consumer.py; the same text is shown in generated_c/README.md.
  * Build (from the repository root):
  *   cc -std=c99 -O2 -Igenerated_c generated_c/examples/control_loop.c generated_c/wmr_*.c -lm
  */
@@ -16,7 +17,12 @@ int main(void)
   float x[WMR_NX] = {0.3f, -0.7f, 0.6458f, 0.0f, 0.0f}; /* x0, y0, theta, omega_r, omega_l */
   float diag[WMR_NDIAG] = {0};
   const float dt = 0.001f; /* control period [s] */
+  wmr_ctx_f ctx;
   int step, faults = 0;
+  /* once: validate p and k (a refused context makes every step return WMR_E_BAD_CTX) */
+  if (wmr_init_f(&ctx, p, k) != WMR_OK) {
+    return 1;
+  }
   for (step = 0; step < 2000; ++step) {
     float t[1], ref[WMR_NREF], tau[WMR_NTAU], xdot[WMR_NX];
     int i, st;
@@ -24,7 +30,8 @@ int main(void)
     if (wmr_ref_circle_f(t, rp, ref) != WMR_OK) {
       return 1;
     }
-    st = wmr_ctrl_exact_f(x, ref, p, k, tau, diag);
+    /* every period: diag NULL (not computed), except every 100th period for logging */
+    st = wmr_ctrl_exact_step_f(&ctx, x, ref, tau, step % 100 == 99 ? diag : NULL);
     if (st != WMR_OK) {
       /* tau is {0, 0} and safe to apply; diag[WMR_DIAG_D] holds D on WMR_E_SINGULAR */
       ++faults;
