@@ -63,9 +63,12 @@ def _controller(c):
             g = im[f"gen_{v}"].get("ir_per_call")
             k = ko[v]["ir_per_call"]
             a = im[f"sym_{v}"].get("ir_per_call")
-            parts.append(f"`{v}`: entry point {g:.0f} Ir = main CasADi kernel {k:.0f} Ir + "
-                         f"checks, D guard and copies {g - k:.0f} Ir; the kernel alone is "
-                         f"{k / a:.2f} x reference (a)")
+            s = im.get(f"gen_{v}_step", {}).get("ir_per_call")
+            parts.append(f"`{v}`: the CasADi kernels of a step without diagnostics (guard: D, "
+                         f"N and the sines/cosines; law) {k:.0f} Ir; the step "
+                         f"{_f(s, '{:.0f}')} Ir (kernels + checks of x and ref, singularity "
+                         f"test, output check, copies); the pure function with diagnostics "
+                         f"{g:.0f} Ir; the kernels alone are {k / a:.2f} x reference (a)")
         lines += ["", "Where the generated double build spends its instructions (callgrind, "
                   "kernels exposed with `-Dstatic=` in a separate driver build): "
                   + "; ".join(parts) + "."]

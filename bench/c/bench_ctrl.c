@@ -121,16 +121,23 @@ LOOP_D(loop_direct_paper, DIRECT(ref_direct_paper))
 LOOP_D(loop_direct_exact, DIRECT(ref_direct_exact))
 
 #ifdef BENCH_KERNELS
+/* the CasADi kernels of the step alone: the guard (D, N and the carry) and the law */
 int wmr_ctrl_paper_kernel(const double **arg, double **res, int *iw, double *w, int mem);
 int wmr_ctrl_exact_kernel(const double **arg, double **res, int *iw, double *w, int mem);
+int wmr_ctrl_paper_kernel_den(const double **arg, double **res, int *iw, double *w, int mem);
+int wmr_ctrl_exact_kernel_den(const double **arg, double **res, int *iw, double *w, int mem);
 #define KERN(K)                                                            \
   do {                                                                     \
-    const double *arg[4];                                                  \
+    const double *arg[5];                                                  \
     double *res[2];                                                        \
+    double dn[8];                                                          \
     int iw[1] = {0};                                                       \
     double w[1] = {0};                                                     \
     arg[0] = r; arg[1] = r + 5; arg[2] = r + 15; arg[3] = r + 20;          \
-    res[0] = tau; res[1] = diag;                                           \
+    arg[4] = dn + 2;                                                       \
+    res[0] = dn; res[1] = 0;                                               \
+    (void)K##_den(arg, res, iw, w, 0);                                     \
+    res[0] = tau; res[1] = 0;                                              \
     (void)K(arg, res, iw, w, 0);                                           \
   } while (0)
 LOOP_D(loop_kern_paper, KERN(wmr_ctrl_paper_kernel))
