@@ -41,7 +41,7 @@ def build(outdir=common.BUILD, compiler=None):
     compiler = compiler or common.cc()
     csrc, info = refgen.generate(outdir)
     dsrc, dinfo = direct.generate(outdir)
-    info = {**info, "direct": dinfo}
+    info = {"sympy": info, "direct": dinfo}
     exe = outdir / "bench_ctrl"
     hand_f = outdir / "ref_hand_f.o"
     common.run([compiler, *common.HOST_CFLAGS, "-DHAND_FLOAT", "-c",
@@ -135,7 +135,9 @@ def measure(calls=200_000, reps=7, valgrind=True, outdir=common.BUILD, log=print
     """Run the controller benchmark; returns the ``controller`` section of bench.json."""
     exe, inputs, info = build(outdir)
     res = {"calls_per_rep": calls, "reps": reps, "cflags": " ".join(common.HOST_CFLAGS),
-           "compiler": common.compiler_version(common.cc()), "refgen": info, "impls": {}}
+           "compiler": common.compiler_version(common.cc()), "refgen": info["sympy"],
+           "direct": info["direct"],
+           "impls": {}}
     runs = {impl: [] for impl in ("none", *IMPLS)}
     for _ in range(reps):
         for impl in runs:

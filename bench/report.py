@@ -114,7 +114,7 @@ def _steps(c):
             f"{_f(ri.get('ir_per_call'), '{:.0f}') if ri else '-'} | "
             f"{(gi['ns_median'] / ri['ns_median']) if ri else float('nan'):.2f} | "
             f"{_f(gi['ir_per_call'] / ri['ir_per_call'] if ri and gi.get('ir_per_call') and ri.get('ir_per_call') else None, '{:.2f}')} |".replace("| nan |", "| - |"))
-    d = c.get("refgen", {}).get("direct")
+    d = c.get("direct")
     if d:
         lines += ["", "SX instructions of reference (c): " + ", ".join(
             f"`{k}` {v['n_instructions']}" for k, v in d.items()) + "."]
