@@ -437,7 +437,11 @@ def render(res):
               "denormals, huge values) or as int16/256 (to reach the valid paths); it aborts "
               "when a call breaks the documented contract (status outside 0..4, a non-finite "
               "input not reported as 1, an invalid parameter not reported as 4, status 0 with a "
-              "non-finite output, status != 0 with a non-zero output or torque). Seed corpus: "
+              "non-finite output, status != 0 with a non-zero output or torque); and `wmr_init` + the "
+              "four step functions on contexts made by `wmr_init` (bad parameters must give 4 "
+              "and a context every step refuses with 5) and on raw garbage context images "
+              "(5 unless marked valid; marked valid: any status, zero torque on errors, no "
+              "undefined behaviour). Seed corpus: "
               "`bench/corpus/` (committed; `python -m bench.fuzz --seed-corpus` rewrites it). "
               "Statistics of the last run: `build/fuzz/fuzz.json`.",
               "* `tests/test_sanitizers.py`: the C harness built with "
@@ -459,6 +463,13 @@ def render(res):
         for n, c in (fz.get("status_coverage") or {}).items():
             lines.append(f"| `{n}` | " + " | ".join(str(v) for v in c) + " |")
         lines.append("")
+        st = fz.get("step_status_coverage")
+        if st:
+            lines += ["Init + step (`_garbage`: raw context images):", "",
+                      "| step | 0 | 1 | 2 | 3 | 4 | 5 bad context |", "|---|---|---|---|---|---|---|"]
+            for n, c in st.items():
+                lines.append(f"| `{n}` | " + " | ".join(str(v) for v in c) + " |")
+            lines.append("")
     return "\n".join(lines)
 
 
