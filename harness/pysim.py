@@ -32,7 +32,8 @@ def functions():
 
 @functools.lru_cache(maxsize=None)
 def denominators():
-    """(D, N) of each controller, phi2 = -N / D, from the model (the C's guard kernel)."""
+    """(D, N, ...) of each controller, phi2 = -N / D, from the model (the C's guard kernel;
+    its first two entries; the rest are the values it passes on to the law)."""
     from codegen.registry import cfunction
     from derive.model import build_model
     return {f.name: cfunction(f).den for f in build_model().functions if f.kind == "controller"}
@@ -109,7 +110,7 @@ class _Loop:
         """One controller call with the library's singularity test (phi2 = -N/D)."""
         if not (np.all(np.isfinite(xm)) and np.all(np.isfinite(ref))):
             return np.zeros(2), np.zeros(7), STATUS_NONFINITE_INPUT
-        D, N = np.array(denominators()[name](xm, ref, self.p, self.k)).ravel()
+        D, N = np.array(denominators()[name](xm, ref, self.p, self.k)).ravel()[:2]
         if not (math.isfinite(D) and math.isfinite(N)) or abs(N) > self.phi2_max * abs(D) \
                 or not abs(D) > 0:
             diag = np.zeros(7)
