@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import pathlib
 import subprocess
 import sys
 import time
@@ -79,10 +80,15 @@ def parse_args(argv=None):
                     metavar="k1,..,k5", help="posture gains of the sweep (default Table 2)")
     ap.add_argument("--k-tracking", type=_vector("--k-tracking", 5), default=None,
                     metavar="k1,..,k5", help="tracking gains of the sweep (default Table 2)")
+    ap.add_argument("--posture-json", default=None, metavar="PATH",
+                    help="reuse a finished posture sweep (build/sweep/posture.json of an "
+                         "earlier run, about 30 min on 2 cores) instead of running it")
     ap.add_argument("--skip", action="append", default=[],
                     choices=("controller", "valgrind", "throughput", "mcu", "walltime", "sweeps"),
                     help="leave a section out (repeatable; the report says so)")
     args = ap.parse_args(argv)
+    if args.posture_json is not None and not pathlib.Path(args.posture_json).is_file():
+        ap.error(f"--posture-json: no such file {args.posture_json}")
     from derive import params as P
     try:
         if args.p is not None:
@@ -160,7 +166,7 @@ def main(argv=None):
             res["sweeps"] = sweep.main(args.grid, args.headings, args.draws, args.mismatch,
                                        args.seed, args.tau_max, args.jobs, p=args.p,
                                        k_posture=args.k_posture, k_tracking=args.k_tracking,
-                                       log=log)
+                                       log=log, posture=args.posture_json)
     except common.BenchError as exc:
         print(f"bench: error: {exc}", file=sys.stderr)
         return 1

@@ -77,7 +77,8 @@ def status_coverage(corpus_dir, outdir=OUT):
     cov = {m.group(1): [int(v) for v in m.group(2).split()]
            for m in re.finditer(r"^status (\w+) ((?:\d+ ?){5})$", out, re.M)}
     steps = {m.group(1): [int(v) for v in m.group(2).split()]
-             for m in re.finditer(r"^stepstatus (\w+) ((?:\d+ ?){6})$", out, re.M)}
+             for m in re.finditer(r"^(?:stepstatus|posturestatus) (\w+) ((?:\d+ ?){6})$", out,
+                                  re.M)}
     return cov, steps
 
 
@@ -130,6 +131,23 @@ def seed_corpus(path=CORPUS):
         blobs.append(_encode(0x40 | sel, p + k + [float("nan")] + x[1:] + ref, dbl))
         blobs.append(bytes([0x40 | 0x08 | sel]) + bytes(range(200)))          # garbage image
         blobs.append(bytes([0x40 | 0x18 | sel]) + bytes(200))                 # zeros, marked valid
+    # posture mode (selector bits 6 and 5): p, k, goal, park, period, four states
+    from derive import params as P
+    pk = list(P.table1().as_tuple()) + list(P.table2("posture").as_tuple())
+    goal = [1.0, -2.0, 0.7]
+    park = [0.005, 0.015, 0.0087, 0.026, 0.5, 0.5, 1.0, 0.05]
+    near = [1.001, -2.002, 0.701, 0.01, -0.01]
+    far = [-1.0, 1.0, 2.0, 0.0, 0.0]
+    for sel in (0x00, 0x02, 0x04, 0x06):
+        dbl = not (sel & 2)
+        body = pk + goal + park + [1e-3] + far + near + near + far
+        blobs.append(_encode(0x60 | sel, body, dbl))
+        blobs.append(_encode_scaled(0x60 | sel, body))
+        bad = pk + goal + [0.02, 0.01] + park[2:] + [-1.0] + near + [float("nan")] + far[1:] \
+            + near + far
+        blobs.append(_encode(0x60 | sel, bad, dbl))                              # bad setters, NaN
+        blobs.append(bytes([0x60 | 0x08 | sel]) + bytes(range(64)))              # garbage state
+        blobs.append(bytes([0x60 | 0x18 | sel]) + bytes(range(255, 191, -1)))    # marked valid
     for b in blobs:
         (path / f"seed-{hashlib.sha1(b).hexdigest()[:16]}").write_bytes(b)
     return len(blobs)

@@ -401,13 +401,17 @@ def figure_mismatch(res, path):
 
 
 def main(nxy=13, nth=12, draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2, p=None,
-         k_posture=None, k_tracking=None, log=print, goal_draws=500):
+         k_posture=None, k_tracking=None, log=print, goal_draws=500, posture=None):
     """Both sweeps, JSON and figures; returns the compact summary for bench.json."""
     common.SWEEP_OUT.mkdir(parents=True, exist_ok=True)
     common.FIGURES.mkdir(parents=True, exist_ok=True)
-    post = posture_map(nxy, nth, jobs, p=p, k=k_posture)
-    goals = posture_goals(goal_draws, seed, jobs, p=p, k=k_posture)
-    post["goals"] = goals
+    if posture is not None:                 # a finished posture sweep, reused as it is
+        post = json.loads(pathlib.Path(posture).read_text())
+        goals = post["goals"]
+    else:
+        post = posture_map(nxy, nth, jobs, p=p, k=k_posture)
+        goals = posture_goals(goal_draws, seed, jobs, p=p, k=k_posture)
+        post["goals"] = goals
     (common.SWEEP_OUT / "posture.json").write_text(json.dumps(post) + "\n")
     figure_posture(post, common.FIGURES / "sweep_posture.png")
     mm = mismatch(draws, rel, seed, tau_max, jobs, p=p, k=k_tracking)

@@ -76,10 +76,15 @@ def test_libfuzzer_smoke_over_committed_corpus(tmp_path):
         ok, nonfinite, singular, _overflow, badparam = cov[name]
         assert ok > 0 and nonfinite > 0 and singular > 0 and badparam > 0, cov[name]
     steps = stats["step_status_coverage"]
-    assert len(steps) == 8
+    assert len(steps) == 12
     for name in ("wmr_ctrl_paper_step", "wmr_ctrl_exact_step_f"):
         ok, nonfinite, _sing, _overflow, _bad, badctx = steps[name]
         assert ok > 0 and nonfinite > 0 and badctx > 0, steps[name]
+        assert steps[name + "_garbage"][5] > 0, steps[name + "_garbage"]
+    # the posture mode: its setters' refusals, a non-finite state, garbage states
+    for name in ("wmr_posture_step", "wmr_posture_step_f"):
+        ok, nonfinite, _sing, _overflow, _bad, badctx = steps[name]
+        assert ok > 0 and nonfinite > 0, steps[name]
         assert steps[name + "_garbage"][5] > 0, steps[name + "_garbage"]
 
 

@@ -25,6 +25,16 @@
  * follows the contract above (status 0..3, 1 exactly for non-finite x or ref); a step on
  * a corrupted context marked valid returns some status 0..5, finite torque on 0 and zero
  * torque otherwise -- and never undefined behaviour (sanitizers).
+ * Byte 0 with bits 6 and 5 set selects the posture mode (fuzz_posture below): bit 1 the
+ * build, bit 2 diag (NULL / a buffer), bit 3 the state (wmr_state_init / a garbage image),
+ * bit 4 (garbage state only) mark it valid, bit 7 the decoding; then p, k, goal, park,
+ * period and up to four states, stepped through one context and state. Asserted: the
+ * setters' status codes follow their rules (wmr_set_goal 1 exactly for a non-finite goal,
+ * wmr_set_park 4 exactly outside 0 <= in < out, w_in >= 0, k_d > 0, k_p >= 0, phi2_park >
+ * 0 or non-finite, wmr_set_period 4 exactly for dt < 0 or non-finite), a refused context
+ * or an unmarked state gives 5 with zero torque, an initialised context and state give
+ * 1 exactly for a non-finite state, status 0..5, finite torque and mode 0/1 on 0, zero
+ * torque on any error.
  * Built with clang -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
  * (bench/fuzz.py), so out-of-bounds accesses and undefined behaviour abort as well.
  * With -DFUZZ_REPLAY_MAIN (no -fsanitize=fuzzer) it is a replay tool instead: it runs
@@ -149,6 +159,8 @@ static void check(const Fn *f, int st, const double *in, const double *out)
     }
   }
 }
+
+static void fuzz_posture(const uint8_t *data, size_t size);
 
 static void step_fail(int fn, int st, const char *what)
 {
@@ -276,6 +288,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
   int i, j, n = 0, nout = 0, st, scaled;
   size_t pos = 1;
   if (size < 1) return 0;
+  if ((data[0] & 0x60) == 0x60) {
+    fuzz_posture(data, size);
+    return 0;
+  }
   if (data[0] & 0x40) {
     fuzz_step(data, size);
     return 0;
@@ -328,6 +344,133 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
   return 0;
 }
 
+/* posture mode: [double, float][state made by init, garbage][status] */
+static unsigned long posture_count[2][2][6];
+
+static void posture_fail(int flt, int st, const char *what)
+{
+  fprintf(stderr, "fuzz_wmr: wmr_posture_step%s returned %d: %s\n", flt ? "_f" : "", st, what);
+  abort();
+}
+
+static int park_ok(const double *pk)
+{
+  int j;
+  for (j = 0; j < WMR_NPARK; ++j)
+    if (!isfinite(pk[j])) return 0;
+  return pk[WMR_PARK_POS_IN] >= 0 && pk[WMR_PARK_POS_OUT] > pk[WMR_PARK_POS_IN]
+         && pk[WMR_PARK_TH_IN] >= 0 && pk[WMR_PARK_TH_OUT] > pk[WMR_PARK_TH_IN]
+         && pk[WMR_PARK_W_IN] >= 0 && pk[WMR_PARK_K_D] > 0 && pk[WMR_PARK_K_P] >= 0
+         && pk[WMR_PARK_PHI2] > 0;
+}
+
+static void fuzz_posture(const uint8_t *data, size_t size)
+{
+  const int flt = (data[0] >> 1) & 1, want_diag = (data[0] >> 2) & 1;
+  const int garbage = (data[0] >> 3) & 1, force = (data[0] >> 4) & 1, scaled = data[0] >> 7;
+  double v[10 + 3 + WMR_NPARK + 1 + 4 * WMR_NX];
+  const int nv = (int)(sizeof v / sizeof v[0]);
+  wmr_ctx dc;
+  wmr_ctx_f fc;
+  wmr_state ds;
+  wmr_state_f fs;
+  size_t pos = 1;
+  int j, s, st, init_st, bad_pk = 0, ctx_ok;
+  memset(&dc, 0, sizeof dc);
+  memset(&fc, 0, sizeof fc);
+  memset(&ds, 0, sizeof ds);
+  memset(&fs, 0, sizeof fs);
+  if (garbage) {
+    size_t n = flt ? sizeof fs : sizeof ds;
+    size_t avail = size > pos ? size - pos : 0;
+    memcpy(flt ? (void *)&fs : (void *)&ds, data + pos, avail < n ? avail : n);
+    pos += n;
+    if (force) {
+      ds.valid = WMR_STATE_VALID;
+      fs.valid = WMR_STATE_VALID;
+    }
+  }
+  for (j = 0; j < nv; ++j) {
+    v[j] = next_value(data, size, &pos, scaled, !flt);
+    if (flt) v[j] = (double)(float)v[j];
+  }
+  for (j = 0; j < 10; ++j)
+    if (!isfinite(v[j]) || (j == 4 ? v[j] < 0 : !(v[j] > 0))) bad_pk = 1;
+  if (!flt) {
+    int goal_bad = !isfinite(v[10]) || !isfinite(v[11]) || !isfinite(v[12]);
+    init_st = wmr_init(&dc, v, v + 5);
+    if (init_st != (bad_pk ? WMR_E_BAD_PARAM : WMR_OK)) posture_fail(0, init_st, "wmr_init status");
+    ctx_ok = init_st == WMR_OK;
+    if (ctx_ok) {
+      st = wmr_set_goal(&dc, v + 10);
+      if (st != (goal_bad ? WMR_E_NONFINITE_INPUT : WMR_OK)) posture_fail(0, st, "wmr_set_goal status");
+      st = wmr_set_park(&dc, v + 13);
+      if (st != (park_ok(v + 13) ? WMR_OK : WMR_E_BAD_PARAM)) posture_fail(0, st, "wmr_set_park status");
+      st = wmr_set_period(&dc, v[13 + WMR_NPARK]);
+      if (st != ((isfinite(v[13 + WMR_NPARK]) && v[13 + WMR_NPARK] >= 0) ? WMR_OK : WMR_E_BAD_PARAM))
+        posture_fail(0, st, "wmr_set_period status");
+    }
+    if (!garbage && wmr_state_init(&dc, &ds) != (ctx_ok ? WMR_OK : WMR_E_BAD_CTX))
+      posture_fail(0, -1, "wmr_state_init status");
+  } else {
+    float fv[10 + 3 + WMR_NPARK + 1];
+    for (j = 0; j < 10 + 3 + WMR_NPARK + 1; ++j) fv[j] = (float)v[j];
+    init_st = wmr_init_f(&fc, fv, fv + 5);
+    if (init_st != (bad_pk ? WMR_E_BAD_PARAM : WMR_OK)) posture_fail(1, init_st, "wmr_init_f status");
+    ctx_ok = init_st == WMR_OK;
+    if (ctx_ok) {
+      int goal_bad = !isfinite(fv[10]) || !isfinite(fv[11]) || !isfinite(fv[12]);
+      double pk[WMR_NPARK];
+      for (j = 0; j < WMR_NPARK; ++j) pk[j] = (double)fv[13 + j];
+      st = wmr_set_goal_f(&fc, fv + 10);
+      if (st != (goal_bad ? WMR_E_NONFINITE_INPUT : WMR_OK)) posture_fail(1, st, "wmr_set_goal_f status");
+      st = wmr_set_park_f(&fc, fv + 13);
+      if (st != (park_ok(pk) ? WMR_OK : WMR_E_BAD_PARAM)) posture_fail(1, st, "wmr_set_park_f status");
+      st = wmr_set_period_f(&fc, fv[13 + WMR_NPARK]);
+      if (st != ((isfinite(fv[13 + WMR_NPARK]) && fv[13 + WMR_NPARK] >= 0) ? WMR_OK : WMR_E_BAD_PARAM))
+        posture_fail(1, st, "wmr_set_period_f status");
+    }
+    if (!garbage && wmr_state_init_f(&fc, &fs) != (ctx_ok ? WMR_OK : WMR_E_BAD_CTX))
+      posture_fail(1, -1, "wmr_state_init_f status");
+  }
+  for (s = 0; s < 4; ++s) {
+    const double *x = v + 10 + 3 + WMR_NPARK + 1 + s * WMR_NX;
+    double tau[2] = {7.0, 7.0}, diag[WMR_NDIAG_POSTURE];
+    int nonfinite = 0, mode;
+    for (j = 0; j < WMR_NX; ++j)
+      if (!isfinite(x[j])) nonfinite = 1;
+    for (j = 0; j < WMR_NDIAG_POSTURE; ++j) diag[j] = 9.0;
+    if (!flt) {
+      st = wmr_posture_step(&dc, &ds, x, tau, want_diag ? diag : NULL);
+      mode = ds.mode;
+    } else {
+      float xf[WMR_NX], tf[2] = {7.0f, 7.0f}, df[WMR_NDIAG_POSTURE];
+      for (j = 0; j < WMR_NX; ++j) xf[j] = (float)x[j];
+      for (j = 0; j < WMR_NDIAG_POSTURE; ++j) df[j] = 9.0f;
+      st = wmr_posture_step_f(&fc, &fs, xf, tf, want_diag ? df : NULL);
+      tau[0] = (double)tf[0];
+      tau[1] = (double)tf[1];
+      for (j = 0; j < WMR_NDIAG_POSTURE; ++j) diag[j] = (double)df[j];
+      mode = fs.mode;
+    }
+    if (st < 0 || st > 5) posture_fail(flt, st, "status outside 0..5");
+    posture_count[flt][garbage][st]++;
+    if (st == WMR_OK) {
+      if (!isfinite(tau[0]) || !isfinite(tau[1])) posture_fail(flt, st, "status 0 with a non-finite torque");
+      if (mode != WMR_MODE_LAW && mode != WMR_MODE_PARKED) posture_fail(flt, st, "status 0 with a bad mode");
+      if (want_diag && diag[WMR_DIAG_MODE] != (double)mode) posture_fail(flt, st, "diag mode != state mode");
+    } else if (tau[0] != 0.0 || tau[1] != 0.0) {
+      posture_fail(flt, st, "non-zero torque on an error status");
+    }
+    if (!ctx_ok || (garbage && !force)) {
+      if (st != WMR_E_BAD_CTX) posture_fail(flt, st, "refused context or unmarked state not reported as 5");
+    } else if (!garbage) {
+      if (st == WMR_E_BAD_CTX || st == WMR_E_BAD_PARAM) posture_fail(flt, st, "valid context and state refused");
+      if (nonfinite != (st == WMR_E_NONFINITE_INPUT)) posture_fail(flt, st, "non-finite x and status 1 disagree");
+    }
+  }
+}
+
 #ifdef FUZZ_REPLAY_MAIN
 int main(int argc, char **argv)
 {
@@ -347,6 +490,14 @@ int main(int argc, char **argv)
   for (i = 0; i < 16; ++i)
     printf("status %s %lu %lu %lu %lu %lu\n", FNS[i].name, status_count[i][0],
            status_count[i][1], status_count[i][2], status_count[i][3], status_count[i][4]);
+  for (i = 0; i < 2; ++i) {
+    int g;
+    for (g = 0; g < 2; ++g)
+      printf("posturestatus wmr_posture_step%s%s %lu %lu %lu %lu %lu %lu\n", i ? "_f" : "",
+             g ? "_garbage" : "", posture_count[i][g][0], posture_count[i][g][1],
+             posture_count[i][g][2], posture_count[i][g][3], posture_count[i][g][4],
+             posture_count[i][g][5]);
+  }
   for (i = 0; i < 4; ++i) {
     int g;
     for (g = 0; g < 2; ++g)
