@@ -249,7 +249,7 @@ def _posture_table(ctrls):
     for c, r in ctrls.items():
         k = r["counts"]
         ss = r["status_samples"]
-        lines.append(f"| {c} | {r['t_end']:g} | {k['held']} | {k['lost']} | {k['not_reached']} | "
+        lines.append(f"| {c.replace('|D|', 'abs(D)')} | {r['t_end']:g} | {k['held']} | {k['lost']} | {k['not_reached']} | "
                      f"{k['status']} | {k['diverged']} | {100 * r['held_rate']:.1f} | "
                      f"{100 * r['ever_reached_rate']:.1f} | {r['runs_with_status']} | "
                      f"{ss[0]} / {ss[1]} / {ss[2]} / {ss[3]} |")
@@ -274,7 +274,7 @@ def _sweeps(s):
              "Variants: `exact, posture mode` is what the library ships (`wmr_posture_step` "
              "with its defaults: the exact law, the terminal mode, wheel speeds from successive "
              "poses); `exact raw, singularity test` is the law (62)/(69) alone with the "
-             "library's singularity test; `exact raw, |D| < 1e-6` adds the absolute threshold "
+             "library's singularity test; `exact raw, abs(D) < 1e-6` adds the absolute threshold "
              "the library had before (emulated by the harness); `paper raw` uses the printed "
              "derivatives; `aicardi` is the baseline.", ""]
     lines += _posture_table(cs)
@@ -306,6 +306,20 @@ def _sweeps(s):
                      f"{100 * gs['controllers']['exact, posture mode, float']['held_rate']:.1f} % "
                      "of the random start-goal pairs" if gs else "") + ".", ""]
     st = mm["setup"]
+    if gs and "pairs" in gs:
+        import math as _m
+        r = gs["controllers"]["exact, posture mode"]
+        dth = [abs(_m.atan2(_m.sin(st_[2] - g_[2]), _m.cos(st_[2] - g_[2])))
+               for st_, g_ in gs["pairs"]]
+        bad = [d for d, o in zip(dth, r["outcome"]) if o != "held"]
+        if bad:
+            lines += [f"The {len(bad)} random pairs the posture mode does not hold all start within "
+                      f"{_m.degrees(max(bad)):.1f} deg of the goal heading (the grid never starts "
+                      "within 15 deg of it): from there (62) asks for an excursion |phi2| = k3 |eta| / "
+                      "(k1 |theta|) that grows like 1/theta for a lateral offset of metres, and the "
+                      "robot leaves the 100 m divergence bound on it. Of the pairs starting within "
+                      f"that angle, {sum(1 for d, o in zip(dth, r['outcome']) if d <= max(bad) and o == 'held')} "
+                      "are held.", ""]
     lines += ["", "![posture sweep](figures/sweep_posture.png)", "",
               "### Tracking with model mismatch", "",
               f"{st['scenario']}, {st['t_end']:.1f} s. The controller's "

@@ -422,8 +422,9 @@ def main(nxy=13, nth=12, draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2,
     summary = {"posture": {"grid": post["grid"],
                            "controllers": {c: {k: v for k, v in r.items() if k in keep}
                                            for c, r in post["controllers"].items()},
-                           "goals": {"setup": goals["setup"],
-                                     "controllers": {c: {k: v for k, v in r.items() if k in keep}
+                           "goals": {"setup": goals["setup"], "pairs": goals["pairs"],
+                                     "controllers": {c: {k: v for k, v in r.items()
+                                                         if k in keep + ("outcome",)}
                                                      for c, r in goals["controllers"].items()}}},
                "mismatch": {"setup": mm["setup"],
                             "configs": {n: {k: v for k, v in r.items()
