@@ -1,4 +1,4 @@
-"""Benchmarks, robustness sweeps and hostile-input testing of the generated C (issue 5).
+"""Benchmarks, robustness sweeps and hostile-input testing of the generated C.
 
 ``python -m bench`` (``make bench``) writes ``build/bench/bench.json``, ``build/sweep/*.json``,
 ``docs/figures/sweep_*.png`` and ``docs/benchmarks.md``; ``python -m bench.fuzz``

@@ -25,7 +25,7 @@ import numpy as np
 
 from . import common
 
-#: Targets of issue 5 for the exact controller as float on the Cortex-M4F.
+#: Targets for the exact controller as float on the Cortex-M4F.
 TARGET_TEXT = 2048
 TARGET_STACK = 256
 #: Targets of the exact step function (float, diag NULL) on the Cortex-M4F: text linked for

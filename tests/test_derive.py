@@ -1,4 +1,4 @@
-"""Tests of the derivation (issue 2): symbolic results against numeric evidence."""
+"""Tests of the derivation: symbolic results against numeric evidence."""
 from __future__ import annotations
 
 import json
