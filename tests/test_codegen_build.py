@@ -24,7 +24,7 @@ def model():
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 GEN = ROOT / "generated_c"
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
-#: beyond the issue's list: what MCU projects commonly add (also clean)
+#: beyond the strict set: warnings MCU projects commonly add (also clean)
 EXTRA = ["-Wconversion", "-Wshadow", "-Wstrict-prototypes", "-Wmissing-prototypes",
          "-Wcast-qual", "-Wundef", "-Wfloat-equal", "-Wredundant-decls", "-Wvla"]
 DOUBLE_SRC = sorted(p for p in GEN.glob("wmr_*.c") if not p.stem.endswith("_f"))
