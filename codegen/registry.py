@@ -257,29 +257,21 @@ class GenerateContext:
         return written
 
     # ------------------------------------------------------------------ header
-    def _param_conds(self, real):
-        """The generated parameter conditions (checked ports of the first controller)."""
+    def _controller_spec(self):
+        """The first controller's spec: its checked ports define what wmr_init validates."""
         for cf in self.functions:
             if cf.spec.kind == "controller":
-                return _conditions(cf.spec)
-        return ["1"]
+                return cf.spec
+        raise KeyError("no controller in the model")
 
     def _ctx_source(self, real):
         sfx = PRECISIONS[real]
         prec = "double" if real == "double" else "single-precision (float only)"
-        conds = [c.replace("p[", "p[").replace("k[", "k[") for c in self._param_conds(real)]
+        spec = self._controller_spec()
+        size = {p.name: p.size for p in spec.inputs}
         return _template("ctx.c.in").substitute(
             banner=banner(), prec=prec, sfx=sfx, real=real, pfx=f"wmr_ctx{sfx}_",
-            NP=len(self._ctrl_port("p")), NK=len(self._ctrl_port("k")),
-            param_conds=" &&\n        ".join(conds))
-
-    def _ctrl_port(self, name):
-        for cf in self.functions:
-            if cf.spec.kind == "controller":
-                for p in cf.spec.inputs:
-                    if p.name == name:
-                        return p.entries
-        raise KeyError(name)
+            NP=size["p"], NK=size["k"], param_conds=" &&\n        ".join(_conditions(spec)))
 
     def _types(self):
         """The context and state structs of both builds, and their functions."""
