@@ -138,6 +138,8 @@ def seed_corpus(path=CORPUS):
     park = [0.005, 0.015, 0.0087, 0.026, 0.5, 0.5, 1.0, 0.05]
     near = [1.001, -2.002, 0.701, 0.01, -0.01]
     far = [-1.0, 1.0, 2.0, 0.0, 0.0]
+    header = (common.ROOT / "generated_c" / "wmr.h").read_text()
+    valid_word = int(re.search(r"#define WMR_STATE_VALID (0x[0-9a-fA-F]+)u", header).group(1), 16)
     for sel in (0x00, 0x02, 0x04, 0x06):
         dbl = not (sel & 2)
         body = pk + goal + park + [1e-3] + far + near + near + far
@@ -148,6 +150,9 @@ def seed_corpus(path=CORPUS):
         blobs.append(_encode(0x60 | sel, bad, dbl))                              # bad setters, NaN
         blobs.append(bytes([0x60 | 0x08 | sel]) + bytes(range(64)))              # garbage state
         blobs.append(bytes([0x60 | 0x18 | sel]) + bytes(range(255, 191, -1)))    # marked valid
+        # a garbage image that holds the validity word by itself (mode LAW, no pose)
+        image = struct.pack("<III", valid_word, 0, 0) + bytes(28 if dbl else 12)
+        blobs.append(bytes([0x60 | 0x08 | sel]) + image + _encode(0, body, dbl)[1:])
     for b in blobs:
         (path / f"seed-{hashlib.sha1(b).hexdigest()[:16]}").write_bytes(b)
     return len(blobs)

@@ -375,7 +375,7 @@ static void fuzz_posture(const uint8_t *data, size_t size)
   wmr_state ds;
   wmr_state_f fs;
   size_t pos = 1;
-  int j, s, st, init_st, bad_pk = 0, ctx_ok;
+  int j, s, st, init_st, bad_pk = 0, ctx_ok, marked;
   memset(&dc, 0, sizeof dc);
   memset(&fc, 0, sizeof fc);
   memset(&ds, 0, sizeof ds);
@@ -390,6 +390,9 @@ static void fuzz_posture(const uint8_t *data, size_t size)
       fs.valid = WMR_STATE_VALID;
     }
   }
+  /* a garbage image whose bytes happen to hold the validity word is, to the library,
+   * a marked state (the word is the only mark a state carries) */
+  marked = !garbage || (flt ? fs.valid : ds.valid) == WMR_STATE_VALID;
   for (j = 0; j < nv; ++j) {
     v[j] = next_value(data, size, &pos, scaled, !flt);
     if (flt) v[j] = (double)(float)v[j];
@@ -462,7 +465,7 @@ static void fuzz_posture(const uint8_t *data, size_t size)
     } else if (tau[0] != 0.0 || tau[1] != 0.0) {
       posture_fail(flt, st, "non-zero torque on an error status");
     }
-    if (!ctx_ok || (garbage && !force)) {
+    if (!ctx_ok || !marked) {
       if (st != WMR_E_BAD_CTX) posture_fail(flt, st, "refused context or unmarked state not reported as 5");
     } else if (!garbage) {
       if (st == WMR_E_BAD_CTX || st == WMR_E_BAD_PARAM) posture_fail(flt, st, "valid context and state refused");
