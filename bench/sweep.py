@@ -278,15 +278,20 @@ def run_batch(exe, lines, jobs=2, label="sweep"):
     return results
 
 
+VARIANT_CODE = {"paper": 0, "exact": 1, "robust": 2}
+
+
 def case_line(variant, tau_max, sc, p_plant, p_ctrl):
-    """One input line of ``sweep_mismatch``."""
-    vals = [1 if variant == "exact" else 0, tau_max, sc.t_end, sc.dt, *sc.x0, *p_plant,
+    """One input line of ``sweep_mismatch`` (``robust``: plus its gains and bounds)."""
+    vals = [VARIANT_CODE[variant], tau_max, sc.t_end, sc.dt, *sc.x0, *p_plant,
             *p_ctrl, *sc.k, *sc.rp]
+    if variant == "robust":
+        vals += [*sc.robust_g, *sc.chi_max, *sc.b_range]
     return " ".join(repr(float(v)) if not isinstance(v, int) else str(v) for v in vals)
 
 
 def mismatch(draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2, t_end=None, p=None,
-             k=None):
+             k=None, controllers=("paper", "exact", "robust")):
     """Model-mismatch tracking sweep; returns the result dict.
 
     ``p`` (plant) and ``k`` (tracking gains) override Table 1 / Table 2.
@@ -294,12 +299,12 @@ def mismatch(draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2, t_end=None,
     from harness.scenarios import scenario
     exe = _build_mismatch_driver()
     over = {k_: v for k_, v in (("p", p), ("k", k)) if v is not None}
-    sc = scenario("circle", "exact", noise_power=(0.0, 0.0), **over)
+    sc = scenario("circle", "robust", noise_power=(0.0, 0.0), **over)
     if t_end:
         sc = sc.with_(t_end=t_end)
     fac = mismatch_cases(draws, rel, seed)
     p_plant = np.array(sc.p)
-    configs = [(v, tm) for v in ("paper", "exact") for tm in (0.0, tau_max)]
+    configs = [(v, tm) for v in controllers for tm in (0.0, tau_max)]
     lines, keys = [], []
     for v, tm in configs:
         for i in range(draws):

@@ -43,6 +43,11 @@ _HELPER_DEF = re.compile(r"^casadi_real (casadi_\w+)\((.*)$", re.M)
 _KEYWORDS = {"static", "const", "int", "float", "double", "return", "if", "else", "void"}
 
 
+#: CasADi's pre-C99 fallback inside a helper (fmin/fmax); the library is C99, keep that branch.
+_C99 = re.compile(r"/\* Pre-c99 compatibility \*/\n#if __STDC_VERSION__ < 199901L\n.*?\n#else\n(.*?\n)#endif\n",
+                  re.S)
+
+
 class UnexpectedCasadiOutput(RuntimeError):
     """CasADi's generated C contains a construct this post-processor does not handle."""
 
@@ -82,7 +87,7 @@ def extract_kernels(src):
             continue
         if name not in HELPERS:
             raise UnexpectedCasadiOutput(f"unknown CasADi runtime helper {name}")
-        helpers.append((name, _block(src, mt.start())))
+        helpers.append((name, _C99.sub(r"\1", _block(src, mt.start()))))
     bodies = [(mt.group(1), _block(src, mt.start())) for mt in _BODY_START.finditer(src)]
     if not bodies:
         raise UnexpectedCasadiOutput("no evaluation body found in CasADi output")
@@ -122,7 +127,7 @@ def validate(text, allowed_calls, real):
     bare = re.sub(r"(?<![\w.])((?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)f?(?![\w.])",
                   "0", code)
     idents = set(re.findall(r"\b[A-Za-z_]\w*\b", bare))
-    known = allowed_calls | _KEYWORDS | {"arg", "res", "iw", "w", "mem", "x"}
+    known = allowed_calls | _KEYWORDS | {"arg", "res", "iw", "w", "mem", "x", "y"}
     odd = {s for s in idents if s not in known and not re.fullmatch(r"a\d+", s)}
     if odd:
         raise UnexpectedCasadiOutput(f"unexpected identifiers {sorted(odd)}")

@@ -172,8 +172,9 @@ def _den_position(spec):
             break
     else:
         raise ValueError(f"{spec.name}: no output named {spec.singular_denominator}")
-    if len(spec.outputs) != 2 or j != 1:
-        raise ValueError(f"{spec.name}: a guarded function must have outputs (u, diag)")
+    if len(spec.outputs) != (2 if spec.state_io is None else 3) or j != 1:
+        raise ValueError(f"{spec.name}: a guarded function must have outputs (u, diag), or "
+                         "(u, diag, state) with a state update")
     return j, i
 
 
@@ -359,12 +360,15 @@ class GenerateContext:
                  "SZ_RES": max(f.sz_res() for f in funs),
                  "SZ_IW": max([1] + [f.sz_iw() for f in funs if uses_iw]),
                  "SZ_W": max([1] + [f.sz_w() for f in funs if uses_w])}
-        fin_in = " && ".join(f"{pfx}all_finite({p.name}, {p.size})" for p in spec.inputs)
-        conds = _conditions(spec) if any(p.name in CHECKED_PORTS for p in spec.inputs) else []
-        param_branch = ""
-        if conds:
-            param_branch = ("  } else if (!(" + " &&\n               ".join(conds) + ")) {\n"
-                            "    status = WMR_E_BAD_PARAM;\n")
+        if spec.state_io is not None:
+            fin_in, param_branch = _input_checks(spec, pfx)
+        else:
+            fin_in = " && ".join(f"{pfx}all_finite({p.name}, {p.size})" for p in spec.inputs)
+            conds = _conditions(spec) if any(p.name in CHECKED_PORTS for p in spec.inputs) else []
+            param_branch = ""
+            if conds:
+                param_branch = ("  } else if (!(" + " &&\n               ".join(conds) + ")) {\n"
+                                "    status = WMR_E_BAD_PARAM;\n")
         arg_setup = "".join(f"    arg[{i}] = {p.name};\n" for i, p in enumerate(spec.inputs))
         for i in range(len(spec.inputs), sizes["SZ_ARG"]):
             arg_setup += f"    arg[{i}] = 0;\n"
@@ -380,6 +384,13 @@ class GenerateContext:
                           goal_frame="wmr_goal_frame" + PRECISIONS[real],
                           wheel_speeds="wmr_wheel_speeds" + PRECISIONS[real])
             entry = _template("posture.c.in").substitute(fields)
+        elif spec.state_io is not None:
+            tau, diag = spec.outputs[:2]
+            fields.update(kernel_den=names[1], NTAU=tau.size, NDIAG=diag.size,
+                          out_tau=tau.name, out_diag=diag.name, DIAG_DEN=cf.den_index,
+                          fabs="fabs" if real == "double" else "fabsf",
+                          **_state_fields(spec, real, pfx))
+            entry = _template("ctrl_state.c.in").substitute(fields)
         elif cf.den is not None:
             if cf.law is None:
                 raise ValueError(f"{spec.name}: a guarded controller needs the lean kernels")
@@ -459,6 +470,59 @@ def _posture_doc(cf):
         " */"])
 
 
+def _rule(spec, port, name):
+    """Validity rule of one input entry: the spec's, else the registry's default."""
+    for pn, n, rule in spec.rules:
+        if (pn, n) == (port, name):
+            return rule
+    if port in CHECKED_PORTS:
+        return "nonneg" if (port, name) in NONNEGATIVE else "pos"
+    return "finite"
+
+
+def _input_checks(spec, pfx):
+    """C conditions: all inputs finite (NaN never allowed), then the parameter rules."""
+    fin, conds = [], []
+    for p in spec.inputs:
+        rules = [_rule(spec, p.name, n) for n in p.names]
+        if "pos_or_inf" not in rules:
+            fin.append(f"{pfx}all_finite({p.name}, {p.size})")
+        else:
+            for i, rl in enumerate(rules):
+                fin.append(f"!isnan({p.name}[{i}])" if rl == "pos_or_inf"
+                           else f"isfinite({p.name}[{i}])")
+        for i, rl in enumerate(rules):
+            if rl in ("pos", "pos_or_inf"):
+                conds.append(f"{p.name}[{i}] > 0")
+            elif rl == "nonneg":
+                conds.append(f"{p.name}[{i}] >= 0")
+    for (pl, lo), (ph, hi) in spec.ordered:
+        il = next(q for q in spec.inputs if q.name == pl).names.index(lo)
+        ih = next(q for q in spec.inputs if q.name == ph).names.index(hi)
+        conds.append(f"{pl}[{il}] < {ph}[{ih}]")
+    param_branch = ""
+    if conds:
+        param_branch = ("  } else if (!(" + " &&\n               ".join(conds) + ")) {\n"
+                        "    status = WMR_E_BAD_PARAM;\n")
+    return " && ".join(fin), param_branch
+
+
+def _state_fields(spec, real, pfx):
+    """Template fields of the state update of a guarded function (empty without one)."""
+    if spec.state_io is None:
+        return dict(state_decl="", state_res="", state_finite="", state_put="")
+    src, dst = spec.state_io
+    n = next(q for q in spec.outputs if q.name == dst).size
+    return dict(
+        state_decl=f"\n  {real} out_state[{n}] = {{0}};",
+        state_res="\n      res[2] = out_state;",
+        state_finite=f" || !{pfx}all_finite(out_state, {n})",
+        state_put=(f"\n  /* the state update; a refused call leaves the state as it was */\n"
+                   f"  {pfx}put({dst}, out_state, {n}, status == WMR_OK);\n"
+                   f"  if (status != WMR_OK) {{\n"
+                   f"    {pfx}put({dst}, {src}, {n}, {pfx}all_finite({src}, {n}));\n  }}"))
+
+
 def _doc_block(cf):
     spec = cf.spec
     if spec.kind == "posture":
@@ -480,7 +544,7 @@ def _doc_block(cf):
     lines.append(" * Outputs:")
     for p in spec.outputs:
         lines += port_lines(p)
-    checked = [p.name for p in spec.inputs if p.name in CHECKED_PORTS]
+    checked = [p.name for p in spec.inputs if p.name in CHECKED_PORTS] + list(spec.rules)
     status = " * Status: WMR_OK, WMR_E_NONFINITE_INPUT"
     if checked:
         status += ", WMR_E_BAD_PARAM"
@@ -489,7 +553,10 @@ def _doc_block(cf):
     status += ", WMR_E_NONFINITE_OUTPUT."
     lines.append(status)
     if cf.den is not None:
-        tau, diag = spec.outputs
+        tau, diag = spec.outputs[:2]
+        if spec.state_io is not None:
+            lines.append(f" *   On error {spec.state_io[1]} = {spec.state_io[0]} (unchanged state) "
+                         f"when {spec.state_io[0]} is finite, else 0.")
         lines.append(f" *   On error {tau.name} = 0 and {diag.name} = 0 except "
                      f"{diag.name}[{cf.den_index}] = {spec.singular_denominator} when it was "
                      "computed (finite inputs, valid parameters).")

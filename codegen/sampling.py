@@ -13,6 +13,9 @@ Domain (uniform unless noted; every entry is drawn by its port and entry name):
 * gains: k1..k5 log-uniform in [0.5, 60] (Table 2 spans 2.5 .. 60);
 * torques in [-5, 5] N m; normal coordinates eta, xi3 in [-2, 2], xi1 in [-pi, pi],
   xi2 in [-5, 5], xi4 in [-2, 2];
+* robust variant (extension): c1, c2, gamma_b in [0, 2], l_o in [1, 20]; chi1, chi2 in
+  [-1, 1], theta_hat in [-pi, pi], b_hat in [0.1, 1]; tau_max in [0.5, 200] N m, h in
+  [1e-4, 1e-2] s, chi bounds in [0.5, 5], b_lo in [0.05, 0.3], b_hi in [0.6, 1.5];
 * reference generators: t in [0, 200] s, A in [0.5, 2] m, w in [0.01, 0.2] rad/s,
   theta_r0 in [-pi, pi], theta_r_rate in [-5, 5] rad/s;
 * goal pose: x_g, y_g in [-5, 5] m, theta_g in [-pi, pi]; terminal mode: pos_in, th_in in
@@ -58,6 +61,12 @@ _RANGES = {
     ("park", "phi2_park"): (0.01, 1),
     ("pose_prev", "x_p"): (-2, 2), ("pose_prev", "y_p"): (-2, 2),
     ("pose_prev", "theta_p"): (-math.pi, math.pi), ("dt", "dt"): (1e-4, 1e-2),
+    # robust variant (extension): integral/adaptation gains, controller state, limits
+    ("g", "c1"): (0, 2), ("g", "c2"): (0, 2), ("g", "l_o"): (1, 20), ("g", "gamma_b"): (0, 2),
+    ("cs", "chi1"): (-1, 1), ("cs", "chi2"): (-1, 1), ("cs", "theta_hat"): (-math.pi, math.pi),
+    ("cs", "b_hat"): (0.1, 1.0),
+    ("lim", "tau_max"): (0.5, 200), ("lim", "h"): (1e-4, 1e-2), ("lim", "chi1_max"): (0.5, 5),
+    ("lim", "chi2_max"): (0.5, 5), ("lim", "b_lo"): (0.05, 0.3), ("lim", "b_hi"): (0.6, 1.5),
 }
 _RANGES.update({("xg", n): _RANGES[("x", n)]
                 for n in ("x0", "y0", "theta", "omega_r", "omega_l")})   # state in the goal frame

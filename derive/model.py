@@ -45,6 +45,15 @@ class FunctionSpec:
     #: how the entry points are rendered: "generic", "controller" (init/step + pure),
     #: "posture" (the terminal-mode state machine around ctrl_exact)
     kind: str = "generic"
+    #: validity rules of input entries, ``((port, name, rule), ...)``; rule is ``"pos"``
+    #: (finite, > 0), ``"nonneg"`` (finite, >= 0), ``"pos_or_inf"`` (> 0, +inf allowed),
+    #: ``"finite"``; entries not listed follow the registry's defaults
+    rules: tuple = ()
+    #: ordered pairs ``((port, lo), (port, hi))`` that must satisfy lo < hi
+    ordered: tuple = ()
+    #: ``(input port, output port)``: the state update; on error the output is the input
+    #: (when finite; else zeros), so a refused call loses nothing
+    state_io: tuple | None = None
 
 
 @dataclass(frozen=True)
@@ -172,7 +181,7 @@ def build_model() -> WMRModel:
               ("rad/s", "rad/s"), "mean wheel speeds over the last period"),),
         "eq. (7) inverted on the pose increment (extension)",
         "Wheel speeds from two successive poses (the posture mode's noise-free estimate).")
-    fns = (_controller_spec("paper"), _controller_spec("exact"), _posture_spec(), goal_frame,
+    fns = (_controller_spec("paper"), _controller_spec("exact"), _posture_spec(), _robust_spec(), goal_frame,
            wheel_speeds, plant, Tmap, Tinv, body, *_reference_specs())
     return WMRModel(functions=fns, notes={
         "sigma": sec2_model.SIGMA,
@@ -181,6 +190,46 @@ def build_model() -> WMRModel:
 
 
 __all__ = ["Port", "FunctionSpec", "WMRModel", "build_model"]
+
+
+def _robust_spec():
+    """The ``robust`` variant (an extension beyond the paper, :mod:`derive.ext_robust`)."""
+    from . import ext_robust as R
+    c = R.controller()
+    g = Port("g", R.RGAINS, R.RGAIN_NAMES, R.RGAIN_UNITS,
+             "integral gains (c1, c2) and adaptation gains (l_o, gamma_b) of the robust "
+             "variant (extension, not in the paper)")
+    cs = Port("cs", R.WSTATE, R.WSTATE_NAMES, R.WSTATE_UNITS,
+             "controller state (chi1, chi2, theta_hat, b_hat): integrals of xi1e and eta_e, "
+             "heading estimate, estimate of b = r/(2L); initialise with (0, 0, theta, r/(2L))")
+    lim = Port("lim", R.RLIMITS, R.RLIMIT_NAMES, R.RLIMIT_UNITS,
+               "torque limit per wheel (+inf: none), controller period, integrator bounds "
+               "(+inf: none), range [b_lo, b_hi] of the estimate b_hat")
+    tau = Port("tau", tuple(c["tau_cmd"]), ("tau_r", "tau_l"), ("N*m", "N*m"),
+               "wheel torques sigma beta^-1 (u - alpha), eq. (23) with the robust u, "
+               "|tau| <= tau_max")
+    diag = Port("diag", tuple(c[k] for k in R.DIAGNOSTICS), R.DIAGNOSTICS,
+                ("rad/s", "rad", "rad/s", "m", "m/s", "m", "-", "-"),
+                "diagnostics: D = xi2r + phi1 (denominator of phi2), xi1e, z1, z2, z3, eta_e, "
+                "V (robust Lyapunov function), sigma (torque scaling, 1 = not limited)")
+    cs_next = Port("cs_next", tuple(c["w_next"]), R.WSTATE_NAMES, R.WSTATE_UNITS,
+                  "controller state after one period h (anti-windup: the integrators run at "
+                  "sigma times their rate and are clamped; b_hat projected on [b_lo, b_hi])")
+    rules = (("g", "c1", "nonneg"), ("g", "c2", "nonneg"), ("g", "l_o", "pos"),
+             ("g", "gamma_b", "nonneg"), ("cs", "b_hat", "pos"),
+             ("lim", "tau_max", "pos_or_inf"), ("lim", "h", "pos"),
+             ("lim", "chi1_max", "pos_or_inf"), ("lim", "chi2_max", "pos_or_inf"),
+             ("lim", "b_lo", "pos"), ("lim", "b_hi", "pos"))
+    return FunctionSpec(
+        "ctrl_robust", (_in_state(), _in_ref(), _in_params(), _in_gains(), g, cs, lim),
+        (tau, diag, cs_next),
+        "extension beyond the paper: eq. (23), (27), (32) with integral backstepping, "
+        "adaptation of b = r/(2L), torque limit and anti-windup (derive/ext_robust.py)",
+        "EXTENSION (our design, not the paper's): robust tracking controller, the exact law "
+        "with integral action on xi1e and eta_e, an adaptive estimate of b = r/(2L) with "
+        "projection, a per-wheel torque limit by scaling and anti-windup.",
+        singular_denominator="D", singular_numerator=c["N"], rules=rules, ordered=((("lim", "b_lo"), ("lim", "b_hi")),),
+        state_io=("cs", "cs_next"))
 
 
 def _reference_specs():

@@ -706,7 +706,9 @@ SECTIONS = (("2", "Sec. 2 - kinematic and dynamic model", section2),
             ("5", "Sec. 5 - posture stabilization", section5),
             ("6", "Sec. 6 - simulation references", section6),
             ("P", "Extension (ours, not the paper's) - parking at any goal, terminal mode",
-             section_parking))
+             section_parking),
+            ("X", "Extensions (our design, not the paper's)", lambda: __import__(
+                "derive.ext_robust", fromlist=["records"]).records()))
 
 
 def all_records():

@@ -18,6 +18,7 @@ set(WMR_SOURCES_DOUBLE
   wmr_body_vel.c
   wmr_ctrl_exact.c
   wmr_ctrl_paper.c
+  wmr_ctrl_robust.c
   wmr_ctx.c
   wmr_goal_frame.c
   wmr_plant.c
@@ -31,6 +32,7 @@ set(WMR_SOURCES_FLOAT
   wmr_body_vel_f.c
   wmr_ctrl_exact_f.c
   wmr_ctrl_paper_f.c
+  wmr_ctrl_robust_f.c
   wmr_ctx_f.c
   wmr_goal_frame_f.c
   wmr_plant_f.c

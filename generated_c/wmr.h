@@ -307,6 +307,81 @@ int wmr_ctrl_exact_step_f(const wmr_ctx_f *ctx, const float x[5], const float re
 int wmr_posture_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], double tau[2], double *diag);
 int wmr_posture_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], float tau[2], float *diag);
 
+/* ---- wmr_ctrl_robust / wmr_ctrl_robust_f: EXTENSION (our design, not the paper's): robust tracking controller, the exact law with integral action on xi1e and eta_e, an adaptive estimate of b = r/(2L) with projection, a per-wheel torque limit by scaling and anti-windup.
+ * Equations: extension beyond the paper: eq. (23), (27), (32) with integral backstepping, adaptation of b = r/(2L), torque limit and anti-windup (derive/ext_robust.py).
+ * Inputs:
+ *   x[5]: state x = (x0, y0, theta, omega_r, omega_l), eq. (13)
+ *     [0] x0 [m]
+ *     [1] y0 [m]
+ *     [2] theta [rad]
+ *     [3] omega_r [rad/s]
+ *     [4] omega_l [rad/s]
+ *   ref[10]: reference jet (x_r, x_r', x_r'', y_r, y_r', y_r'', theta_r, theta_r', theta_r'', theta_r''')
+ *     [0] x_r [m]
+ *     [1] x_r_d [m/s]
+ *     [2] x_r_dd [m/s^2]
+ *     [3] y_r [m]
+ *     [4] y_r_d [m/s]
+ *     [5] y_r_dd [m/s^2]
+ *     [6] theta_r [rad]
+ *     [7] theta_r_d [rad/s]
+ *     [8] theta_r_dd [rad/s^2]
+ *     [9] theta_r_ddd [rad/s^3]
+ *   p[5]: physical parameters (r, L, m, I, d), Table 1; L is half the track
+ *     [0] r [m]
+ *     [1] L [m]
+ *     [2] m [kg]
+ *     [3] I [kg*m^2]
+ *     [4] d [m]
+ *     not used by this function (still checked like every input): L
+ *   k[5]: gains (k1, k2, k3, k4, k5), Table 2
+ *     [0] k1 [-]
+ *     [1] k2 [-]
+ *     [2] k3 [-]
+ *     [3] k4 [-]
+ *     [4] k5 [-]
+ *   g[4]: integral gains (c1, c2) and adaptation gains (l_o, gamma_b) of the robust variant (extension, not in the paper)
+ *     [0] c1 [1/s]
+ *     [1] c2 [1/s]
+ *     [2] l_o [1/s]
+ *     [3] gamma_b [1/rad]
+ *   cs[4]: controller state (chi1, chi2, theta_hat, b_hat): integrals of xi1e and eta_e, heading estimate, estimate of b = r/(2L); initialise with (0, 0, theta, r/(2L))
+ *     [0] chi1 [rad*s]
+ *     [1] chi2 [m*s]
+ *     [2] theta_hat [rad]
+ *     [3] b_hat [-]
+ *   lim[6]: torque limit per wheel (+inf: none), controller period, integrator bounds (+inf: none), range [b_lo, b_hi] of the estimate b_hat
+ *     [0] tau_max [N*m]
+ *     [1] h [s]
+ *     [2] chi1_max [rad*s]
+ *     [3] chi2_max [m*s]
+ *     [4] b_lo [-]
+ *     [5] b_hi [-]
+ * Outputs:
+ *   tau[2]: wheel torques sigma beta^-1 (u - alpha), eq. (23) with the robust u, |tau| <= tau_max
+ *     [0] tau_r [N*m]
+ *     [1] tau_l [N*m]
+ *   diag[8]: diagnostics: D = xi2r + phi1 (denominator of phi2), xi1e, z1, z2, z3, eta_e, V (robust Lyapunov function), sigma (torque scaling, 1 = not limited)
+ *     [0] D [rad/s]
+ *     [1] xi1e [rad]
+ *     [2] z1 [rad/s]
+ *     [3] z2 [m]
+ *     [4] z3 [m/s]
+ *     [5] eta_e [m]
+ *     [6] V [-]
+ *     [7] sigma [-]
+ *   cs_next[4]: controller state after one period h (anti-windup: the integrators run at sigma times their rate and are clamped; b_hat projected on [b_lo, b_hi])
+ *     [0] chi1 [rad*s]
+ *     [1] chi2 [m*s]
+ *     [2] theta_hat [rad]
+ *     [3] b_hat [-]
+ * Status: WMR_OK, WMR_E_NONFINITE_INPUT, WMR_E_BAD_PARAM, WMR_E_SINGULAR, WMR_E_NONFINITE_OUTPUT.
+ *   On error cs_next = cs (unchanged state) when cs is finite, else 0.
+ *   On error tau = 0 and diag = 0 except diag[0] = D when it was computed (finite inputs, valid parameters).
+ */
+int wmr_ctrl_robust(const double x[5], const double ref[10], const double p[5], const double k[5], const double g[4], const double cs[4], const double lim[6], double tau[2], double diag[8], double cs_next[4]);
+int wmr_ctrl_robust_f(const float x[5], const float ref[10], const float p[5], const float k[5], const float g[4], const float cs[4], const float lim[6], float tau[2], float diag[8], float cs_next[4]);
+
 /* ---- wmr_goal_frame / wmr_goal_frame_f: The state in the frame of a goal pose (rigid motion; the plant (13) is invariant).
  * Equations: posture in the goal frame (extension).
  * Inputs:

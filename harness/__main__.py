@@ -90,7 +90,7 @@ def main(argv=None):
     f.set_defaults(fn=_cmd_figures)
     r = sub.add_parser("run", help="one run")
     r.add_argument("--scenario", help="circle, lemniscate, forward_parking, parallel_parking")
-    r.add_argument("--controller", help="paper, exact, kanayama, aicardi")
+    r.add_argument("--controller", help="paper, exact, robust (extension), kanayama, aicardi")
     r.add_argument("--file", help="key=value scenario file (scenario=<name> selects the base)")
     r.add_argument("--out", help="CSV path")
     r.add_argument("--force", action="store_true",

@@ -36,7 +36,8 @@ BATCH_SOURCES = (C_DIR / "wmr_loop.c", C_DIR / "wmr_batch.c")
 #: the harness's flags (the results are those of ``wmr_sim``) plus a shared library
 CFLAGS = (*csim.CFLAGS, "-fPIC", "-shared")
 
-CONTROLLERS = {"paper": 0, "exact": 1, "kanayama": 2, "aicardi": 3}
+#: WMR_LOOP_* of harness/c/wmr_loop.h (``robust``: the extension beyond the paper)
+CONTROLLERS = {"paper": 0, "exact": 1, "kanayama": 2, "aicardi": 3, "robust": 4}
 REFERENCES = {"circle": 0, "lemniscate": 1, "posture": 2}
 NX, NP, NK, NRP, NPARK = 5, 5, 5, 4, 8   # WMR_NPARK of generated_c/wmr.h (checked at load)
 NSTATUS = 6                          # status codes 0..5 (WMR_OK .. WMR_E_BAD_CTX)
@@ -51,7 +52,8 @@ CASE = np.dtype([
     ("noise_power", "f8", 2), ("noise_dt", "f8"), ("seed", "u8"),
     ("kx", "f8"), ("ky", "f8"), ("kth", "f8"), ("gamma", "f8"), ("ak", "f8"), ("ah", "f8"),
     ("kw", "f8"), ("bound_pos", "f8"), ("bound_omega", "f8"), ("pos_tol", "f8"),
-    ("th_tol", "f8"), ("settle_band", "f8")], align=True)
+    ("th_tol", "f8"), ("settle_band", "f8"),
+    ("robust_g", "f8", 4), ("chi_max", "f8", 2), ("b_range", "f8", 2)], align=True)
 
 RESULT = np.dtype([
     ("diverged", "i4"), ("reason", "u8"), ("t_stop", "f8"), ("rows", "i8"),
@@ -168,7 +170,7 @@ def cases(sc: Scenario, n=1, **columns):
     **columns
         Fields of :data:`CASE` with one value or one value per case (``x0`` of shape
         ``(n, 5)``, ``p_ctrl`` of shape ``(n, 5)``, ``tau_max`` of shape ``(n,)``, ...).
-        ``p_ctrl`` defaults to ``p`` (the controller knows the plant); ``controller`` and
+        ``p_ctrl`` defaults to ``sc.p_ctrl``, else ``p`` (the controller knows the plant); ``controller`` and
         ``reference`` may be given by name.
 
     Returns
@@ -178,7 +180,8 @@ def cases(sc: Scenario, n=1, **columns):
     a = np.zeros(n, CASE)
     g = sc.baseline_gains
     base = {"controller": CONTROLLERS[sc.controller], "precision_float": int(sc.precision == "float"),
-            "reference": REFERENCES[sc.reference], "rp": sc.rp, "p": sc.p, "p_ctrl": sc.p,
+            "reference": REFERENCES[sc.reference], "rp": sc.rp, "p": sc.p,
+            "p_ctrl": sc.p if sc.p_ctrl is None else sc.p_ctrl,
             "k": sc.k, "x0": sc.x0, "dt": sc.dt, "dt_ctrl": sc.dt_ctrl, "t_end": sc.t_end,
             "tau_max": sc.tau_max, "out_every": sc.out_every, "noise_power": sc.noise_power,
             "noise_dt": sc.noise_dt, "seed": sc.seed,
@@ -189,7 +192,8 @@ def cases(sc: Scenario, n=1, **columns):
             "park_mode": int(sc.posture_mode == "park"), "d_min": sc.d_min,
             "speed_pose": int(sc.speed_estimate == "pose"),
             "bound_pos": sc.bound_pos, "bound_omega": sc.bound_omega, "pos_tol": POS_TOL,
-            "th_tol": TH_TOL, "settle_band": SETTLE_BAND}
+            "th_tol": TH_TOL, "settle_band": SETTLE_BAND,
+            "robust_g": sc.robust_g, "chi_max": sc.chi_max, "b_range": sc.b_range}
     if "p" in columns and "p_ctrl" not in columns:
         columns["p_ctrl"] = columns["p"]
     for name in columns:

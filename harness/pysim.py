@@ -232,6 +232,12 @@ def simulate(sc: Scenario):
     """
     if sc.precision != "double":
         raise ValueError("the Python simulation is double only")
+    if sc.controller == "robust":
+        raise ValueError("the Python simulation has no robust variant (a stateful extension); "
+                         "run it with the C harness")
+    if sc.p_ctrl is not None and tuple(sc.p_ctrl) != tuple(sc.p):
+        raise ValueError("the Python simulation has no p_ctrl != p (its controller knows the "
+                         "plant); run the mismatch with the C harness")
     lp = _Loop(sc)
     nsub = int(math.floor(sc.dt_ctrl / sc.dt + 0.5))
     nsteps = int(math.floor(sc.t_end / sc.dt + 0.5))

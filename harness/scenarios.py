@@ -49,7 +49,10 @@ from dataclasses import dataclass, field, replace
 from derive import params as P
 
 SCENARIOS = ("circle", "lemniscate", "forward_parking", "parallel_parking")
-CONTROLLERS = ("paper", "exact", "kanayama", "aicardi")
+CONTROLLERS = ("paper", "exact", "robust", "kanayama", "aicardi")
+#: the variants generated from the derivation (``robust`` is an extension beyond the paper)
+BACKSTEPPING = ("paper", "exact", "robust")
+HEADINGS = ("rate", "tangent")
 BASELINE = {"circle": "kanayama", "lemniscate": "kanayama",
             "forward_parking": "aicardi", "parallel_parking": "aicardi"}
 PRECISIONS = ("double", "float")
@@ -73,6 +76,10 @@ AICARDI_GAINS = {"aicardi_gamma": 3.0, "aicardi_k": 6.0, "aicardi_h": 1.0}
 #: Noise "signal power" of Sec. 6 per scenario, (right, left) wheel.
 NOISE_POWER = {"circle": (0.0, 0.0), "lemniscate": (0.01, 0.05),
                "forward_parking": (0.0, 0.0), "parallel_parking": (0.015, 0.001)}
+
+
+from derive.ext_robust import (DEFAULT_B_RANGE as ROBUST_B_RANGE,  # noqa: E402
+                               DEFAULT_CHI_MAX as ROBUST_CHI_MAX, DEFAULT_RGAINS as ROBUST_G)
 
 
 class InvalidScenario(ValueError):
@@ -145,6 +152,16 @@ class Scenario:
     park: tuple = ()
     d_min: float = 0.0
     speed_estimate: str = "measured"
+    #: what the controller believes (None: the plant's ``p``)
+    p_ctrl: tuple | None = None
+    #: robust variant (extension): (c1, c2, l_o, gamma_b), integrator bounds, b_hat range
+    #: relative to the controller's r/(2L)
+    robust_g: tuple = ROBUST_G
+    chi_max: tuple = ROBUST_CHI_MAX
+    b_range: tuple = ROBUST_B_RANGE
+    #: heading reference: ``rate`` (theta_r0 + theta_r' t, Table 2) or ``tangent`` (circle only:
+    #: the path's tangent, a feasible reference)
+    heading: str = "rate"
 
     @property
     def task(self):
@@ -173,6 +190,11 @@ class Scenario:
                  f"speed_estimate={self.speed_estimate}"]
         if self.park:
             lines.append(f"park={vec(self.park)}")
+        if self.p_ctrl is not None:
+            lines.append(f"p_ctrl={vec(self.p_ctrl)}")
+        if self.controller == "robust":
+            lines += [f"robust_g={vec(self.robust_g)}", f"chi_max={vec(self.chi_max)}",
+                      f"b_range={vec(self.b_range)}"]
         lines += [f"{k}={float(v)!r}" for k, v in sorted(self.baseline_gains.items())]
         lines.append(f"out={out}")
         return lines
@@ -208,9 +230,10 @@ def scenario(name, controller, precision="double", **overrides):
     """
     if name not in SCENARIOS:
         raise InvalidScenario(f"unknown scenario {name!r}; expected one of {', '.join(SCENARIOS)}")
-    if controller not in ("paper", "exact", BASELINE[name]):
+    allowed = ("paper", "exact", BASELINE[name]) + (("robust",) if BASELINE[name] == "kanayama" else ())
+    if controller not in allowed:
         raise InvalidScenario(f"controller {controller!r} does not apply to {name}; expected "
-                              f"paper, exact or {BASELINE[name]}")
+                              f"{', '.join(allowed)}")
     p = P.table1().as_tuple()
     if name in ("circle", "lemniscate"):
         k = P.table2("tracking").as_tuple()
@@ -278,7 +301,27 @@ def problems(sc: Scenario):
         P.Physical(*sc.p)
     except (P.InvalidParameter, TypeError) as exc:
         out.append(f"physical parameters: {exc}")
-    if sc.controller in ("paper", "exact"):
+    if sc.p_ctrl is not None:
+        try:
+            P.Physical(*sc.p_ctrl)
+        except (P.InvalidParameter, TypeError) as exc:
+            out.append(f"p_ctrl (the controller's parameters): {exc}")
+    if sc.controller == "robust":
+        g = sc.robust_g
+        if len(g) != 4 or not all(finite(v) for v in g) or not (
+                g[0] >= 0 and g[1] >= 0 and g[2] > 0 and g[3] >= 0):
+            out.append(f"robust_g={g!r} = (c1, c2, l_o, gamma_b) needs 4 finite numbers, "
+                       "c1, c2, gamma_b >= 0, l_o > 0")
+        if len(sc.chi_max) != 2 or not all(isinstance(v, (int, float)) and v > 0 for v in sc.chi_max):
+            out.append(f"chi_max={sc.chi_max!r} needs 2 numbers > 0 (inf: no bound)")
+        b = sc.b_range
+        if len(b) != 2 or not all(finite(v) for v in b) or not 0 < b[0] < b[1]:
+            out.append(f"b_range={b!r} needs 0 < lo < hi (relative to the controller's r/(2L))")
+        if sc.reference == "posture":
+            out.append("robust is a tracking controller; it needs a circle or lemniscate reference")
+    if sc.heading not in HEADINGS:
+        out.append(f"heading={sc.heading!r} (expected {', '.join(HEADINGS)})")
+    if sc.controller in BACKSTEPPING:
         try:
             gains = P.Gains(*sc.k)
         except (P.InvalidParameter, TypeError) as exc:
@@ -371,7 +414,8 @@ def check(sc: Scenario, force=False):
     return sc.with_(forced=True) if errs else sc
 
 
-_VEC_KEYS = {"x0": 5, "p": 5, "k": 5, "rp": 4, "goal": 3, "park": 8}
+_VEC_KEYS = {"x0": 5, "p": 5, "k": 5, "rp": 4, "goal": 3, "park": 8, "p_ctrl": 5,
+             "robust_g": 4, "chi_max": 2, "b_range": 2}
 _FLOAT_KEYS = ("dt", "dt_ctrl", "t_end", "tau_max", "noise_dt", "bound_pos", "bound_omega",
                "inner_kw", "d_min")
 _INT_KEYS = ("seed", "out_every")
@@ -422,6 +466,10 @@ def parse_assignments(lines, base: Scenario | None = None, where="<command line>
                 upd[k] = int(f)
             elif k in _STR_KEYS:
                 upd[k] = v
+            elif k == "heading":
+                if v not in HEADINGS:
+                    raise ValueError(f"expected one of {', '.join(HEADINGS)}")
+                upd[k] = v
             elif k == "forced":
                 upd[k] = bool(int(v))
             elif k == "theta0_deg":
@@ -440,7 +488,32 @@ def parse_assignments(lines, base: Scenario | None = None, where="<command line>
             raise InvalidScenario(f"{where}:{n}: bad value for {k}: {v!r} ({exc})") from None
     upd["noise_power"] = tuple(noise)
     upd["baseline_gains"] = bg
-    return sc.with_(**upd)
+    out = sc.with_(**upd)
+    if "heading" in upd and "rp" not in upd:
+        out = with_heading(out, upd["heading"])
+    return out
+
+
+def with_heading(sc, heading):
+    """``sc`` with the heading reference ``heading`` (``rate`` or ``tangent``).
+
+    Notes
+    -----
+    The circle (74) x_r = A cos(w t), y_r = A sin(w t) has the tangent heading
+    theta_r = pi/2 + w t, so ``tangent`` sets rp = (A, w, pi/2, w): a reference that obeys
+    (31) (the residual of :func:`derive.sec4_tracking.reference_feasibility_residual` is 0).
+    The lemniscate's tangent is not linear in t, which the generator (75) cannot express.
+    """
+    if heading not in HEADINGS:
+        raise InvalidScenario(f"heading={heading!r} (expected {', '.join(HEADINGS)})")
+    if heading == "rate":
+        return sc.with_(heading="rate", rp=reference_params(sc.reference)) if \
+            sc.reference in ("circle", "lemniscate") else sc.with_(heading="rate")
+    if sc.reference != "circle":
+        raise InvalidScenario("heading=tangent is available for the circle only (the "
+                              "lemniscate's tangent heading is not linear in t)")
+    A, w = sc.rp[0], sc.rp[1]
+    return sc.with_(heading="tangent", rp=(A, w, math.pi / 2, w))
 
 
 def read_scenario_file(path):

@@ -66,6 +66,9 @@ const char *wmr_batch_check(const wmr_case *c)
     X(wmr_case, pos_tol) \
     X(wmr_case, th_tol) \
     X(wmr_case, settle_band) \
+    X(wmr_case, robust_g) \
+    X(wmr_case, chi_max) \
+    X(wmr_case, b_range) \
 
 #define WMR_BATCH_RESULT_FIELDS(X) \
     X(wmr_result, diverged) \

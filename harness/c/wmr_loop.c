@@ -26,7 +26,7 @@ const char *wmr_case_check(const wmr_case *c)
 {
     int i;
     double ratio;
-    if (c->controller < WMR_LOOP_PAPER || c->controller > WMR_LOOP_AICARDI) return "unknown controller";
+    if (c->controller < WMR_LOOP_PAPER || c->controller > WMR_LOOP_ROBUST) return "unknown controller";
     if (c->reference < WMR_LOOP_CIRCLE || c->reference > WMR_LOOP_POSTURE) return "unknown reference";
     if (!(c->dt > 0)) return "dt must be > 0";
     if (!(c->dt_ctrl > 0)) return "dt_ctrl must be > 0";
@@ -50,9 +50,21 @@ const char *wmr_case_check(const wmr_case *c)
         if (!isfinite(c->x0[i])) return "x0 must be finite";
     for (i = 0; i < WMR_NRP; i++)
         if (!isfinite(c->rp[i])) return "rp must be finite";
-    if (c->controller == WMR_LOOP_PAPER || c->controller == WMR_LOOP_EXACT)
+    if (c->controller == WMR_LOOP_PAPER || c->controller == WMR_LOOP_EXACT
+        || c->controller == WMR_LOOP_ROBUST)
         for (i = 0; i < WMR_NK; i++)
             if (!(c->k[i] > 0)) return "gains k1..k5 must be > 0";
+    if (c->controller == WMR_LOOP_ROBUST) {
+        const double *g = c->robust_g;
+        if (c->reference == WMR_LOOP_POSTURE) return "robust is a tracking controller; reference must be circle or lemniscate";
+        if (!(isfinite(g[0]) && isfinite(g[1]) && isfinite(g[2]) && isfinite(g[3])
+              && g[0] >= 0 && g[1] >= 0 && g[2] > 0 && g[3] >= 0))
+            return "robust_g = (c1, c2, l_o, gamma_b) needs c1, c2, gamma_b >= 0 and l_o > 0";
+        if (!(c->chi_max[0] > 0 && c->chi_max[1] > 0)) return "chi_max must be > 0";
+        if (!(isfinite(c->b_range[0]) && isfinite(c->b_range[1])
+              && c->b_range[0] > 0 && c->b_range[0] < c->b_range[1]))
+            return "b_range = (lo, hi) needs 0 < lo < hi";
+    }
     if (c->controller == WMR_LOOP_KANAYAMA) {
         if (c->reference == WMR_LOOP_POSTURE) return "kanayama is a tracking controller; reference must be circle or lemniscate";
         if (!(c->kx > 0 && c->ky > 0 && c->kth > 0)) return "kanayama gains must be > 0";
@@ -196,6 +208,11 @@ int wmr_loop_ctrl_init(const wmr_case *c, wmr_loop_ctrl *cs)
     int i, st;
     float pf[WMR_NP], kf[WMR_NK], gf[3], parkf[WMR_NPARK];
     memset(cs, 0, sizeof *cs);
+    if (c->controller == WMR_LOOP_ROBUST) {
+        cs->robust_cs[2] = c->x0[2];                              /* theta_hat(0) = theta(0) */
+        cs->robust_cs[3] = c->p_ctrl[0] / (2.0 * c->p_ctrl[1]);   /* b_hat(0): r/(2L) believed */
+        return WMR_OK;
+    }
     if (c->controller != WMR_LOOP_PAPER && c->controller != WMR_LOOP_EXACT) return WMR_OK;
     for (i = 0; i < WMR_NP; i++) pf[i] = (float)c->p_ctrl[i];
     for (i = 0; i < WMR_NK; i++) kf[i] = (float)c->k[i];
@@ -273,6 +290,42 @@ static int backstepping(const wmr_case *c, wmr_loop_ctrl *cs, const double xm[WM
     return st;
 }
 
+/* The robust variant (extension beyond the paper): its state (integrators, heading and b
+ * estimates) lives in the controller instance and is advanced by the generated function;
+ * limits from the case (tau_max = 0 -> +inf: not limited), the b_hat range relative to
+ * r/(2L) of p_ctrl. */
+static int robust(const wmr_case *c, wmr_loop_ctrl *inst, const double xm[WMR_NX],
+                  const double ref[WMR_NREF], double tau[2], double diag[WMR_NDIAG])
+{
+    double lim[6], d8[WMR_NDIAG + 1], b0, *cs = inst->robust_cs;
+    float xf[WMR_NX], rf[WMR_NREF], pf[WMR_NP], kf[WMR_NK], gf[4], cf[4], lf[6], tf[2],
+          df[WMR_NDIAG + 1], cfn[4];
+    int i, st;
+    b0 = c->p_ctrl[0] / (2.0 * c->p_ctrl[1]);
+    lim[0] = c->tau_max > 0 ? c->tau_max : HUGE_VAL;
+    lim[1] = c->dt_ctrl;
+    lim[2] = c->chi_max[0];
+    lim[3] = c->chi_max[1];
+    lim[4] = c->b_range[0] * b0;
+    lim[5] = c->b_range[1] * b0;
+    if (!c->precision_float) {
+        st = wmr_ctrl_robust(xm, ref, c->p_ctrl, c->k, c->robust_g, cs, lim, tau, d8, cs);
+        for (i = 0; i < WMR_NDIAG; i++) diag[i] = d8[i];
+        return st;
+    }
+    for (i = 0; i < WMR_NX; i++) xf[i] = (float)xm[i];
+    for (i = 0; i < WMR_NREF; i++) rf[i] = (float)ref[i];
+    for (i = 0; i < WMR_NP; i++) pf[i] = (float)c->p_ctrl[i];
+    for (i = 0; i < WMR_NK; i++) kf[i] = (float)c->k[i];
+    for (i = 0; i < 4; i++) { gf[i] = (float)c->robust_g[i]; cf[i] = (float)cs[i]; }
+    for (i = 0; i < 6; i++) lf[i] = (float)lim[i];
+    st = wmr_ctrl_robust_f(xf, rf, pf, kf, gf, cf, lf, tf, df, cfn);
+    for (i = 0; i < 2; i++) tau[i] = tf[i];
+    for (i = 0; i < WMR_NDIAG; i++) diag[i] = df[i];
+    for (i = 0; i < 4; i++) cs[i] = cfn[i];
+    return st;
+}
+
 int wmr_loop_control(const wmr_case *c, wmr_loop_ctrl *cs, const double xm[WMR_NX],
                      const double ref[WMR_NREF], double tau[2], double diag[WMR_NDIAG],
                      double *th_ref, double cmd[2], int *mode)
@@ -284,6 +337,7 @@ int wmr_loop_control(const wmr_case *c, wmr_loop_ctrl *cs, const double xm[WMR_N
     *mode = -1;
     switch (c->controller) {
     case WMR_LOOP_PAPER: case WMR_LOOP_EXACT: return backstepping(c, cs, xm, ref, tau, diag, mode);
+    case WMR_LOOP_ROBUST: return robust(c, cs, xm, ref, tau, diag);
     case WMR_LOOP_KANAYAMA: return kanayama(c, xm, ref, tau, th_ref, cmd);
     default: return aicardi(c, xm, tau, cmd);
     }

@@ -17,11 +17,12 @@
 
 #define WMR_LOOP_NSTATUS 6   /* status codes 0..5; index 6 counts unknown codes */
 
-enum { WMR_LOOP_PAPER, WMR_LOOP_EXACT, WMR_LOOP_KANAYAMA, WMR_LOOP_AICARDI };
+/* WMR_LOOP_ROBUST: the robust variant, an extension beyond the paper (derive/ext_robust.py) */
+enum { WMR_LOOP_PAPER, WMR_LOOP_EXACT, WMR_LOOP_KANAYAMA, WMR_LOOP_AICARDI, WMR_LOOP_ROBUST };
 enum { WMR_LOOP_CIRCLE, WMR_LOOP_LEMNISCATE, WMR_LOOP_POSTURE };
 
 typedef struct {
-    int controller;              /* WMR_LOOP_PAPER ... WMR_LOOP_AICARDI */
+    int controller;              /* WMR_LOOP_PAPER ... WMR_LOOP_ROBUST */
     int precision_float;         /* 1: the *_f controller build (inputs rounded to float) */
     int reference;               /* WMR_LOOP_CIRCLE, WMR_LOOP_LEMNISCATE, WMR_LOOP_POSTURE */
     double rp[WMR_NRP];          /* reference parameters */
@@ -46,6 +47,12 @@ typedef struct {
     double bound_pos, bound_omega;
     double pos_tol, th_tol;      /* goal tolerance of the reached/held metrics [m], [rad] */
     double settle_band;          /* band of the settling metrics [m] */
+    /* robust variant (extension beyond the paper): gains (c1, c2, l_o, gamma_b), integrator
+     * bounds (chi1_max, chi2_max; +inf: none), range (lo, hi) of b_hat relative to the
+     * controller's r/(2L) of p_ctrl; its torque limit is tau_max (0: none) inside the law */
+    double robust_g[4];
+    double chi_max[2];
+    double b_range[2];
 } wmr_case;
 
 typedef struct {                 /* one output row, as the CSV writes it */
@@ -89,6 +96,7 @@ const char *wmr_case_check(const wmr_case *c);
 /* Controller instance of a run: the library's context and state (both builds). */
 typedef struct {
     wmr_ctx c; wmr_state st; wmr_ctx_f cf; wmr_state_f stf;
+    double robust_cs[4];         /* robust variant: (chi1, chi2, theta_hat, b_hat) */
 } wmr_loop_ctrl;
 
 /* Initialise the controller instance of a case; 0 or a non-zero status of the library. */

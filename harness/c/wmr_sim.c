@@ -9,6 +9,11 @@
  * power / noise_dt; deterministic PRNG splitmix64 + Box-Muller, seed `seed`).
  *
  * Controllers:
+ *   robust        EXTENSION beyond the paper (derive/ext_robust.py): the generated
+ *                 wmr_ctrl_robust, integral action, adaptive b = r/(2L), torque limit
+ *                 tau_max inside the law (scaling + anti-windup); its state lives in the
+ *                 loop's controller instance (wmr_loop.c).
+ *   p_ctrl        the parameters the controllers believe (default p, the plant's).
  *   paper, exact  the generated backstepping controllers (wmr_ctrl_paper / wmr_ctrl_exact),
  *                 double or float (precision=float calls the *_f build with the inputs
  *                 rounded to float; the plant always runs in double).
@@ -61,6 +66,7 @@ typedef struct {
     wmr_case c;
     int forced;
     int have_rp, have_p, have_k, have_x0, have_ctrl, have_ref, have_out;
+    int have_p_ctrl, have_robust_g;
     char out[MAXPATH];
 } Scenario;
 
@@ -119,7 +125,8 @@ static void set_key(Scenario *sc, char *key, char *val)
         else if (!strcmp(val, "exact")) sc->c.controller = WMR_LOOP_EXACT;
         else if (!strcmp(val, "kanayama")) sc->c.controller = WMR_LOOP_KANAYAMA;
         else if (!strcmp(val, "aicardi")) sc->c.controller = WMR_LOOP_AICARDI;
-        else die("unknown controller (paper, exact, kanayama, aicardi)", val);
+        else if (!strcmp(val, "robust")) sc->c.controller = WMR_LOOP_ROBUST;
+        else die("unknown controller (paper, exact, robust, kanayama, aicardi)", val);
     } else if (!strcmp(key, "precision")) {
         if (!strcmp(val, "double")) sc->c.precision_float = 0;
         else if (!strcmp(val, "float")) sc->c.precision_float = 1;
@@ -132,6 +139,10 @@ static void set_key(Scenario *sc, char *key, char *val)
         else die("unknown reference (circle, lemniscate, posture)", val);
     } else if (!strcmp(key, "rp")) { parse_vec(key, val, sc->c.rp, WMR_NRP); sc->have_rp = 1; }
     else if (!strcmp(key, "p")) { parse_vec(key, val, sc->c.p, WMR_NP); sc->have_p = 1; }
+    else if (!strcmp(key, "p_ctrl")) { parse_vec(key, val, sc->c.p_ctrl, WMR_NP); sc->have_p_ctrl = 1; }
+    else if (!strcmp(key, "robust_g")) { parse_vec(key, val, sc->c.robust_g, 4); sc->have_robust_g = 1; }
+    else if (!strcmp(key, "chi_max")) parse_vec(key, val, sc->c.chi_max, 2);
+    else if (!strcmp(key, "b_range")) parse_vec(key, val, sc->c.b_range, 2);
     else if (!strcmp(key, "k")) { parse_vec(key, val, sc->c.k, WMR_NK); sc->have_k = 1; }
     else if (!strcmp(key, "x0")) { parse_vec(key, val, sc->c.x0, WMR_NX); sc->have_x0 = 1; }
     else if (!strcmp(key, "goal")) parse_vec(key, val, sc->c.goal, 3);
@@ -213,8 +224,11 @@ static void validate(Scenario *sc)
     if (!sc->have_x0) die("missing key", "x0");
     if (!sc->have_out) die("missing key", "out");
     if (sc->c.reference != WMR_LOOP_POSTURE && !sc->have_rp) die("missing key", "rp");
-    if ((controller == WMR_LOOP_PAPER || controller == WMR_LOOP_EXACT) && !sc->have_k) die("missing key", "k");
-    memcpy(sc->c.p_ctrl, sc->c.p, sizeof sc->c.p);   /* the controller knows the plant */
+    if ((controller == WMR_LOOP_PAPER || controller == WMR_LOOP_EXACT || controller == WMR_LOOP_ROBUST)
+        && !sc->have_k) die("missing key", "k");
+    if (controller == WMR_LOOP_ROBUST && !sc->have_robust_g) die("missing key", "robust_g");
+    if (!sc->have_p_ctrl)   /* without p_ctrl the controller knows the plant */
+        memcpy(sc->c.p_ctrl, sc->c.p, sizeof sc->c.p);
     msg = wmr_case_check(&sc->c);
     if (msg) die(msg, NULL);
 }

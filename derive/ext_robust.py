@@ -1,0 +1,352 @@
+"""Extension (our design, not the paper's): the ``robust`` tracking controller.
+
+Integral backstepping on top of the ``exact`` law of :mod:`derive.sec4_tracking`, in the
+sense of Tan et al. (2000) and Skjetne and Fossen (2004), plus a torque limit with
+command shaping and anti-windup.  Nothing here is claimed by the paper.
+
+Why integral action, and where
+------------------------------
+Under a parameter mismatch the controller evaluates z = T(x) (27) and the cancellation
+tau = beta^-1 (u - alpha) (23) with *its* parameters.  In T the heading rate
+xi2 = b (omega_r - omega_l) uses b = r / (2L): a wrong b is a constant relative error on
+the measured heading rate.  Tracking theta_r' = 5 rad/s, the measured xi2e is then biased
+by 5 (b_c / b - 1), the heading loop (39) settles at a constant xi1e != 0, and since
+eta_e, xi3e are the position errors in the frame of theta_r, a heading offset rotates the
+whole position (about 0.5 m on the 1 m circle at 20 % mismatch).  An integrator on xi1e
+removes that constant offset; an integrator on eta_e removes the remaining constant
+lateral offset (with theta_r' != 0, eta_e constant forces xi3e -> 0 through eta_e' =
+D xi3e + ...).
+
+The law (chi1' = xi1e, chi2' = eta_e; integral gains c1, c2 >= 0)
+---------------------------------------------------------------------
+s1 = xi1e + c1 chi1;  phi1 = -chi1 - c1 xi1e - k1 s1;  z1 = xi2e - phi1;
+u1 = xi2r' + phi1' - s1 - k2 z1;
+D = xi2r + phi1;  s2 = eta_e + c2 chi2;  phi2 = -(chi2 + c2 eta_e + k3 s2) / D;
+z2 = xi3e - phi2;  phi3 = -s2 xi2r + phi2' - k4 z2;  z3 = xi4e - phi3;
+u2 = -k5 z3 - z2 + xi4r' + phi3'  (phi' exact total derivatives, chi' included);
+V = (chi1^2 + s1^2 + z1^2 + chi2^2 + s2^2 + z2^2 + z3^2) / 2.
+With c1 = c2 = 0 and chi = 0 every line is the ``exact`` law (checked).
+
+Torque limit (per wheel, tau_max > 0, +inf = no limit)
+------------------------------------------------------
+sigma = min(1, tau_max / max(|tau_r|, |tau_l|)); tau_cmd = sigma tau (the torque vector
+is scaled, its direction kept).  Anti-windup: the integrators run at the rate sigma chi',
+so they freeze while the limit is active, and are clamped to |chi_i| <= chi_max_i.  One
+controller period h: chi_next = clamp(chi + h sigma chi', -chi_max, chi_max).
+With tau_max = +inf, sigma = min(1, inf) = 1 exactly in IEEE arithmetic.
+"""
+from __future__ import annotations
+
+import functools
+
+import sympy as sp
+
+from . import sec3_normal_form as nf
+from . import sec4_tracking as trk
+from .symbols import (NORMAL, eta_e, u1, u2, xi1e, xi2e, xi3e, xi4e, xi2r, xi3r, u1r, u2r,
+                      k1, k2, k3, k4, k5)
+
+#: integrator states chi = (chi1, chi2): integrals of xi1e [rad s] and eta_e [m s]
+chi1, chi2 = sp.symbols("chi1 chi2", real=True)
+CHI = (chi1, chi2)
+CHI_NAMES = ("chi1", "chi2")
+CHI_UNITS = ("rad*s", "m*s")
+#: integral gains (c1 on the heading chain, c2 on the eta chain)
+c1, c2 = sp.symbols("c1 c2", nonnegative=True)
+CGAINS = (c1, c2)
+CGAIN_NAMES = ("c1", "c2")
+#: torque limit per wheel, controller period, integrator bounds
+tau_max, h = sp.symbols("tau_max h", positive=True)
+chi1_max, chi2_max = sp.symbols("chi1_max chi2_max", positive=True)
+LIMITS = (tau_max, h, chi1_max, chi2_max)
+LIMIT_NAMES = ("tau_max", "h", "chi1_max", "chi2_max")
+LIMIT_UNITS = ("N*m", "s", "rad*s", "m*s")
+
+#: default integral gains and bounds (our choice; see the report's Extensions section)
+DEFAULT_C = (1.0, 1.0)
+DEFAULT_CHI_MAX = (1.0, 1.0)
+
+DIAGNOSTICS = ("D", "xi1e", "z1", "z2", "z3", "eta_e", "V", "sigma")
+"""Diagnostics of the robust variant: those of the paper's variants plus sigma."""
+
+s1_sym, s2_sym = sp.symbols("s1 s2", real=True)
+
+
+def integral_backstepping(s: trk.Signals, chi_rates):
+    """The robust recursion on a :class:`derive.sec4_tracking.Signals` bundle.
+
+    Parameters
+    ----------
+    s : Signals
+    chi_rates : dict
+        ``{chi1: chi1', chi2: chi2'}`` (the design model: xi1e and eta_e).
+
+    Returns
+    -------
+    dict
+        ``s1, phi1, z1, u1, D, s2, phi2, z2, phi3, z3, u2, V`` and the derivatives.
+
+    Notes
+    -----
+    See the module docstring for the equations.
+    """
+    def dt(e):
+        e = sp.sympify(e)
+        return s.dt(e) + sum(sp.diff(e, c) * rate for c, rate in chi_rates.items())
+
+    s1 = s.xi1e + c1 * chi1
+    phi1 = -chi1 - c1 * s.xi1e - k1 * s1
+    z1_ = s.xi2e - phi1
+    phi1_dot = dt(phi1)
+    u1_law = s.u1r + phi1_dot - s1 - k2 * z1_
+    D = s.xi2r + phi1
+    s2 = s.eta_e + c2 * chi2
+    phi2 = -(chi2 + c2 * s.eta_e + k3 * s2) / D
+    z2_ = s.xi3e - phi2
+    phi2_dot = dt(phi2)
+    phi3 = -s2 * s.xi2r + phi2_dot - k4 * z2_
+    z3_ = s.xi4e - phi3
+    phi3_dot = dt(phi3)
+    if u2 in phi3_dot.free_symbols:
+        raise AssertionError("phi3dot must not depend on u2 (algebraic loop)")
+    phi3_dot = phi3_dot.subs(u1, u1_law)
+    u2_law = -k5 * z3_ - z2_ + s.u2r + phi3_dot
+    V = (chi1**2 + s1**2 + z1_**2 + chi2**2 + s2**2 + z2_**2 + z3_**2) / 2
+    return dict(s1=s1, phi1=phi1, z1=z1_, phi1_dot=phi1_dot, u1=u1_law, D=D, s2=s2, phi2=phi2,
+                z2=z2_, phi2_dot=phi2_dot, phi3=phi3, z3=z3_, phi3_dot=phi3_dot, u2=u2_law, V=V,
+                dt=dt)
+
+
+# --------------------------------------------------------------------------- abstract setting
+@functools.lru_cache(maxsize=None)
+def abstract_law():
+    """:func:`integral_backstepping` in the paper's error coordinates (reference obeys (31))."""
+    s = trk.abstract_signals()
+    return integral_backstepping(s, {chi1: xi1e, chi2: eta_e})
+
+
+def closed_loop_rates():
+    """Rates of (chi, errors) along the abstract closed loop with u1, u2 of the law."""
+    law = abstract_law()
+    R = dict(trk.ABSTRACT_RATES)
+    return law, R
+
+
+@functools.lru_cache(maxsize=None)
+def lyapunov_derivative():
+    """V' along the closed loop, in (chi1, s1, z1, chi2, s2, z2, z3) and the reference.
+
+    Returns
+    -------
+    (Vdot, base, cross) : sympy.Expr
+        ``base`` = -c1 chi1^2 - k1 s1^2 - k2 z1^2 - c2 chi2^2 - k3 s2^2 - k4 z2^2 - k5 z3^2;
+        ``cross`` = Vdot - base (the coupling of the eta chain to the heading chain).
+
+    Notes
+    -----
+    Change of variables xi1e = s1 - c1 chi1, xi2e = z1 + phi1, eta_e = s2 - c2 chi2,
+    xi3e = z2 + phi2, xi4e = z3 + phi3.
+    """
+    law = abstract_law()
+    Vdot = law["dt"](law["V"]).subs(u1, law["u1"]).subs(u2, law["u2"])
+    Z1, Z2, Z3 = sp.symbols("z1 z2 z3", real=True)
+    sub1 = {xi1e: s1_sym - c1 * chi1, eta_e: s2_sym - c2 * chi2}
+    phi1 = law["phi1"].subs(sub1)
+    phi2 = law["phi2"].subs(sub1)
+    phi3 = law["phi3"].subs(sub1).subs(xi2e, Z1 + phi1).subs(xi3e, Z2 + phi2)
+    e = Vdot.subs(sub1).subs(xi2e, Z1 + phi1).subs(xi3e, Z2 + phi2).subs(xi4e, Z3 + phi3)
+    base = (-c1 * chi1**2 - k1 * s1_sym**2 - k2 * Z1**2 - c2 * chi2**2 - k3 * s2_sym**2
+            - k4 * Z2**2 - k5 * Z3**2)
+    return e, base, e - base
+
+
+def heading_lyapunov_derivative():
+    """V_h' for V_h = (chi1^2 + s1^2 + z1^2)/2 along the heading chain with u1 of the law."""
+    law = abstract_law()
+    Vh = (chi1**2 + law["s1"]**2 + law["z1"]**2) / 2
+    Z1 = sp.Symbol("z1", real=True)
+    Vdot = law["dt"](Vh).subs(u1, law["u1"])
+    sub1 = {xi1e: s1_sym - c1 * chi1}
+    phi1 = law["phi1"].subs(sub1)
+    return sp.expand(Vdot.subs(sub1).subs(xi2e, Z1 + phi1))
+
+
+# --------------------------------------------------------------------------- adaptation of b
+#: adaptation states: the heading estimate theta_hat [rad] and the estimate b_hat of
+#: b = r / (2L) [-] (the ratio of eq. (8) that turns wheel speeds into the heading rate)
+theta_hat, b_hat = sp.symbols("theta_hat b_hat", real=True)
+#: observer gain l_o [1/s] and adaptation gain gamma_b [1/rad^2 ... see Notes]
+l_o, gamma_b = sp.symbols("l_o gamma_b", positive=True)
+b_lo, b_hi = sp.symbols("b_lo b_hi", positive=True)
+b_true = sp.Symbol("b", positive=True)
+
+
+def b_estimator():
+    """The heading observer with gradient adaptation of b, continuous time.
+
+    Returns
+    -------
+    dict
+        ``theta_hat_dot``, ``b_hat_dot`` (with the measured wheel-speed difference
+        ``dw`` = omega_r - omega_l and e = theta - theta_hat), and the observer's Lyapunov
+        function ``Vo`` and derivative ``Vo_dot`` along theta' = b dw with b constant.
+
+    Notes
+    -----
+    :math:`\\dot{\\hat\\theta} = \\hat b\\,\\Delta\\omega + l_o e`,
+    :math:`\\dot{\\hat b} = \\gamma_b e\\,\\Delta\\omega` (projected on [b_lo, b_hi]),
+    :math:`V_o = e^2/2 + (b-\\hat b)^2/(2\\gamma_b)`, :math:`\\dot V_o = -l_o e^2`.
+    """
+    from .symbols import omega_l, omega_r, theta
+    dw = omega_r - omega_l
+    e = theta - theta_hat
+    th_dot = b_hat * dw + l_o * e
+    bh_dot = gamma_b * e * dw
+    Vo = e**2 / 2 + (b_true - b_hat)**2 / (2 * gamma_b)
+    rates = {theta: b_true * dw, theta_hat: th_dot, b_hat: bh_dot}
+    Vo_dot = sum(sp.diff(Vo, q) * v for q, v in rates.items())
+    return {"theta_hat_dot": th_dot, "b_hat_dot": bh_dot, "Vo": Vo, "Vo_dot": sp.expand(Vo_dot),
+            "e": e, "dw": dw}
+
+
+# --------------------------------------------------------------------------- concrete setting
+#: controller state of the robust variant (caller-owned): integrators and estimates
+WSTATE = (chi1, chi2, theta_hat, b_hat)
+WSTATE_NAMES = ("chi1", "chi2", "theta_hat", "b_hat")
+WSTATE_UNITS = ("rad*s", "m*s", "rad", "-")
+#: integral and adaptation gains
+RGAINS = (c1, c2, l_o, gamma_b)
+RGAIN_NAMES = ("c1", "c2", "l_o", "gamma_b")
+RGAIN_UNITS = ("1/s", "1/s", "1/s", "1/rad")
+#: run-time limits and bounds
+RLIMITS = (tau_max, h, chi1_max, chi2_max, b_lo, b_hi)
+RLIMIT_NAMES = ("tau_max", "h", "chi1_max", "chi2_max", "b_lo", "b_hi")
+RLIMIT_UNITS = ("N*m", "s", "rad*s", "m*s", "-", "-")
+#: defaults (our choice): c1, c2, l_o, gamma_b; chi bounds; b bounds relative to the
+#: controller's r/(2L)
+DEFAULT_RGAINS = (1.0, 1.0, 10.0, 1.0)
+DEFAULT_CHI_MAX = (1.0, 1.0)
+DEFAULT_B_RANGE = (0.5, 1.5)
+
+
+def _nomin(*a):
+    return sp.Min(*a, evaluate=False)
+
+
+def _nomax(*a):
+    return sp.Max(*a, evaluate=False)
+
+
+@functools.lru_cache(maxsize=None)
+def controller():
+    """The robust controller in state coordinates: torques, diagnostics, state update.
+
+    Returns
+    -------
+    dict
+        ``tau`` (unlimited, 2x1), ``tau_cmd`` (limited), ``sigma``, ``w_next`` (4x1: chi1,
+        chi2, theta_hat, b_hat after one period h) and the diagnostics of
+        :data:`DIAGNOSTICS`, as functions of (x, ref, p, k, RGAINS, WSTATE, RLIMITS).
+
+    Notes
+    -----
+    The law of :func:`integral_backstepping` in state coordinates through z = T(x) (27) and
+    :math:`\\tau = \\beta(x)^{-1}(u - \\alpha(x))` (23), all evaluated with the controller's
+    (r, m, I, d) and :math:`L = r/(2\\hat b)` (certainty equivalence);
+    :math:`\\sigma = \\min(1, \\tau_{max}/\\max(|\\tau_r|, |\\tau_l|))`,
+    :math:`\\tau_{cmd} = \\sigma\\tau`;
+    :math:`\\chi^+ = \\mathrm{clamp}(\\chi + h\\,\\sigma\\,(\\xi_{1e}, \\eta_e), \\pm\\chi_{max})`;
+    :math:`\\hat\\theta^+ = \\hat\\theta + h(\\hat b\\Delta\\omega + l_o e)`,
+    :math:`\\hat b^+ = \\mathrm{clamp}(\\hat b + h\\gamma_b e\\Delta\\omega, b_{lo}, b_{hi})` with
+    e = atan2(sin(theta - theta_hat), cos(theta - theta_hat)).
+    """
+    from .symbols import L, r
+    s = trk.concrete_signals()
+    law = integral_backstepping(s, {chi1: s.xi1e, chi2: s.eta_e})
+    to_x = dict(zip(NORMAL, nf.diffeomorphism()))
+    alpha, beta = nf.alpha_beta()
+    u = sp.Matrix([law["u1"], law["u2"]]).subs(to_x, simultaneous=True)
+    tau = beta.inv() * (u - alpha)
+    on_bhat = {L: r / (2 * b_hat)}
+    tau = tau.subs(on_bhat)
+    sigma = _nomin(sp.Integer(1), tau_max / _nomax(sp.Abs(tau[0], evaluate=False),
+                                                   sp.Abs(tau[1], evaluate=False)))
+    tau_cmd = sp.Matrix([sp.Mul(sigma, tau[0], evaluate=False),
+                         sp.Mul(sigma, tau[1], evaluate=False)])
+    rates = [sp.sympify(s.xi1e).subs(to_x, simultaneous=True),
+             sp.sympify(s.eta_e).subs(to_x, simultaneous=True)]
+    chi_next = [_nomin(_nomax(c + h * sigma * rt, -cm), cm)
+                for c, rt, cm in zip(CHI, rates, (chi1_max, chi2_max))]
+    est = b_estimator()
+    from .symbols import theta
+    e_w = sp.atan2(sp.sin(theta - theta_hat), sp.cos(theta - theta_hat))
+    th_next = theta_hat + h * (b_hat * est["dw"] + l_o * e_w)
+    b_next = _nomin(_nomax(b_hat + h * gamma_b * e_w * est["dw"], b_lo), b_hi)
+    diag = {"D": law["D"], "xi1e": s.xi1e, "z1": law["z1"], "z2": law["z2"], "z3": law["z3"],
+            "eta_e": s.eta_e, "V": law["V"]}
+    diag = {k: sp.sympify(v).subs(to_x, simultaneous=True).subs(on_bhat) for k, v in diag.items()}
+    diag["sigma"] = sigma
+    num = sp.sympify(-law["phi2"] * law["D"]).subs(to_x, simultaneous=True).subs(on_bhat)
+    return {"N": sp.expand(num), "tau": tau, "tau_cmd": tau_cmd, "sigma": sigma,
+            "w_next": sp.Matrix([*chi_next, th_next, b_next]), "u": u, **diag}
+
+
+__all__ = ["CHI", "CHI_NAMES", "CHI_UNITS", "CGAINS", "CGAIN_NAMES", "LIMITS", "LIMIT_NAMES",
+           "LIMIT_UNITS", "DEFAULT_C", "DEFAULT_CHI_MAX", "WSTATE", "RGAINS", "RLIMITS", "b_estimator", "DIAGNOSTICS", "integral_backstepping",
+           "abstract_law", "lyapunov_derivative", "heading_lyapunov_derivative", "controller"]
+
+
+# --------------------------------------------------------------------------- report records
+def records():
+    """The records of the report section "Extensions (our design, not the paper's)".
+
+    Each is a claim of our own design, decided like the paper's claims (symbolic zero test,
+    numeric confirmation at random points) by :func:`derive.checks.compare`.
+    """
+    from .checks import compare
+    sec = "X"
+    out = []
+    ex = trk.abstract_laws("exact")
+    bare = integral_backstepping(trk.abstract_signals(), {})
+    zero = {c1: 0, c2: 0, chi1: 0, chi2: 0}
+    out.append(compare("X1", "robust recursion without integrators (chi = 0, chi' = 0, c1 = c2 = 0) "
+                       "is the exact law (u1, u2)",
+                       sp.Matrix([ex["u1"], ex["u2"]]),
+                       sp.Matrix([bare["u1"], bare["u2"]]).subs(zero), section=sec, identity=True,
+                       note="So the robust variant is the exact variant plus the integrator terms "
+                            "(with chi' = (xi1e, eta_e) the terms -chi1 in phi1 and -chi2/D in phi2 "
+                            "act even for c1 = c2 = 0: c1, c2 only add damping of chi)."))
+    Vh_dot = heading_lyapunov_derivative()
+    out.append(compare("X2", "heading chain: V_h = (chi1^2 + s1^2 + z1^2)/2 has "
+                       "V_h_dot = -c1 chi1^2 - k1 s1^2 - k2 z1^2",
+                       -c1 * chi1**2 - k1 * s1_sym**2 - k2 * sp.Symbol("z1", real=True)**2,
+                       Vh_dot, section=sec,
+                       note="Integral backstepping on (chi1, xi1e, xi2e) with chi1' = xi1e: the "
+                            "heading errors decay exponentially for any c1 >= 0, so a constant "
+                            "disturbance of the heading chain leaves no steady xi1e."))
+    Vdot, base, cross = lyapunov_derivative()
+    Z1 = sp.Symbol("z1", real=True)
+    on = {chi1: 0, s1_sym: 0, Z1: 0}
+    rec = compare("X3", "full V = V_h + (chi2^2 + s2^2 + z2^2 + z3^2)/2 on the converged heading "
+                  "chain (chi1 = s1 = z1 = 0): V_dot = -c2 chi2^2 - k3 s2^2 - k4 z2^2 - k5 z3^2",
+                  base.subs(on), Vdot.subs(on), section=sec)
+    from .checks import numeric_agreement
+    off, _ = numeric_agreement([base], [Vdot])
+    rec.detail += (f" Off that set V_dot = (the quadratic form) + cross terms (numerically, max rel. "
+                   f"difference {off:.2g} at random points): they couple the eta chain to the "
+                   "heading chain as in the exact variant's (56). The heading chain converges "
+                   "exponentially and independently (X2), so this is a cascade argument, not a "
+                   "global Lyapunov proof.")
+    out.append(rec)
+    est = b_estimator()
+    e = sp.Symbol("e", real=True)
+    from .symbols import theta
+    out.append(compare("X4", "observer of b: V_o = e^2/2 + (b - b_hat)^2/(2 gamma_b) has "
+                       "V_o_dot = -l_o e^2 (b constant)", -l_o * est["e"]**2, est["Vo_dot"],
+                       section=sec,
+                       note="theta_hat' = b_hat (omega_r - omega_l) + l_o e, b_hat' = gamma_b e "
+                            "(omega_r - omega_l), e = theta - theta_hat. The projection on "
+                            "[b_lo, b_hi] only removes updates that point out of the range, so "
+                            "it does not increase V_o (for b in the range). b_hat -> b needs "
+                            "omega_r - omega_l persistently non-zero (the robot turns)."))
+    return out
