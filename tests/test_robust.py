@@ -169,7 +169,8 @@ def test_batch_driver_runs_robust_as_the_harness(tmp_path):
            scenario("circle", "robust", "float", t_end=5.0),
            scenario("lemniscate", "robust", t_end=5.0, robust_g=(2.0, 0.5, 5.0, 0.5)),
            parse_assignments(["scenario=circle", "controller=robust", "heading=tangent",
-                              f"p_ctrl={','.join(map(str, P_CTRL))}", "t_end=5"])]
+                              f"p_ctrl={','.join(map(str, P_CTRL))}", "t_end=5"]).with_(
+                                  x0=(0.3, -0.7, math.pi / 2 - 0.01, 0.0, 0.0))]
     res = batch.run(np.concatenate([batch.cases(sc) for sc in scs]))
     for i, sc in enumerate(scs):
         meta = csim.run(sc, tmp_path / f"r{i}.csv")
