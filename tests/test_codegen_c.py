@@ -61,11 +61,18 @@ def test_float_build_within_tolerance(lib, name):
         assert err > 0, "the float build should differ from double somewhere"
 
 
-def _zero_outputs_expected(spec, outs, den=0.0):
+def _zero_outputs_expected(spec, outs, ins, den=0.0, real="double"):
+    """The safe output of a refused call: zeros, D where it was computed, and for a function
+    with a state update (``spec.state_io``) the state as it came in (zeros if non-finite)."""
+    src, dst = spec.state_io if spec.state_io else (None, None)
     for j, (port, o) in enumerate(zip(spec.outputs, outs)):
         want = np.zeros(port.size)
         if spec.singular_denominator and j == 1:
             want[port.names.index(spec.singular_denominator)] = den
+        if port.name == dst:
+            state = ins[_port(spec, src)][0]
+            if np.isfinite(state).all():
+                want = state.astype(np.float32 if real == "float" else np.float64)
         np.testing.assert_array_equal(o[0], want)
 
 
@@ -74,14 +81,23 @@ def _zero_outputs_expected(spec, outs, den=0.0):
 def test_nonfinite_inputs_give_status_and_zero_output(lib, name, real):
     spec = model().function(name)
     base = _one(spec)
+    inf_ok = {(q, e) for q, e, rule in spec.rules if rule == "pos_or_inf"}
     for j, port in enumerate(spec.inputs):
         for i in range(port.size):
             for bad in (math.nan, math.inf, -math.inf):
                 ins = [a.copy() for a in base]
                 ins[j][0, i] = bad
                 status, outs = lib.call(name, ins, real)
-                assert status[0] == E_NONFINITE_IN, (port.names[i], bad)
-                _zero_outputs_expected(spec, outs)
+                if bad == math.inf and (port.name, port.names[i]) in inf_ok:
+                    # a limit whose +inf means "none" is a valid input
+                    assert status[0] == WMR_OK, (port.names[i], bad)
+                    assert all(np.isfinite(o).all() for o in outs)
+                    continue
+                # -inf for such a limit is a value out of its range, not a non-finite input
+                want = (E_BAD_PARAM if bad == -math.inf and (port.name, port.names[i]) in inf_ok
+                        else E_NONFINITE_IN)
+                assert status[0] == want, (port.names[i], bad)
+                _zero_outputs_expected(spec, outs, ins, real=real)
 
 
 @pytest.mark.parametrize("real", PRECISIONS)
@@ -103,16 +119,24 @@ def test_bad_parameters(lib, name, real):
                     assert status[0] == WMR_OK, (entry, val)
                 else:
                     assert status[0] == E_BAD_PARAM, (entry, val)
-                    _zero_outputs_expected(spec, outs)
+                    _zero_outputs_expected(spec, outs, ins, real=real)
 
 
 def _with_denominator(spec, base, D):
-    """Inputs with theta = theta_r so that D = theta_r' exactly."""
+    """Inputs with theta = theta_r so that D = theta_r' exactly.
+
+    For the robust variant the integrator states chi1, chi2 are set to zero as well
+    (D = theta_r' - chi1 - c1 xi1e - k1 (xi1e + c1 chi1) and N = chi2 + (c2 + k3) eta_e).
+    """
     ins = [a.copy() for a in base]
     ix, ir = _port(spec, "x"), _port(spec, "ref")
     ref = spec.inputs[ir]
     ins[ir][0, ref.names.index("theta_r")] = ins[ix][0, spec.inputs[ix].names.index("theta")]
     ins[ir][0, ref.names.index("theta_r_d")] = D
+    if spec.state_io:
+        ic = _port(spec, spec.state_io[0])
+        for name in ("chi1", "chi2"):
+            ins[ic][0, spec.inputs[ic].names.index(name)] = 0.0
     return ins
 
 
@@ -151,7 +175,7 @@ def test_singular_only_where_phi2_is_undefined_or_beyond_the_bound(lib, name, re
         ins = _with_eta_e(spec, _with_denominator(spec, base, 0.0), eta_e)
         status, outs = lib.call(name, ins, real)
         assert status[0] == E_SINGULAR, eta_e
-        _zero_outputs_expected(spec, outs, den=0.0)
+        _zero_outputs_expected(spec, outs, ins, den=0.0, real=real)
     # both sides of the boundary |phi2| = |N/D| = WMR_PHI2_MAX, at tiny and ordinary D
     for D in (1e-9, -1e-9, 1e-6, 0.5, -3.0):
         for factor, want in ((0.5, "ok"), (2.0, "singular")):
@@ -221,7 +245,8 @@ def test_overflow_gives_nonfinite_output(lib, name, real):
             ins[j][0, :] = np.abs(v) if port.name in ("p", "k") else v
     status, outs = lib.call(name, ins, real)
     assert status[0] in (E_NONFINITE_OUT,), status
-    _zero_outputs_expected(spec, outs, den=1.0 if spec.singular_denominator else 0.0)
+    _zero_outputs_expected(spec, outs, ins, den=1.0 if spec.singular_denominator else 0.0,
+                           real=real)
 
 
 def test_phi2_bound_is_overridable(tmp_path):
