@@ -182,6 +182,11 @@ def _status_rows(spec, base):
         ir = list(names).index("ref")
         r[ir][names["ref"].names.index("theta_r")] = r[ix][names["x"].names.index("theta")]
         r[ir][names["ref"].names.index("theta_r_d")] = 0.0   # D = 0 - k1 * 0 = 0 exactly
+        if spec.state_io is not None:   # robust variant: D also holds -chi1 (1 + k1 c1)
+            cs = spec.inputs[list(names).index(spec.state_io[0])]
+            for name in cs.names:
+                if name.startswith("chi"):
+                    r[list(names).index(cs.name)][cs.names.index(name)] = 0.0
         rows.append(r)
     return [np.array([row[j] for row in rows]) for j in range(len(spec.inputs))]
 
