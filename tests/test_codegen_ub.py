@@ -38,6 +38,10 @@ for spec in FUNCS:
             small = sampling.sample_inputs(spec, 200, 2, d_floor=2e-6)
             names = [p.name for p in spec.inputs]
             x, ref = small[names.index("x")], small[names.index("ref")]
+            if spec.state_io:   # robust variant: at xi1e = 0, D = theta_r' - chi1 (1 + k1 c1)
+                ic = names.index(spec.state_io[0])
+                chi = [i for i, n in enumerate(spec.inputs[ic].names) if n.startswith("chi")]
+                small[ic][:, chi] = 0.0
             ref[:, 6] = x[:, 2]
             ref[:, 7] = np.geomspace(2e-6, 1e-2, 200) * np.where(np.arange(200) % 2, 1, -1)
             lib.call(spec.name, small, real)
