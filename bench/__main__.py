@@ -1,6 +1,7 @@
 """``python -m bench`` (``make bench``): benchmarks and robustness sweeps, one run.
 
-Writes ``build/bench/bench.json``, ``build/sweep/posture.json``, ``build/sweep/mismatch.json``,
+Writes ``build/bench/bench.json``, ``build/sweep/posture.json``, ``build/sweep/mismatch.json``
+(and ``mismatch_rel0.3.json``),
 ``docs/figures/sweep_posture.png``, ``docs/figures/sweep_mismatch.png`` and
 ``docs/benchmarks.md``.  Sections: controller cost on the host (ns/call, callgrind
 Ir/call, vs references (a) SymPy cse and (b) hand-written (57)/(58)), CasADi op counts,

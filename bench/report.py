@@ -256,6 +256,51 @@ def _posture_table(ctrls):
     return lines
 
 
+def _mismatch_table(mm):
+    """The markdown table of one mismatch sweep (one row per controller and saturation)."""
+    lines = ["| controller | saturation | success % | stable % | diverged | status != 0 | "
+             "position RMSE p5 / p50 / p95 [m] (non-diverged) |", "|---|---|---|---|---|---|---|"]
+    for n, r in mm["configs"].items():
+        pc = r["rmse_pos_percentiles"]
+        q = ("-" if pc is None else
+             f"{pc['5']:.3g} / {pc['50']:.3g} / {pc['95']:.3g}" if "5" in pc else
+             f"{pc[5]:.3g} / {pc[50]:.3g} / {pc[95]:.3g}")
+        sat = f"{r['tau_max']:g} N m" if r["tau_max"] > 0 else "none"
+        lines.append(f"| {r['controller']} | {sat} | {100 * r['success_rate']:.1f} | "
+                     f"{100 * r['stable_rate']:.1f} | {r['diverged']} | {r['status_nonzero']} "
+                     f"| {q} |")
+    return lines
+
+
+def _robust_reading(runs):
+    """The paragraph on the robust variant's rows (none if it was not swept)."""
+    parts = []
+    for m in runs:
+        r = m["configs"].get("robust_nosat")
+        if not r or "b_outside_range" not in r:
+            continue
+        c = r.get("corr_final_error_vs_abs_param_error") or {}
+        parts.append(f"at +-{100 * m['setup']['rel']:g} % {100 * r['success_rate']:.1f} % "
+                     f"succeed (correlation of the final error with |b factor - 1|: "
+                     f"{c.get('b=r/(2L)', float('nan')):+.2f}); of the "
+                     f"{r['b_outside_range']} draws whose plant b lies outside the projection "
+                     f"range [{r['b_range'][0]:g}, {r['b_range'][1]:g}] x the controller's "
+                     f"r/(2L), {r['failed_b_outside_range']} fail, of the others "
+                     f"{r['failed_b_inside_range']}")
+    if not parts:
+        return []
+    sat = [f"+-{100 * m['setup']['rel']:g} % {100 * r['success_rate']:.1f} % succeed "
+           f"({100 * r['stable_rate']:.1f} % stable)"
+           for m in runs for r in [m["configs"].get("robust_sat")] if r]
+    return ["", "Robust variant (extension beyond the paper: integral action on xi1e and eta_e, "
+            "adaptive b_hat projected on [b_lo, b_hi], torque scaling with anti-windup), no "
+            "saturation: " + "; ".join(parts) + ". The integrators remove the b-driven steady "
+            "offset of the paper's laws; what remains is the adaptation's range. With the "
+            "torque limit: " + ", ".join(sat) + "; scaling the start transient's torque "
+            "down to the limit (direction kept, integrators frozen) does not keep every run "
+            "on the circle."]
+
+
 def _sweeps(s):
     pg, mm = s["posture"], s["mismatch"]
     g = pg["grid"]
@@ -320,28 +365,31 @@ def _sweeps(s):
                       "robot leaves the 100 m divergence bound on it. Of the pairs starting within "
                       f"that angle, {sum(1 for d, o in zip(dth, r['outcome']) if d <= max(bad) and o == 'held')} "
                       "are held.", ""]
-    lines += ["", "![posture sweep](figures/sweep_posture.png)", "",
-              "### Tracking with model mismatch", "",
-              f"{st['scenario']}, {st['t_end']:.1f} s. The controller's "
-              f"({', '.join(st['params_perturbed'])}) are the plant's times independent factors "
-              f"uniform in [{1 - st['rel']:g}, {1 + st['rel']:g}] ({st['draws']} draws, seed "
-              f"{st['seed']}); without saturation and with |tau| <= {st['tau_max']:g} N m per "
-              "wheel (a realistic limit for a 4 kg robot with 5 cm wheels: 30 N of traction "
-              "per wheel; the nominal Sec. 6 circle runs of `make sim` peak at about 90-130 N m). "
-              f"Success: {st['success']}. Stable: not diverged and status always 0. "
-              "Driver: `bench/c/sweep_mismatch.c` (the harness's loop with separate plant and "
-              "controller parameters). Data: `build/sweep/mismatch.json`.", "",
-              "| controller | saturation | success % | stable % | diverged | status != 0 | "
-              "position RMSE p5 / p50 / p95 [m] (non-diverged) |", "|---|---|---|---|---|---|---|"]
-    for n, r in mm["configs"].items():
-        pc = r["rmse_pos_percentiles"]
-        q = ("-" if pc is None else
-             f"{pc['5']:.3g} / {pc['50']:.3g} / {pc['95']:.3g}" if "5" in pc else
-             f"{pc[5]:.3g} / {pc[50]:.3g} / {pc[95]:.3g}")
-        sat = f"{r['tau_max']:g} N m" if r["tau_max"] > 0 else "none"
-        lines.append(f"| {r['controller']} | {sat} | {100 * r['success_rate']:.1f} | "
-                     f"{100 * r['stable_rate']:.1f} | {r['diverged']} | {r['status_nonzero']} "
-                     f"| {q} |")
+    lines += ["", "![posture sweep](figures/sweep_posture.png)", ""]
+    return lines + _mismatch_section(s)
+
+
+def _mismatch_section(s):
+    """The section on the model-mismatch sweep(s) of ``s`` (the summary of the sweeps)."""
+    mm = s["mismatch"]
+    st = mm["setup"]
+    lines = ["### Tracking with model mismatch", "",
+             f"{st['scenario']}, {st['t_end']:.1f} s. The controller's "
+             f"({', '.join(st['params_perturbed'])}) are the plant's times independent factors "
+             f"uniform in [{1 - st['rel']:g}, {1 + st['rel']:g}] ({st['draws']} draws, seed "
+             f"{st['seed']}); without saturation and with |tau| <= {st['tau_max']:g} N m per "
+             "wheel (a realistic limit for a 4 kg robot with 5 cm wheels: 30 N of traction "
+             "per wheel; the nominal Sec. 6 circle runs of `make sim` peak at about 90-130 N m). "
+             f"Success: {st['success']}. Stable: not diverged and status always 0. "
+             "Driver: `bench/c/sweep_mismatch.c` (the harness's loop with separate plant and "
+             "controller parameters). Data: `build/sweep/mismatch.json`.", "",
+             *_mismatch_table(mm)]
+    for mx in s.get("mismatch_extra", ()):
+        sx = mx["setup"]
+        lines += ["", f"The same sweep with factors uniform in [{1 - sx['rel']:g}, "
+                      f"{1 + sx['rel']:g}] (+-{100 * sx['rel']:g} %, {sx['draws']} draws, seed "
+                      f"{sx['seed']}; data: `build/sweep/mismatch_rel{sx['rel']:g}.json`):", "",
+                  *_mismatch_table(mx)]
     ex = mm["configs"].get("exact_nosat", {}).get("corr_final_error_vs_abs_param_error") or {}
     if ex:
         lines += ["", "Which mismatch matters (exact, no saturation): Pearson correlation of the "
@@ -352,6 +400,7 @@ def _sweeps(s):
                   "omega_l)) far more than any single parameter; the dynamic parameters "
                   "(m, I, d) barely matter. The law has no integral action on the position "
                   "error, so a biased xi2 leaves a steady tracking error."]
+    lines += _robust_reading([mm, *s.get("mismatch_extra", ())])
     lines += ["", "![mismatch sweep](figures/sweep_mismatch.png)", ""]
     return lines
 

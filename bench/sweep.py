@@ -343,6 +343,15 @@ def mismatch(draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2, t_end=None,
             "rmse_pos": rmse_pos.tolist(), "rmse_theta": rmse_th.tolist(),
             "final_position_error": final.tolist(), "peak_abs_tau": peak.tolist(),
             "success": ok.tolist()}
+        if v == "robust":
+            # the plant's b = r/(2L) relative to the controller's, against the projection
+            # range [b_lo, b_hi] of b_hat (relative to the controller's b as well)
+            rb = fac[:, 1] / fac[:, 0]
+            out_b = (rb < sc.b_range[0]) | (rb > sc.b_range[1])
+            out["configs"][name].update(
+                b_range=list(sc.b_range), b_outside_range=int(out_b.sum()),
+                failed_b_outside_range=int((~ok & out_b).sum()),
+                failed_b_inside_range=int((~ok & ~out_b).sum()))
     return out
 
 
@@ -400,14 +409,38 @@ def figure_mismatch(res, path):
                       f"sat = |tau| <= {res['setup']['tau_max']} N m per wheel", fontsize=9)
     for i, r in enumerate(rates):
         axes[1].text(i, r + 1, f"{r:.0f}", ha="center")
+    for ax in axes:
+        ax.tick_params(axis="x", labelrotation=25)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
 
 
+#: mismatch bounds run after the main one (same draws and seed; JSON only, no figure)
+REL_EXTRA = (0.3,)
+
+
+def mismatch_summary(mm):
+    """The compact form of a :func:`mismatch` result (setup and per-config rates)."""
+    return {"setup": mm["setup"],
+            "configs": {n: {k: v for k, v in r.items()
+                            if k in ("controller", "tau_max", "success_rate", "stable_rate",
+                                     "corr_final_error_vs_abs_param_error", "diverged",
+                                     "status_nonzero", "rmse_pos_percentiles", "b_range",
+                                     "b_outside_range", "failed_b_outside_range",
+                                     "failed_b_inside_range")}
+                        for n, r in mm["configs"].items()}}
+
+
 def main(nxy=13, nth=12, draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2, p=None,
-         k_posture=None, k_tracking=None, log=print, goal_draws=500, posture=None):
-    """Both sweeps, JSON and figures; returns the compact summary for bench.json."""
+         k_posture=None, k_tracking=None, log=print, goal_draws=500, posture=None,
+         rel_extra=REL_EXTRA):
+    """Both sweeps, JSON and figures; returns the compact summary for bench.json.
+
+    The mismatch sweep runs at ``rel`` (``build/sweep/mismatch.json`` and the figure) and
+    again at every bound of ``rel_extra`` other than ``rel``
+    (``build/sweep/mismatch_rel<bound>.json``).
+    """
     common.SWEEP_OUT.mkdir(parents=True, exist_ok=True)
     common.FIGURES.mkdir(parents=True, exist_ok=True)
     if posture is not None:                 # a finished posture sweep, reused as it is
@@ -431,21 +464,22 @@ def main(nxy=13, nth=12, draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2,
                                      "controllers": {c: {k: v for k, v in r.items()
                                                          if k in keep + ("outcome",)}
                                                      for c, r in goals["controllers"].items()}}},
-               "mismatch": {"setup": mm["setup"],
-                            "configs": {n: {k: v for k, v in r.items()
-                                            if k in ("controller", "tau_max", "success_rate",
-                                                     "stable_rate",
-                                                     "corr_final_error_vs_abs_param_error",
-                                                     "diverged", "status_nonzero",
-                                                     "rmse_pos_percentiles")}
-                                        for n, r in mm["configs"].items()}}}
+               "mismatch": mismatch_summary(mm), "mismatch_extra": []}
+    for rx in rel_extra:
+        if rx == rel:
+            continue
+        mx = mismatch(draws, rx, seed, tau_max, jobs, p=p, k=k_tracking)
+        (common.SWEEP_OUT / f"mismatch_rel{rx:g}.json").write_text(json.dumps(mx) + "\n")
+        summary["mismatch_extra"].append(mismatch_summary(mx))
     for c, r in summary["posture"]["controllers"].items():
         log(f"sweep: posture {c:36s} held {100 * r['held_rate']:.1f} % "
             f"(ever {100 * r['ever_reached_rate']:.1f} %) {r['counts']}")
     for c, r in summary["posture"]["goals"]["controllers"].items():
         log(f"sweep: goals   {c:36s} held {100 * r['held_rate']:.1f} % "
             f"(ever {100 * r['ever_reached_rate']:.1f} %) {r['counts']}")
-    for n, r in summary["mismatch"]["configs"].items():
-        log(f"sweep: mismatch {n:12s} success {100 * r['success_rate']:.1f} % "
-            f"diverged {r['diverged']} status {r['status_nonzero']}")
+    for m in [summary["mismatch"], *summary["mismatch_extra"]]:
+        for n, r in m["configs"].items():
+            log(f"sweep: mismatch +-{100 * m['setup']['rel']:g} % {n:12s} success "
+                f"{100 * r['success_rate']:.1f} % diverged {r['diverged']} "
+                f"status {r['status_nonzero']}")
     return summary

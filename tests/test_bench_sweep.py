@@ -66,3 +66,22 @@ def test_batch_driver_rejects_malformed_case(tmp_path):
     exe = sweep._build_mismatch_driver(tmp_path)
     with pytest.raises(common.BenchError, match="malformed"):
         sweep.run_batch(exe, ["1 0 1.0 0.001 0 0 nan"], jobs=1)
+
+
+def test_mismatch_section_renders_every_bound_and_the_robust_rows():
+    """Short runs of the driver at two bounds: the report has one row per controller and
+    saturation of each, and the robust variant's counts against its projection range."""
+    from bench import report
+    mm = sweep.mismatch(draws=3, rel=0.2, jobs=1, t_end=2.0, controllers=("exact", "robust"))
+    mx = sweep.mismatch(draws=4, rel=0.3, jobs=1, t_end=2.0, controllers=("robust",))
+    text = "\n".join(report._mismatch_section({"mismatch": sweep.mismatch_summary(mm),
+                                               "mismatch_extra": [sweep.mismatch_summary(mx)]}))
+    assert len([ln for ln in text.split("\n") if ln.startswith("| robust |")]) == 4
+    assert len([ln for ln in text.split("\n") if ln.startswith("| exact |")]) == 2
+    assert "[0.7, 1.3] (+-30 %, 4 draws" in text
+    r = mx["configs"]["robust_nosat"]
+    fac = np.array(mx["factors"])
+    rb = fac[:, 1] / fac[:, 0]          # plant b relative to the controller's
+    assert r["b_outside_range"] == int(((rb < 0.5) | (rb > 1.5)).sum())
+    assert r["failed_b_outside_range"] + r["failed_b_inside_range"] == 4 - sum(r["success"])
+    assert f"of the {r['b_outside_range']} draws whose plant b lies outside" in text
