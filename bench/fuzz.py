@@ -31,7 +31,8 @@ from . import common
 CORPUS = common.ROOT / "bench" / "corpus"
 OUT = common.ROOT / "build" / "fuzz"
 SAN = ("-fsanitize=fuzzer,address,undefined", "-fno-sanitize-recover=all")
-#: Order of the entry points in fuzz_wmr.c (selector = index; +8 for the float build).
+#: Order of the entry points in fuzz_wmr.c (selector = index; +8 for the float build;
+#: ctrl_robust has its own selector, 0x10 / 0x12 for the float build).
 FUNCTIONS = ("ctrl_paper", "ctrl_exact", "plant", "T", "Tinv", "body_vel", "ref_circle",
              "ref_lemniscate")
 MAX_LEN = 256
@@ -153,6 +154,30 @@ def seed_corpus(path=CORPUS):
         # a garbage image that holds the validity word by itself (mode LAW, no pose)
         image = struct.pack("<III", valid_word, 0, 0) + bytes(28 if dbl else 12)
         blobs.append(bytes([0x60 | 0x08 | sel]) + image + _encode(0, body, dbl)[1:])
+    # robust variant (selector bit 4, bits 5, 6 clear): x, ref, p, k, g, cs, lim
+    spec = model.function("ctrl_robust")
+    names = [q.name for q in spec.inputs]
+    row = [float(v) for a in sampling.sample_inputs(spec, 1, 300) for v in a[0]]
+    off = {n: sum(q.size for q in spec.inputs[:j]) for j, n in enumerate(names)}
+    lim, cs = off["lim"], off["cs"]
+    sing = list(row)
+    sing[off["ref"] + 6] = sing[2]                   # theta_r = theta
+    sing[off["ref"] + 7] = 0.0                       # theta_r' = 0, chi1 = 0  ->  D = 0
+    sing[cs] = 0.0
+    limited = list(row)
+    limited[lim] = 1e-3                              # a limit the law exceeds
+    for sel in (0x10, 0x12):
+        dbl = not (sel & 2)
+        blobs.append(_encode(sel, row, dbl))
+        blobs.append(_encode_scaled(sel, row))
+        blobs.append(_encode(sel, sing, dbl))
+        blobs.append(_encode(sel, limited, dbl))
+        for j, bad in ((lim, float("inf")), (lim + 2, float("inf")), (lim, -float("inf")),
+                       (lim + 4, 2.0), (cs, float("nan")), (cs + 3, 0.0), (off["g"] + 2, 0.0),
+                       (0, 1e308 if dbl else 3e38), (off["p"], 5e-324 if dbl else 1e-45)):
+            r = list(row)
+            r[j] = bad
+            blobs.append(_encode(sel, r, dbl))
     for b in blobs:
         (path / f"seed-{hashlib.sha1(b).hexdigest()[:16]}").write_bytes(b)
     return len(blobs)
@@ -206,7 +231,8 @@ def run(seconds=None, runs=None, outdir=OUT, corpus=CORPUS, jobs=1, quiet=False)
         if "status_coverage" in stats:
             print(f"fuzz: status codes reached by the corpus (0 OK, 1 non-finite input, "
                   f"2 singular, 3 non-finite output, 4 bad parameter); all documented codes "
-                  f"reached by {stats['entry_points_reaching_all_their_codes']}/16 entry points")
+                  f"reached by {stats['entry_points_reaching_all_their_codes']}/"
+                  f"{len(stats['status_coverage'])} entry points")
             for n, c in stats["status_coverage"].items():
                 print(f"  {n:22s} " + " ".join(f"{v:5d}" for v in c))
             print("fuzz: init + step (status 0..5, 5 = bad context; _garbage: raw context "

@@ -492,27 +492,36 @@ def render(res):
                   "`generated_c/` is not touched). One run each, after the venv exists.", ""]
     if res.get("sweeps"):
         lines += _sweeps(res["sweeps"])
-    lines += ["## Hostile input", "",
-              "* `make fuzz` (`python -m bench.fuzz`, `FUZZ_SECONDS`, default 60; CI runs 60 s): "
-              "libFuzzer target `bench/c/fuzz_wmr.c` over all 16 entry points (8 functions, "
-              "double and float), built with `clang -fsanitize=fuzzer,address,undefined "
-              "-fno-sanitize-recover=all`; bytes become doubles/floats directly (NaN, Inf, "
-              "denormals, huge values) or as int16/256 (to reach the valid paths); it aborts "
-              "when a call breaks the documented contract (status outside 0..4, a non-finite "
-              "input not reported as 1, an invalid parameter not reported as 4, status 0 with a "
-              "non-finite output, status != 0 with a non-zero output or torque); and `wmr_init` + the "
-              "four step functions on contexts made by `wmr_init` (bad parameters must give 4 "
-              "and a context every step refuses with 5) and on raw garbage context images "
-              "(5 unless marked valid; marked valid: any status, zero torque on errors, no "
-              "undefined behaviour). Seed corpus: "
-              "`bench/corpus/` (committed; `python -m bench.fuzz --seed-corpus` rewrites it). "
-              "Statistics of the last run: `build/fuzz/fuzz.json`.",
-              "* `tests/test_sanitizers.py`: the C harness built with "
-              "`-fsanitize=address,undefined` runs all 4 scenarios x (paper, exact, baseline) for "
-              "2 s each; and a libFuzzer smoke run over the corpus.",
-              "* `tests/test_bench_cli.py`: invalid options, parameters and gains of "
-              "`python -m bench` and `python -m bench.fuzz` exit with status 2 and a message "
-              "(the harness CLI is covered by `tests/test_harness_validation.py`).", ""]
+    return "\n".join(lines + _hostile(res))
+
+
+def _hostile(res):
+    """The section on hostile input (the fuzzer's contract and the last ``make fuzz``)."""
+    lines = ["## Hostile input", "",
+             "* `make fuzz` (`python -m bench.fuzz`, `FUZZ_SECONDS`, default 60; CI runs 60 s): "
+             "libFuzzer target `bench/c/fuzz_wmr.c` over all 18 entry points (9 functions, "
+             "double and float), built with `clang -fsanitize=fuzzer,address,undefined "
+             "-fno-sanitize-recover=all`; bytes become doubles/floats directly (NaN, Inf, "
+             "denormals, huge values) or as int16/256 (to reach the valid paths); it aborts "
+             "when a call breaks the documented contract (status outside 0..4, a non-finite "
+             "input not reported as 1, an invalid parameter not reported as 4, status 0 with a "
+             "non-finite output, status != 0 with a non-zero output or torque); and `wmr_init` + the "
+             "four step functions on contexts made by `wmr_init` (bad parameters must give 4 "
+             "and a context every step refuses with 5) and on raw garbage context images "
+             "(5 unless marked valid; marked valid: any status, zero torque on errors, no "
+             "undefined behaviour); the robust variant `wmr_ctrl_robust(_f)` (extension) "
+             "with its own rules (+inf allowed as tau_max and the integrator bounds, b_lo < "
+             "b_hi), and on status 0 |tau| <= tau_max, sigma in [0, 1], the integrators "
+             "within their bounds and b_hat within [b_lo, b_hi]; on any error the state "
+             "comes back unchanged. Seed corpus: "
+             "`bench/corpus/` (committed; `python -m bench.fuzz --seed-corpus` rewrites it). "
+             "Statistics of the last run: `build/fuzz/fuzz.json`.",
+             "* `tests/test_sanitizers.py`: the C harness built with "
+             "`-fsanitize=address,undefined` runs all 4 scenarios x (paper, exact, baseline) for "
+             "2 s each; and a libFuzzer smoke run over the corpus.",
+             "* `tests/test_bench_cli.py`: invalid options, parameters and gains of "
+             "`python -m bench` and `python -m bench.fuzz` exit with status 2 and a message "
+             "(the harness CLI is covered by `tests/test_harness_validation.py`).", ""]
     fz = res.get("fuzz")
     if fz:
         lines += [f"Last `make fuzz` before this report (`build/fuzz/fuzz.json`): "
@@ -533,7 +542,7 @@ def render(res):
             for n, c in st.items():
                 lines.append(f"| `{n}` | " + " | ".join(str(v) for v in c) + " |")
             lines.append("")
-    return "\n".join(lines)
+    return lines
 
 
 def write(res, path=common.DOC):

@@ -71,8 +71,8 @@ def test_libfuzzer_smoke_over_committed_corpus(tmp_path):
     assert stats["seed_files"] >= 16 and not stats["crashes"]
     assert stats["coverage_edges"] > 100
     cov = stats["status_coverage"]
-    assert len(cov) == 16
-    for name in ("wmr_ctrl_paper", "wmr_ctrl_exact"):
+    assert len(cov) == 18
+    for name in ("wmr_ctrl_paper", "wmr_ctrl_exact", "wmr_ctrl_robust", "wmr_ctrl_robust_f"):
         ok, nonfinite, singular, _overflow, badparam = cov[name]
         assert ok > 0 and nonfinite > 0 and singular > 0 and badparam > 0, cov[name]
     steps = stats["step_status_coverage"]
@@ -126,3 +126,25 @@ def test_fuzzer_catches_a_step_that_accepts_a_bad_context(tmp_path):
                           str(fuzz.CORPUS)], capture_output=True, text=True)
     assert res.returncode != 0
     assert "fuzz_wmr: wmr_ctrl_exact_step returned" in res.stderr
+
+
+@needs_clang
+def test_fuzzer_catches_a_robust_call_that_loses_the_state(tmp_path):
+    """A copy of the robust variant that zeroes the state on a refused call (instead of
+    returning it unchanged) must crash the fuzzer on the committed robust seeds."""
+    from bench import fuzz
+    broken = tmp_path / "gen"
+    shutil.copytree(common.GENERATED, broken)
+    f = broken / "wmr_ctrl_robust.c"
+    text = f.read_text()
+    keep = "wmr_ctrl_robust_put(cs_next, cs, 4, wmr_ctrl_robust_all_finite(cs, 4));"
+    assert keep in text
+    f.write_text(text.replace(keep, ""))
+    exe = tmp_path / "fuzz_broken"
+    common.run([fuzz.clang(), "-std=c99", "-g", "-O1", *fuzz.SAN, f"-I{broken}", "-o", exe,
+                common.BENCH_C / "fuzz_wmr.c", *sorted(broken.glob("wmr_*.c")), "-lm"])
+    res = subprocess.run([str(exe), "-runs=0", f"-artifact_prefix={tmp_path}/",
+                          str(fuzz.CORPUS)], capture_output=True, text=True)
+    assert res.returncode != 0
+    assert "fuzz_wmr: wmr_ctrl_robust returned" in res.stderr
+    assert "state changed by a refused call" in res.stderr

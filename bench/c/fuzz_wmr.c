@@ -35,6 +35,15 @@
  * or an unmarked state gives 5 with zero torque, an initialised context and state give
  * 1 exactly for a non-finite state, status 0..5, finite torque and mode 0/1 on 0, zero
  * torque on any error.
+ * Byte 0 with bit 4 set and bits 5, 6 clear selects the robust variant (fuzz_robust below,
+ * an extension beyond the paper): bit 1 the build, bit 7 the decoding; then x, ref, p, k,
+ * g, cs, lim (39 entries) for one call of wmr_ctrl_robust(_f). Asserted: status 0..4; 1
+ * exactly for a NaN anywhere or a non-finite entry other than +inf in tau_max, chi1_max,
+ * chi2_max (+inf there means "no limit"); with no such entry, 4 exactly for an entry out
+ * of its range (p, k as above; c1, c2, gamma_b >= 0; l_o, b_hat, every lim entry > 0;
+ * b_lo < b_hi); status 0: finite outputs, |tau| <= tau_max (to rounding), sigma in
+ * [0, 1], |chi_i next| <= chi_i_max and b_hat next in [b_lo, b_hi]; status != 0: zero tau,
+ * zero diag except D (itself 0 for status 1 and 4), and cs_next = cs (0 if cs is not finite).
  * Built with clang -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
  * (bench/fuzz.py), so out-of-bounds accesses and undefined behaviour abort as well.
  * With -DFUZZ_REPLAY_MAIN (no -fsanitize=fuzzer) it is a replay tool instead: it runs
@@ -161,6 +170,7 @@ static void check(const Fn *f, int st, const double *in, const double *out)
 }
 
 static void fuzz_posture(const uint8_t *data, size_t size);
+static void fuzz_robust(const uint8_t *data, size_t size);
 
 static void step_fail(int fn, int st, const char *what)
 {
@@ -294,6 +304,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
   }
   if (data[0] & 0x40) {
     fuzz_step(data, size);
+    return 0;
+  }
+  if ((data[0] & 0x70) == 0x10) {
+    fuzz_robust(data, size);
     return 0;
   }
   i = data[0] & 15;
@@ -474,6 +488,88 @@ static void fuzz_posture(const uint8_t *data, size_t size)
   }
 }
 
+/* robust variant: x, ref, p, k, g, cs, lim; [double, float][status] */
+#define ROB_NIN 39
+#define ROB_LIM 33 /* offset of lim: tau_max, h, chi1_max, chi2_max, b_lo, b_hi */
+static unsigned long robust_count[2][5];
+
+static void robust_fail(int flt, int st, const char *what)
+{
+  fprintf(stderr, "fuzz_wmr: wmr_ctrl_robust%s returned %d: %s\n", flt ? "_f" : "", st, what);
+  abort();
+}
+
+static void fuzz_robust(const uint8_t *data, size_t size)
+{
+  const int flt = (data[0] >> 1) & 1, scaled = data[0] >> 7;
+  double v[ROB_NIN], tau[2], diag[8], csn[4];
+  const double *p = v + 15, *k = v + 20, *g = v + 25, *cs = v + 29, *lim = v + ROB_LIM;
+  /* |tau| <= tau_max to rounding: relative tol, plus the smallest subnormal (the quotient
+   * tau_max / max|tau| may be subnormal) */
+  const double tol = flt ? 1e-5 : 1e-12, tiny = ldexp(1.0, flt ? -149 : -1074);
+  size_t pos = 1;
+  int j, st, nonfinite = 0, bad = 0, cs_finite = 1;
+  for (j = 0; j < ROB_NIN; ++j) {
+    v[j] = next_value(data, size, &pos, scaled, !flt);
+    if (flt) v[j] = (double)(float)v[j];
+  }
+  for (j = 0; j < ROB_NIN; ++j) {
+    const int inf_ok = j == ROB_LIM || j == ROB_LIM + 2 || j == ROB_LIM + 3;
+    if (inf_ok ? isnan(v[j]) : !isfinite(v[j])) nonfinite = 1;
+  }
+  for (j = 0; j < 4; ++j)
+    if (!(p[j] > 0)) bad = 1;
+  if (!(p[4] >= 0)) bad = 1;
+  for (j = 0; j < 5; ++j)
+    if (!(k[j] > 0)) bad = 1;
+  if (!(g[0] >= 0 && g[1] >= 0 && g[2] > 0 && g[3] >= 0 && cs[3] > 0)) bad = 1;
+  for (j = 0; j < 6; ++j)
+    if (!(lim[j] > 0)) bad = 1;
+  if (!(lim[4] < lim[5])) bad = 1;
+  for (j = 0; j < 4; ++j)
+    if (!isfinite(cs[j])) cs_finite = 0;
+  for (j = 0; j < 2; ++j) tau[j] = NAN;
+  for (j = 0; j < 8; ++j) diag[j] = NAN;
+  for (j = 0; j < 4; ++j) csn[j] = NAN;
+  if (!flt) {
+    st = wmr_ctrl_robust(v, v + 5, p, k, g, cs, lim, tau, diag, csn);
+  } else {
+    float fv[ROB_NIN], ft[2] = {NAN, NAN}, fd[8], fc[4];
+    for (j = 0; j < ROB_NIN; ++j) fv[j] = (float)v[j];
+    for (j = 0; j < 8; ++j) fd[j] = NAN;
+    for (j = 0; j < 4; ++j) fc[j] = NAN;
+    st = wmr_ctrl_robust_f(fv, fv + 5, fv + 15, fv + 20, fv + 25, fv + 29, fv + ROB_LIM, ft, fd,
+                           fc);
+    for (j = 0; j < 2; ++j) tau[j] = (double)ft[j];
+    for (j = 0; j < 8; ++j) diag[j] = (double)fd[j];
+    for (j = 0; j < 4; ++j) csn[j] = (double)fc[j];
+  }
+  if (st < 0 || st > 4) robust_fail(flt, st, "status outside 0..4");
+  robust_count[flt][st]++;
+  if (nonfinite != (st == WMR_E_NONFINITE_INPUT)) robust_fail(flt, st, "non-finite input and status 1 disagree");
+  if (!nonfinite && bad != (st == WMR_E_BAD_PARAM)) robust_fail(flt, st, "invalid entry and status 4 disagree");
+  if (st == WMR_OK) {
+    for (j = 0; j < 2; ++j)
+      if (!isfinite(tau[j]) || fabs(tau[j]) > lim[0] * (1 + tol) + tiny * fabs(tau[j]) / fmax(diag[7], tiny)) robust_fail(flt, st, "torque not finite or beyond tau_max");
+    for (j = 0; j < 8; ++j)
+      if (!isfinite(diag[j])) robust_fail(flt, st, "status 0 with a non-finite diag");
+    if (!(diag[7] >= 0 && diag[7] <= 1)) robust_fail(flt, st, "sigma outside [0, 1]");
+    for (j = 0; j < 4; ++j)
+      if (!isfinite(csn[j])) robust_fail(flt, st, "status 0 with a non-finite state");
+    if (fabs(csn[0]) > lim[2] || fabs(csn[1]) > lim[3]) robust_fail(flt, st, "integrator beyond its bound");
+    if (!(csn[3] >= lim[4] && csn[3] <= lim[5])) robust_fail(flt, st, "b_hat outside [b_lo, b_hi]");
+  } else {
+    for (j = 0; j < 2; ++j)
+      if (tau[j] != 0.0) robust_fail(flt, st, "non-zero torque on an error status");
+    for (j = 1; j < 8; ++j)
+      if (diag[j] != 0.0) robust_fail(flt, st, "non-zero diag on an error status");
+    if ((st == WMR_E_NONFINITE_INPUT || st == WMR_E_BAD_PARAM) && diag[0] != 0.0)
+      robust_fail(flt, st, "diag[D] not 0 although D was not computed");
+    for (j = 0; j < 4; ++j)
+      if (csn[j] != (cs_finite ? cs[j] : 0.0)) robust_fail(flt, st, "state changed by a refused call");
+  }
+}
+
 #ifdef FUZZ_REPLAY_MAIN
 int main(int argc, char **argv)
 {
@@ -493,6 +589,9 @@ int main(int argc, char **argv)
   for (i = 0; i < 16; ++i)
     printf("status %s %lu %lu %lu %lu %lu\n", FNS[i].name, status_count[i][0],
            status_count[i][1], status_count[i][2], status_count[i][3], status_count[i][4]);
+  for (i = 0; i < 2; ++i)
+    printf("status wmr_ctrl_robust%s %lu %lu %lu %lu %lu\n", i ? "_f" : "", robust_count[i][0],
+           robust_count[i][1], robust_count[i][2], robust_count[i][3], robust_count[i][4]);
   for (i = 0; i < 2; ++i) {
     int g;
     for (g = 0; g < 2; ++g)
