@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import math
 import os
 import pathlib
 import re
@@ -135,15 +136,17 @@ def seed_corpus(path=CORPUS):
     from derive import params as P
     pk = list(P.table1().as_tuple()) + list(P.table2("posture").as_tuple())
     goal = [1.0, -2.0, 0.7]
-    park = [0.005, 0.015, 0.0087, 0.026, 0.5, 0.5, 1.0, 0.05]
+    park = [0.005, 0.015, 0.0087, 0.026, 0.5, 0.5, 1.0, 0.05, 20.0, 0.785]
     near = [1.001, -2.002, 0.701, 0.01, -0.01]
     far = [-1.0, 1.0, 2.0, 0.0, 0.0]
+    side = [1.0 - 2.0 * math.sin(0.7), -2.0 + 2.0 * math.cos(0.7), 0.7, 0.0, 0.0]   # turns first
     header = (common.ROOT / "generated_c" / "wmr.h").read_text()
     valid_word = int(re.search(r"#define WMR_STATE_VALID (0x[0-9a-fA-F]+)u", header).group(1), 16)
     for sel in (0x00, 0x02, 0x04, 0x06):
         dbl = not (sel & 2)
         body = pk + goal + park + [1e-3] + far + near + near + far
         blobs.append(_encode(0x60 | sel, body, dbl))
+        blobs.append(_encode(0x60 | sel, pk + goal + park + [1e-3] + side * 4, dbl))
         blobs.append(_encode_scaled(0x60 | sel, body))
         bad = pk + goal + [0.02, 0.01] + park[2:] + [-1.0] + near + [float("nan")] + far[1:] \
             + near + far
@@ -151,7 +154,7 @@ def seed_corpus(path=CORPUS):
         blobs.append(bytes([0x60 | 0x08 | sel]) + bytes(range(64)))              # garbage state
         blobs.append(bytes([0x60 | 0x18 | sel]) + bytes(range(255, 191, -1)))    # marked valid
         # a garbage image that holds the validity word by itself (mode LAW, no pose)
-        image = struct.pack("<III", valid_word, 0, 0) + bytes(28 if dbl else 12)
+        image = struct.pack("<III", valid_word, 0, 0) + bytes(52 if dbl else 28)
         blobs.append(bytes([0x60 | 0x08 | sel]) + image + _encode(0, body, dbl)[1:])
     for b in blobs:
         (path / f"seed-{hashlib.sha1(b).hexdigest()[:16]}").write_bytes(b)

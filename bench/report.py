@@ -245,13 +245,15 @@ def _mcu(m):
 def _posture_table(ctrls):
     lines = ["| variant | horizon [s] | reached and held | lost again | never reached | "
              "status code, never reached | diverged | held % | ever reached % | runs with a "
-             "status | status samples 0 / 1 / 2 / 3 |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "status | runs that turned in place | status samples 0 / 1 / 2 / 3 |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for c, r in ctrls.items():
         k = r["counts"]
         ss = r["status_samples"]
         lines.append(f"| {c.replace('|D|', 'abs(D)')} | {r['t_end']:g} | {k['held']} | {k['lost']} | {k['not_reached']} | "
                      f"{k['status']} | {k['diverged']} | {100 * r['held_rate']:.1f} | "
                      f"{100 * r['ever_reached_rate']:.1f} | {r['runs_with_status']} | "
+                     f"{r['runs_with_turn'] if 'runs_with_turn' in r else '-'} | "
                      f"{ss[0]} / {ss[1]} / {ss[2]} / {ss[3]} |")
     return lines
 
@@ -272,8 +274,8 @@ def _sweeps(s):
              "reached but not held. Status code, never reached: a non-zero controller status "
              "at some sample and the tolerance never met. Data: `build/sweep/posture.json`.", "",
              "Variants: `exact, posture mode` is what the library ships (`wmr_posture_step` "
-             "with its defaults: the exact law, the terminal mode, wheel speeds from successive "
-             "poses); `exact raw, singularity test` is the law (62)/(69) alone with the "
+             "with its defaults: the exact law, the terminal mode, the turn in place, wheel "
+             "speeds from successive poses); `exact raw, singularity test` is the law (62)/(69) alone with the "
              "library's singularity test; `exact raw, abs(D) < 1e-6` adds the absolute threshold "
              "the library had before (emulated by the harness); `paper raw` uses the printed "
              "derivatives; `aicardi` is the baseline.", ""]
@@ -312,6 +314,14 @@ def _sweeps(s):
         dth = [abs(_m.atan2(_m.sin(st_[2] - g_[2]), _m.cos(st_[2] - g_[2])))
                for st_, g_ in gs["pairs"]]
         bad = [d for d, o in zip(dth, r["outcome"]) if o != "held"]
+        near = [o for d, o in zip(dth, r["outcome"]) if d <= _m.radians(2.0)]
+        if "runs_with_turn" in r:
+            lines += [f"{len(near)} of the random pairs start within 2 deg of the goal heading, "
+                      "where (62) asks for an excursion |phi2| = k3 |eta| / (k1 |theta|) that "
+                      "grows like 1/theta for a lateral offset of metres (the grid never starts "
+                      f"within 15 deg of it); {sum(o == 'held' for o in near)} of them are held. "
+                      f"The posture mode turned in place first in {r['runs_with_turn']} of the "
+                      f"{len(r['outcome'])} runs (the law asked for |phi2| >= phi2_turn).", ""]
         if bad:
             lines += [f"The {len(bad)} random pairs the posture mode does not hold all start within "
                       f"{_m.degrees(max(bad)):.1f} deg of the goal heading (the grid never starts "

@@ -142,6 +142,7 @@ def _run_posture_cases(cases, jobs, label):
         return key, {"outcome": outcome, "ever_reached": ever,
                      "worst_status": meta["worst_status"],
                      "status_counts": meta["status_counts"],
+                     "turn_samples": meta.get("turn_samples", 0),
                      "final_position_error": math.hypot(final["x_e"], final["y_e"]),
                      "final_theta_error": abs(final["theta_e"]), "t_stop": meta["t_stop"]}
     with ThreadPoolExecutor(max_workers=jobs) as pool:
@@ -156,6 +157,7 @@ def _summarise(rows):
     return {"counts": counts, "held_rate": counts["held"] / len(rows),
             "ever_reached_rate": sum(r["ever_reached"] for r in rows) / len(rows),
             "runs_with_status": sum(r["worst_status"] != 0 for r in rows),
+            "runs_with_turn": sum(r.get("turn_samples", 0) > 0 for r in rows),
             "status_samples": status,
             "outcome": [r["outcome"] for r in rows],
             "final_position_error": [r["final_position_error"] for r in rows],
@@ -417,7 +419,8 @@ def main(nxy=13, nth=12, draws=500, rel=0.2, seed=20240611, tau_max=1.5, jobs=2,
     mm = mismatch(draws, rel, seed, tau_max, jobs, p=p, k=k_tracking)
     (common.SWEEP_OUT / "mismatch.json").write_text(json.dumps(mm) + "\n")
     figure_mismatch(mm, common.FIGURES / "sweep_mismatch.png")
-    keep = ("counts", "held_rate", "ever_reached_rate", "runs_with_status", "status_samples",
+    keep = ("counts", "held_rate", "ever_reached_rate", "runs_with_status", "runs_with_turn",
+            "status_samples",
             "t_end")
     summary = {"posture": {"grid": post["grid"],
                            "controllers": {c: {k: v for k, v in r.items() if k in keep}

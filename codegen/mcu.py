@@ -223,8 +223,9 @@ def posture_vectors(host_lib, seed=SEED):
     """A sequence of states for ``wmr_posture_step_f`` and the host's (status, tau, mode).
 
     One context (Table 1, Table 2 posture gains, a goal away from the origin, the period
-    set) and one state are carried through the sequence, so the mode transitions and the
-    pose-increment speed estimate run on the target as on the host.
+    set) and one state are carried through the sequence, so the mode transitions (law,
+    turn in place, parked) and the pose-increment speed estimate run on the target as on
+    the host.
     """
     import ctypes
     from derive import params as P
@@ -238,6 +239,9 @@ def posture_vectors(host_lib, seed=SEED):
                       goal[2] + (rng.uniform(0.3, 2.0) if far else rng.uniform(-0.005, 0.005)),
                       rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1)], np.float32)
         seq.append(x)
+    for i in range(12, 16):              # 2 m beside the goal, nearly aligned: the turn in place
+        seq[i] = np.array([goal[0] + 2.0 * np.sin(goal[2]), goal[1] - 2.0 * np.cos(goal[2]),
+                           goal[2] + 0.01 + 0.02 * (i - 12), 0.0, 0.0], np.float32)
     seq[20][0] = np.nan                  # a non-finite state: WMR_E_NONFINITE_INPUT
     fl = ctypes.c_float
     lib = host_lib.lib
@@ -463,14 +467,17 @@ def build(outdir, corrupt_golden=False):
     report["budget_ok"] = within
     if not within:
         problems.append(f"budget exceeded for {BUDGET['function']}: {ctrl}")
-    # the posture mode: controller + mode + context within the controller's budget, and the
-    # mode itself (goal frame, distances, hold torque, state machine) small
+    # the posture mode: controller + mode + what it calls (goal frame, wheel speeds from
+    # poses) + context within the controller's budget, and the mode itself (distances, hold
+    # torque, state machine) small
     fns = report["functions"]
     mode_text = fns["posture"]["text"]
-    total = fns["ctrl_exact"]["text"] + mode_text + fns["ctx"]["text"]
+    total = sum(fns[n]["text"] for n in ("ctrl_exact", "posture", "goal_frame", "wheel_speeds",
+                                         "ctx"))
     report["posture_mode"] = {"mode_text": mode_text, "ctrl_mode_ctx_text": total,
                               "mode_text_budget": MODE_TEXT_BUDGET,
-                              "stack_measured": fns["posture"].get("stack_measured")}
+                              "stack_measured": fns["posture"].get("stack_measured"),
+                              "modes_covered": sorted({m for _, _, m in posture[2]})}
     if total > BUDGET["text"] or fns["posture"]["stack_static"] > BUDGET["stack"]:
         problems.append(f"posture mode exceeds the controller budget: {report['posture_mode']}")
     (outdir / "size.json").write_text(json.dumps(report, indent=2, sort_keys=True) + "\n")

@@ -294,9 +294,11 @@ class GenerateContext:
                 f"/* caller-owned controller state of the {real} build (one per robot / run) */\n"
                 "typedef struct {\n"
                 "  unsigned int valid;          /* WMR_STATE_VALID after wmr_state_init */\n"
-                "  int mode;                    /* WMR_MODE_LAW or WMR_MODE_PARKED */\n"
+                "  int mode;                    /* WMR_MODE_LAW, WMR_MODE_PARKED or WMR_MODE_TURN */\n"
                 "  int have_prev;               /* prev holds the pose of the previous step */\n"
+                "  int turned;                  /* the turn in place of this approach is done */\n"
                 f"  {real} prev[3];               /* (x0, y0, theta) at the previous step */\n"
+                f"  {real} turn[3];               /* pose the turn in place rotates to (world frame) */\n"
                 f"}} wmr_state{sfx};\n")
         for real, sfx in PRECISIONS.items():
             out.append(
@@ -310,7 +312,7 @@ class GenerateContext:
                " *      WMR_E_BAD_CTX (ctx NULL).\n"
                " *      wmr_set_goal: WMR_E_NONFINITE_INPUT for a non-finite goal; wmr_set_park:\n"
                " *      WMR_E_BAD_PARAM unless finite, 0 <= in < out, w_in >= 0, k_d > 0, k_p >= 0,\n"
-               " *      phi2_park > 0; both\n"
+               " *      phi2_park > 0, phi2_turn > 0, th_turn > 0; both\n"
                " *      WMR_E_BAD_CTX on an uninitialised context or NULL. wmr_set_period: dt > 0\n"
                " *      makes the posture mode estimate the wheel speeds from the poses of\n"
                " *      successive steps (wmr_wheel_speeds; use it when the pose is measured much\n"
@@ -379,6 +381,7 @@ class GenerateContext:
                           fabs="fabs" if real == "double" else "fabsf",
                           goal_frame="wmr_goal_frame" + PRECISIONS[real],
                           wheel_speeds="wmr_wheel_speeds" + PRECISIONS[real])
+            fields["arg_rest"] = fields["arg_rest"].replace("    arg", "  arg")
             entry = _template("posture.c.in").substitute(fields)
         elif cf.den is not None:
             if cf.law is None:
@@ -448,13 +451,20 @@ def _posture_doc(cf):
         " *   asks for abs(phi2) > phi2_park (its cancellation is then lost to rounding or",
         " *   noise) or refuses (singular or non-finite); PARKED -> LAW when the distance >",
         " *   pos_out or the abs heading error > th_out (hysteresis).",
+        " *   TURN:   the same hold about a turned pose (the position where the turn began,",
+        " *           heading theta_g +- th_turn on the side of the heading error): a turn in",
+        " *           place. LAW -> TURN outside the outer tolerances, once per approach (until",
+        " *           the next park), when the law asks for abs(phi2) >= phi2_turn (D = 0",
+        " *           included: nearly aligned with the goal heading and offset sideways);",
+        " *           TURN -> LAW within th_in of the turned heading, both abs wheel speeds <= w_in,",
+        " *           or within the outer tolerances of the goal (then the rules above).",
         " * Outputs: tau[2] [N*m]; diag (may be NULL) WMR_NDIAG_POSTURE entries: the controller",
-        " *   diagnostics of the goal-frame law (zeros while parked), then diag[WMR_DIAG_MODE] =",
+        " *   diagnostics of the goal-frame law (zeros while parked or turning), then diag[WMR_DIAG_MODE] =",
         " *   the mode after this step (also st->mode).",
-        " * Status: WMR_OK (both modes), WMR_E_BAD_CTX (context or state not initialised or",
+        " * Status: WMR_OK (every mode), WMR_E_BAD_CTX (context or state not initialised or",
         " *   corrupted, or ctx/st/x/tau NULL), WMR_E_NONFINITE_INPUT, WMR_E_SINGULAR (the law",
-        " *   is undefined and the robot is outside the outer tolerances, e.g. a lateral offset",
-        " *   with theta = theta_g), WMR_E_NONFINITE_OUTPUT.  On error tau = 0, diag = 0 except",
+        " *   is undefined, the robot is outside the outer tolerances and the turn of this",
+        " *   approach is done), WMR_E_NONFINITE_OUTPUT.  On error tau = 0, diag = 0 except",
         " *   diag[WMR_DIAG_D] and diag[WMR_DIAG_MODE]; the mode is kept.",
         " */"])
 

@@ -17,7 +17,7 @@ Domain (uniform unless noted; every entry is drawn by its port and entry name):
   theta_r0 in [-pi, pi], theta_r_rate in [-5, 5] rad/s;
 * goal pose: x_g, y_g in [-5, 5] m, theta_g in [-pi, pi]; terminal mode: pos_in, th_in in
   [0, 0.01], pos_out, th_out in [0.02, 0.05], w_in in [0, 1] rad/s, k_d in [0.1, 2],
-  k_p in [0, 3], phi2_park in [0.01, 1];
+  k_p in [0, 3], phi2_park in [0.01, 1], phi2_turn in [1, 100], th_turn in [0.1, 1.5];
 * previous pose: x_p, y_p in [-2, 2] m, theta_p in [-pi, pi]; period dt in [1e-4, 1e-2] s.
 
 For a function with a singular denominator (the controllers) points with
@@ -56,6 +56,7 @@ _RANGES = {
     ("park", "th_in"): (0, 0.01), ("park", "th_out"): (0.02, 0.05),
     ("park", "w_in"): (0, 1), ("park", "k_d"): (0.1, 2), ("park", "k_p"): (0, 3),
     ("park", "phi2_park"): (0.01, 1),
+    ("park", "phi2_turn"): (1, 100), ("park", "th_turn"): (0.1, 1.5),
     ("pose_prev", "x_p"): (-2, 2), ("pose_prev", "y_p"): (-2, 2),
     ("pose_prev", "theta_p"): (-math.pi, math.pi), ("dt", "dt"): (1e-4, 1e-2),
 }

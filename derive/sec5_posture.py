@@ -116,13 +116,18 @@ def to_z_coordinates(expr, variant="exact"):
 x_g, y_g, theta_g = sp.symbols("x_g y_g theta_g", real=True)
 #: Goal pose (x_g, y_g, theta_g) of the posture mode.
 GOAL = (x_g, y_g, theta_g)
-#: Terminal-mode parameters (pos_in, pos_out, th_in, th_out, w_in, k_d, k_p, phi2_park):
-#: inner/outer position tolerance [m], inner/outer heading tolerance [rad], wheel-speed entry
-#: bound [rad/s], damping [N m s/rad] and stiffness [N m/rad] of the hold, and the bound on
-#: |phi2| of (62) beyond which the mode parks early inside the outer tolerances [m].
-PARK = sp.symbols("pos_in pos_out th_in th_out w_in k_d k_p phi2_park", real=True)
-PARK_NAMES = ("pos_in", "pos_out", "th_in", "th_out", "w_in", "k_d", "k_p", "phi2_park")
-PARK_UNITS = ("m", "m", "rad", "rad", "rad/s", "N*m*s/rad", "N*m/rad", "m")
+#: Terminal-mode parameters (pos_in, pos_out, th_in, th_out, w_in, k_d, k_p, phi2_park,
+#: phi2_turn, th_turn): inner/outer position tolerance [m], inner/outer heading tolerance
+#: [rad], wheel-speed entry bound [rad/s], damping [N m s/rad] and stiffness [N m/rad] of the
+#: hold, the bound on |phi2| of (62) beyond which the mode parks early inside the outer
+#: tolerances [m], and the turn in place outside them: when the law asks for |phi2| >=
+#: phi2_turn [m] the mode first rotates the robot (the hold about its own position) to
+#: th_turn [rad] off the goal heading, once per approach.
+PARK = sp.symbols("pos_in pos_out th_in th_out w_in k_d k_p phi2_park phi2_turn th_turn",
+                  real=True)
+PARK_NAMES = ("pos_in", "pos_out", "th_in", "th_out", "w_in", "k_d", "k_p", "phi2_park",
+              "phi2_turn", "th_turn")
+PARK_UNITS = ("m", "m", "rad", "rad", "rad/s", "N*m*s/rad", "N*m/rad", "m", "m", "rad")
 
 
 def goal_frame_state(wrap=True):

@@ -78,7 +78,7 @@ extern "C" {
 #define WMR_STATE_VALID 0x574d5253u  /* "WMRS" */
 
 /* ---- posture mode: terminal ("parked") mode parameters, ctx->park[] (wmr_set_park) */
-#define WMR_NPARK 8
+#define WMR_NPARK 10
 #define WMR_PARK_POS_IN 0    /* enter PARKED within this distance of the goal [m] ... */
 #define WMR_PARK_POS_OUT 1   /* ... leave it (resume the law) beyond this distance [m] */
 #define WMR_PARK_TH_IN 2     /* enter within this abs heading error [rad] ... */
@@ -87,6 +87,8 @@ extern "C" {
 #define WMR_PARK_K_D 5       /* damping of the parked hold, tau = -k_p phi - k_d omega [N m s/rad] */
 #define WMR_PARK_K_P 6       /* stiffness of the hold on the wheels' rolling angles phi [N m/rad] */
 #define WMR_PARK_PHI2 7      /* within the outer tolerances, park once abs(phi2) of (62) > this [m] */
+#define WMR_PARK_PHI2_TURN 8 /* outside them, turn in place first when the law asks abs(phi2) >= this [m] */
+#define WMR_PARK_TH_TURN 9   /* ... to this abs heading off the goal heading [rad] (once per approach) */
 /* defaults set by wmr_init, tuned for the Table 1 robot (valid: 0 <= in < out for position
  * and heading, w_in >= 0, k_d > 0, k_p >= 0, phi2_park > 0) */
 #define WMR_PARK_DEFAULT_POS_IN 0.005
@@ -97,8 +99,11 @@ extern "C" {
 #define WMR_PARK_DEFAULT_K_D 0.5
 #define WMR_PARK_DEFAULT_K_P 1.0
 #define WMR_PARK_DEFAULT_PHI2 0.05
+#define WMR_PARK_DEFAULT_PHI2_TURN 20.0
+#define WMR_PARK_DEFAULT_TH_TURN 0.785398163397448310   /* 45 deg */
 #define WMR_MODE_LAW 0       /* the exact law (62)/(69) runs */
 #define WMR_MODE_PARKED 1    /* terminal mode: spring-damper hold at the goal */
+#define WMR_MODE_TURN 2      /* pre-manoeuvre: the hold about a turned pose, rotating in place */
 #define WMR_NDIAG_POSTURE 8  /* diag of wmr_posture_step: WMR_NDIAG entries, then the mode */
 #define WMR_DIAG_MODE 7
 
@@ -118,9 +123,11 @@ typedef struct {
 /* caller-owned controller state of the double build (one per robot / run) */
 typedef struct {
   unsigned int valid;          /* WMR_STATE_VALID after wmr_state_init */
-  int mode;                    /* WMR_MODE_LAW or WMR_MODE_PARKED */
+  int mode;                    /* WMR_MODE_LAW, WMR_MODE_PARKED or WMR_MODE_TURN */
   int have_prev;               /* prev holds the pose of the previous step */
+  int turned;                  /* the turn in place of this approach is done */
   double prev[3];               /* (x0, y0, theta) at the previous step */
+  double turn[3];               /* pose the turn in place rotates to (world frame) */
 } wmr_state;
 
 /* context of the float build: wmr_init_f validates (r, L, m, I, d) and the
@@ -139,9 +146,11 @@ typedef struct {
 /* caller-owned controller state of the float build (one per robot / run) */
 typedef struct {
   unsigned int valid;          /* WMR_STATE_VALID after wmr_state_init */
-  int mode;                    /* WMR_MODE_LAW or WMR_MODE_PARKED */
+  int mode;                    /* WMR_MODE_LAW, WMR_MODE_PARKED or WMR_MODE_TURN */
   int have_prev;               /* prev holds the pose of the previous step */
+  int turned;                  /* the turn in place of this approach is done */
   float prev[3];               /* (x0, y0, theta) at the previous step */
+  float turn[3];               /* pose the turn in place rotates to (world frame) */
 } wmr_state_f;
 
 /* ---- wmr_init: WMR_OK, or WMR_E_BAD_PARAM (parameters/gains non-finite or out of
@@ -149,7 +158,7 @@ typedef struct {
  *      WMR_E_BAD_CTX (ctx NULL).
  *      wmr_set_goal: WMR_E_NONFINITE_INPUT for a non-finite goal; wmr_set_park:
  *      WMR_E_BAD_PARAM unless finite, 0 <= in < out, w_in >= 0, k_d > 0, k_p >= 0,
- *      phi2_park > 0; both
+ *      phi2_park > 0, phi2_turn > 0, th_turn > 0; both
  *      WMR_E_BAD_CTX on an uninitialised context or NULL. wmr_set_period: dt > 0
  *      makes the posture mode estimate the wheel speeds from the poses of
  *      successive steps (wmr_wheel_speeds; use it when the pose is measured much
@@ -295,13 +304,20 @@ int wmr_ctrl_exact_step_f(const wmr_ctx_f *ctx, const float x[5], const float re
  *   asks for abs(phi2) > phi2_park (its cancellation is then lost to rounding or
  *   noise) or refuses (singular or non-finite); PARKED -> LAW when the distance >
  *   pos_out or the abs heading error > th_out (hysteresis).
+ *   TURN:   the same hold about a turned pose (the position where the turn began,
+ *           heading theta_g +- th_turn on the side of the heading error): a turn in
+ *           place. LAW -> TURN outside the outer tolerances, once per approach (until
+ *           the next park), when the law asks for abs(phi2) >= phi2_turn (D = 0
+ *           included: nearly aligned with the goal heading and offset sideways);
+ *           TURN -> LAW within th_in of the turned heading, both abs wheel speeds <= w_in,
+ *           or within the outer tolerances of the goal (then the rules above).
  * Outputs: tau[2] [N*m]; diag (may be NULL) WMR_NDIAG_POSTURE entries: the controller
- *   diagnostics of the goal-frame law (zeros while parked), then diag[WMR_DIAG_MODE] =
+ *   diagnostics of the goal-frame law (zeros while parked or turning), then diag[WMR_DIAG_MODE] =
  *   the mode after this step (also st->mode).
- * Status: WMR_OK (both modes), WMR_E_BAD_CTX (context or state not initialised or
+ * Status: WMR_OK (every mode), WMR_E_BAD_CTX (context or state not initialised or
  *   corrupted, or ctx/st/x/tau NULL), WMR_E_NONFINITE_INPUT, WMR_E_SINGULAR (the law
- *   is undefined and the robot is outside the outer tolerances, e.g. a lateral offset
- *   with theta = theta_g), WMR_E_NONFINITE_OUTPUT.  On error tau = 0, diag = 0 except
+ *   is undefined, the robot is outside the outer tolerances and the turn of this
+ *   approach is done), WMR_E_NONFINITE_OUTPUT.  On error tau = 0, diag = 0 except
  *   diag[WMR_DIAG_D] and diag[WMR_DIAG_MODE]; the mode is kept.
  */
 int wmr_posture_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], double tau[2], double *diag);

@@ -53,6 +53,8 @@ int wmr_init(wmr_ctx *ctx, const double p[5], const double k[5])
   ctx->park[WMR_PARK_K_D] = (double)(WMR_PARK_DEFAULT_K_D);
   ctx->park[WMR_PARK_K_P] = (double)(WMR_PARK_DEFAULT_K_P);
   ctx->park[WMR_PARK_PHI2] = (double)(WMR_PARK_DEFAULT_PHI2);
+  ctx->park[WMR_PARK_PHI2_TURN] = (double)(WMR_PARK_DEFAULT_PHI2_TURN);
+  ctx->park[WMR_PARK_TH_TURN] = (double)(WMR_PARK_DEFAULT_TH_TURN);
   ctx->dt = 0;
   ctx->valid = WMR_CTX_VALID;
   return WMR_OK;
@@ -81,7 +83,8 @@ int wmr_set_park(wmr_ctx *ctx, const double park[WMR_NPARK])
       || !(park[WMR_PARK_POS_IN] >= 0 && park[WMR_PARK_POS_OUT] > park[WMR_PARK_POS_IN]
            && park[WMR_PARK_TH_IN] >= 0 && park[WMR_PARK_TH_OUT] > park[WMR_PARK_TH_IN]
            && park[WMR_PARK_W_IN] >= 0 && park[WMR_PARK_K_D] > 0
-           && park[WMR_PARK_K_P] >= 0 && park[WMR_PARK_PHI2] > 0)) {
+           && park[WMR_PARK_K_P] >= 0 && park[WMR_PARK_PHI2] > 0
+           && park[WMR_PARK_PHI2_TURN] > 0 && park[WMR_PARK_TH_TURN] > 0)) {
     return WMR_E_BAD_PARAM;
   }
   for (i = 0; i < WMR_NPARK; ++i) ctx->park[i] = park[i];
@@ -102,15 +105,18 @@ int wmr_set_period(wmr_ctx *ctx, double dt)
 
 int wmr_state_init(const wmr_ctx *ctx, wmr_state *st)
 {
+  int i;
   if (st == 0) {
     return WMR_E_BAD_CTX;
   }
   st->valid = 0;
   st->mode = WMR_MODE_LAW;
   st->have_prev = 0;
-  st->prev[0] = 0;
-  st->prev[1] = 0;
-  st->prev[2] = 0;
+  st->turned = 0;
+  for (i = 0; i < 3; ++i) {
+    st->prev[i] = 0;
+    st->turn[i] = 0;
+  }
   if (ctx == 0 || ctx->valid != WMR_CTX_VALID) {
     return WMR_E_BAD_CTX;
   }

@@ -66,28 +66,54 @@ static int wmr_posture_f_kernel(const float** arg, float** res, int* iw, float* 
 
 
 /* ---- entry point (hand-written template codegen/c/posture.c.in; no formulas) */
-/* Terminal-mode state machine around the exact law (62)/(69) in the goal frame:
+/* State machine around the exact law (62)/(69) in the goal frame:
  *   LAW -> PARKED  when e_pos <= pos_in, e_theta <= th_in and max |omega| <= w_in,
  *                  or, within the outer tolerances, when |phi2| of (62) would exceed
  *                  phi2_park or the law refuses (singular / non-finite; the law is
  *                  undefined at its own goal);
+ *   LAW -> TURN    outside the outer tolerances, once per approach, when the law asks
+ *                  for |phi2| >= phi2_turn (D = 0 included): nearly aligned with the goal
+ *                  heading and offset sideways, (62) asks for an excursion ~ 1/theta;
+ *   TURN -> LAW    within th_in of the turned pose with max |omega| <= w_in, or within the
+ *                  outer tolerances of the goal (then the rules above, in the same step);
  *   PARKED -> LAW  when e_pos > pos_out or e_theta > th_out (pushed out).
- * In PARKED the torque is the hold tau_hold = -k_p phi - k_d omega (spring-damper). */
+ * PARKED applies the hold tau_hold = -k_p phi - k_d omega (spring-damper) about the goal,
+ * TURN the same hold about the turned pose: the position where the turn began, heading
+ * theta_g +- th_turn (the side of the current heading error), so the robot rotates in place. */
+static int wmr_posture_f_kernel_eval(const float *xg, const float *park, const float *p,
+                          const float *k, float err[3], float hold[WMR_NTAU], float dn[2])
+{
+  const float *arg[4];
+  float *res[3];
+  int iw[1] = {0};
+  float w[1] = {0};
+  arg[0] = xg;
+  arg[1] = park;
+  arg[2] = p;
+  arg[3] = k;
+
+  res[0] = err;
+  res[1] = hold;
+  res[2] = dn;
+  (void)wmr_posture_f_kernel(arg, res, iw, w, 0);
+  /* err may be +inf for huge x (never within a tolerance); hold must be finite */
+  return (isfinite(hold[0]) && isfinite(hold[1])) ? WMR_OK : WMR_E_NONFINITE_OUTPUT;
+}
+
 int wmr_posture_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], float tau[2], float *diag)
 {
   static const float zero_ref[WMR_NREF] = {0};
-  float xg[WMR_NX];
-  float err[3] = {0, 0, 0};
-  float hold[WMR_NTAU] = {0, 0};
-  float dn[2] = {0, 0};
   int status, mode, i, ran = 0;
   if (ctx == 0 || ctx->valid != WMR_CTX_VALID || st == 0 || st->valid != WMR_STATE_VALID
-      || (st->mode != WMR_MODE_LAW && st->mode != WMR_MODE_PARKED) || x == 0 || tau == 0) {
+      || st->mode < WMR_MODE_LAW || st->mode > WMR_MODE_TURN || x == 0 || tau == 0) {
     status = WMR_E_BAD_CTX;
     mode = WMR_MODE_LAW;
   } else {
     const float *park = ctx->park;
-    float xw[WMR_NX];
+    float xw[WMR_NX], xg[WMR_NX];
+    float err[3] = {0, 0, 0};
+    float hold[WMR_NTAU] = {0, 0};
+    float dn[2] = {0, 0};
     mode = st->mode;
     for (i = 0; i < WMR_NX; ++i) xw[i] = x[i];
     status = WMR_OK;
@@ -106,45 +132,53 @@ int wmr_posture_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], 
       st->have_prev = 1;
     }
     if (status == WMR_OK) {
-      const float *arg[4];
-      float *res[3];
-      int iw[1] = {0};
-      float w[1] = {0};
-      arg[0] = xg;
-      arg[1] = park;
-      arg[2] = ctx->p;
-      arg[3] = ctx->k;
-
-      res[0] = err;
-      res[1] = hold;
-      res[2] = dn;
-      (void)wmr_posture_f_kernel(arg, res, iw, w, 0);
-      /* err may be +inf for huge x (never within a tolerance); hold must be finite */
-      if (!isfinite(hold[0]) || !isfinite(hold[1])) {
-        status = WMR_E_NONFINITE_OUTPUT;
-      }
+      status = wmr_posture_f_kernel_eval(xg, park, ctx->p, ctx->k, err, hold, dn);
     }
     if (status == WMR_OK) {
       int within_outer = err[0] <= park[WMR_PARK_POS_OUT] && err[1] <= park[WMR_PARK_TH_OUT];
-      /* inside the outer tolerances the law may not ask for |phi2| = |N / D| beyond
-       * phi2_park (compared without dividing; D = 0 included) */
+      /* |phi2| = |N / D| of (62) against phi2_park / phi2_turn, compared without dividing
+       * (D = 0 included) */
       int ill = !(fabsf(dn[1]) <= park[WMR_PARK_PHI2] * fabsf(dn[0]));
+      int far = !(fabsf(dn[1]) < park[WMR_PARK_PHI2_TURN] * fabsf(dn[0]));
+      if (mode == WMR_MODE_TURN && within_outer) {
+        mode = WMR_MODE_LAW;    /* within the outer tolerances: no turn, the rules below */
+      }
       if (mode == WMR_MODE_LAW && ((err[0] <= park[WMR_PARK_POS_IN]
           && err[1] <= park[WMR_PARK_TH_IN] && err[2] <= park[WMR_PARK_W_IN])
           || (within_outer && ill))) {
         mode = WMR_MODE_PARKED;
+        st->turned = 0;
+      } else if (mode == WMR_MODE_LAW && !within_outer && far && !st->turned) {
+        mode = WMR_MODE_TURN;
+        st->turn[0] = x[0];
+        st->turn[1] = x[1];
+        st->turn[2] = ctx->goal[2] + (xg[2] < 0 ? -park[WMR_PARK_TH_TURN] : park[WMR_PARK_TH_TURN]);
       } else if (mode == WMR_MODE_PARKED && !within_outer) {
         mode = WMR_MODE_LAW;
       }
-      if (mode == WMR_MODE_LAW) {
+      if (mode == WMR_MODE_TURN) {
+        /* the hold about the turned pose; err, hold now refer to it */
+        status = wmr_goal_frame_f(xw, st->turn, xg);
+        if (status == WMR_OK) {
+          status = wmr_posture_f_kernel_eval(xg, park, ctx->p, ctx->k, err, hold, dn);
+        }
+        if (status == WMR_OK && err[1] <= park[WMR_PARK_TH_IN] && err[2] <= park[WMR_PARK_W_IN]) {
+          /* turned: the law from here (the goal frame again) */
+          mode = WMR_MODE_LAW;
+          st->turned = 1;
+          status = wmr_goal_frame_f(xw, ctx->goal, xg);
+        }
+      }
+      if (status == WMR_OK && mode == WMR_MODE_LAW) {
         /* writes tau and diag[0..WMR_NDIAG-1] (zeros and D on error) */
         status = wmr_ctrl_exact_step_f(ctx, xg, zero_ref, tau, diag);
         ran = 1;
         if ((status == WMR_E_SINGULAR || status == WMR_E_NONFINITE_OUTPUT) && within_outer) {
           mode = WMR_MODE_PARKED;
+          st->turned = 0;
         }
       }
-      if (mode == WMR_MODE_PARKED) {
+      if (mode == WMR_MODE_PARKED || (mode == WMR_MODE_TURN && status == WMR_OK)) {
         status = WMR_OK;
         tau[0] = hold[0];
         tau[1] = hold[1];

@@ -38,7 +38,7 @@ CFLAGS = (*csim.CFLAGS, "-fPIC", "-shared")
 
 CONTROLLERS = {"paper": 0, "exact": 1, "kanayama": 2, "aicardi": 3}
 REFERENCES = {"circle": 0, "lemniscate": 1, "posture": 2}
-NX, NP, NK, NRP, NPARK = 5, 5, 5, 4, 8   # WMR_NPARK of generated_c/wmr.h (checked at load)
+NX, NP, NK, NRP, NPARK = 5, 5, 5, 4, 10  # WMR_NPARK of generated_c/wmr.h (checked at load)
 NSTATUS = 6                          # status codes 0..5 (WMR_OK .. WMR_E_BAD_CTX)
 
 CASE = np.dtype([
@@ -56,6 +56,7 @@ CASE = np.dtype([
 RESULT = np.dtype([
     ("diverged", "i4"), ("reason", "u8"), ("t_stop", "f8"), ("rows", "i8"),
     ("control_samples", "i8"), ("steps", "i8"), ("parked_samples", "i8"),
+    ("turn_samples", "i8"),
     ("status_count", "i8", NSTATUS + 1), ("worst_status", "i4"),
     ("rmse_x", "f8"), ("rmse_y", "f8"), ("rmse_theta", "f8"), ("max_position_error", "f8"),
     ("final_position_error", "f8"), ("final_theta_error", "f8"), ("peak_abs_tau", "f8"),

@@ -19,7 +19,7 @@ from .scenarios import Scenario
 
 MASK = (1 << 64) - 1
 STATUS_OK, STATUS_NONFINITE_INPUT, STATUS_SINGULAR, STATUS_NONFINITE_OUTPUT, STATUS_BAD_PARAM = range(5)
-MODE_LAW, MODE_PARKED = 0, 1
+MODE_LAW, MODE_PARKED, MODE_TURN = 0, 1, 2
 
 
 @functools.lru_cache(maxsize=None)
@@ -49,7 +49,8 @@ def header_constant(name):
     return float(m.group(1))
 
 
-PARK_KEYS = ("POS_IN", "POS_OUT", "TH_IN", "TH_OUT", "W_IN", "K_D", "K_P", "PHI2")
+PARK_KEYS = ("POS_IN", "POS_OUT", "TH_IN", "TH_OUT", "W_IN", "K_D", "K_P", "PHI2", "PHI2_TURN",
+             "TH_TURN")
 
 
 class Rng:
@@ -96,6 +97,8 @@ class _Loop:
         self.park = (np.array(sc.park, float) if sc.park else
                      np.array([header_constant(f"WMR_PARK_DEFAULT_{k}") for k in PARK_KEYS]))
         self.mode = MODE_LAW
+        self.turned = False
+        self.turn = None
         self.prev = None
 
     def plant(self, x, tau):
@@ -130,23 +133,36 @@ class _Loop:
                                                       self.p)).ravel()
         if self.sc.speed_estimate == "pose":
             self.prev = np.array(xm[:3], float)
-        xg = np.array(self.F["goal_frame"](xw, self.goal)).ravel()
-        err, hold, dn = (np.array(v).ravel() for v in
-                         self.F["posture"](xg, self.park, self.p, self.k))
-        pin, pout, tin, tout, win, _, _, phi2 = self.park
+        def frame(pose):
+            xg = np.array(self.F["goal_frame"](xw, pose)).ravel()
+            return xg, [np.array(v).ravel() for v in
+                        self.F["posture"](xg, self.park, self.p, self.k)]
+        xg, (err, hold, dn) = frame(self.goal)
+        pin, pout, tin, tout, win, _, _, phi2, phi2_turn, th_turn = self.park
         within_outer = err[0] <= pout and err[1] <= tout
         ill = not abs(dn[1]) <= phi2 * abs(dn[0])
+        far = not abs(dn[1]) < phi2_turn * abs(dn[0])
+        if self.mode == MODE_TURN and within_outer:
+            self.mode = MODE_LAW
         if self.mode == MODE_LAW and ((err[0] <= pin and err[1] <= tin and err[2] <= win)
                                       or (within_outer and ill)):
-            self.mode = MODE_PARKED
+            self.mode, self.turned = MODE_PARKED, False
+        elif self.mode == MODE_LAW and not within_outer and far and not self.turned:
+            self.mode = MODE_TURN
+            self.turn = np.array([xm[0], xm[1],
+                                  self.goal[2] + (-th_turn if xg[2] < 0 else th_turn)])
         elif self.mode == MODE_PARKED and not within_outer:
             self.mode = MODE_LAW
+        if self.mode == MODE_TURN:
+            _, (err_t, hold, _) = frame(self.turn)
+            if err_t[1] <= tin and err_t[2] <= win:
+                self.mode, self.turned = MODE_LAW, True
         tau, diag, st = np.zeros(2), np.zeros(7), STATUS_OK
         if self.mode == MODE_LAW:
             tau, diag, st = self.law("ctrl_exact", xg, np.zeros(10))
             if st in (STATUS_SINGULAR, STATUS_NONFINITE_OUTPUT) and within_outer:
-                self.mode = MODE_PARKED
-        if self.mode == MODE_PARKED:
+                self.mode, self.turned = MODE_PARKED, False
+        if self.mode in (MODE_PARKED, MODE_TURN):
             tau, diag, st = hold, np.zeros(7), STATUS_OK
         return tau, diag, st
 

@@ -386,8 +386,13 @@ def write(out):
       "pulls the longitudinal and heading errors to zero and brings the robot to rest. It "
       f"resumes the law only when pushed beyond {100 * hc('WMR_PARK_DEFAULT_POS_OUT'):g} cm / "
       f"{math.degrees(hc('WMR_PARK_DEFAULT_TH_OUT')):g} deg (hysteresis; all settable with "
-      "`wmr_set_park`). It parks at any goal pose (`wmr_set_goal`: the state is moved into "
-      "the goal frame, under which the plant is invariant, record (P1)).")
+      "`wmr_set_park`). Far from the goal, where the law would ask for abs(phi2) >= "
+      f"{hc('WMR_PARK_DEFAULT_PHI2_TURN'):g} m (nearly aligned with the goal heading and "
+      "offset sideways: an excursion of hundreds of metres), it first turns in place to "
+      f"{math.degrees(hc('WMR_PARK_DEFAULT_TH_TURN')):g} deg off the goal heading (the same "
+      "hold about the turned pose), once per approach. It parks at any goal pose "
+      "(`wmr_set_goal`: the state is moved into the goal frame, under which the plant is "
+      "invariant, record (P1)).")
     w(f"* Parallel parking with the paper's noise: the raw law diverges (wheel speeds beyond "
       f"1e4 rad/s at t = {pp['exact_raw']['t_stop']:.3g} s; `paper` at "
       f"{pp['paper']['t_stop']:.3g} s), see item 3; the posture mode parks "

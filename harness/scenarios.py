@@ -108,7 +108,7 @@ class Scenario:
         Posture goal pose (x_g, y_g, theta_g); the world origin by default.
     park : tuple of float
         Terminal-mode parameters (pos_in, pos_out, th_in, th_out, w_in, k_d, k_p,
-        phi2_park); empty: the library's defaults (``WMR_PARK_DEFAULT_*`` of
+        phi2_park, phi2_turn, th_turn); empty: the library's defaults (``WMR_PARK_DEFAULT_*`` of
         ``generated_c/wmr.h``).
     speed_estimate : str
         ``pose`` (the posture mode estimates the wheel speeds from successive poses,
@@ -325,21 +325,29 @@ def problems(sc: Scenario):
     return out
 
 
+def park_names():
+    """Names of the terminal-mode parameters, in the order of ``park`` (the model's port)."""
+    from derive.sec5_posture import PARK_NAMES
+    return PARK_NAMES
+
+
 def park_problems(park):
     """Why the terminal-mode parameters ``park`` are invalid (empty: valid or defaults).
 
     Notes
     -----
-    The rule of ``wmr_set_park``: eight finite numbers (pos_in, pos_out, th_in, th_out,
-    w_in, k_d, k_p, phi2_park) with 0 <= pos_in < pos_out, 0 <= th_in < th_out, w_in >= 0,
-    k_d > 0, k_p >= 0, phi2_park > 0.
+    The rule of ``wmr_set_park``: ten finite numbers (pos_in, pos_out, th_in, th_out,
+    w_in, k_d, k_p, phi2_park, phi2_turn, th_turn) with 0 <= pos_in < pos_out,
+    0 <= th_in < th_out, w_in >= 0, k_d > 0, k_p >= 0, phi2_park > 0, phi2_turn > 0,
+    th_turn > 0.
     """
     if not park:
         return []
-    if len(park) != 8 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in park):
-        return [f"park={park!r} must be 8 finite numbers "
-                "pos_in,pos_out,th_in,th_out,w_in,k_d,k_p,phi2_park"]
-    pin, pout, tin, tout, win, kd, kp, phi2 = park
+    names = park_names()
+    if len(park) != len(names) or not all(isinstance(v, (int, float)) and math.isfinite(v)
+                                          for v in park):
+        return [f"park={park!r} must be {len(names)} finite numbers {','.join(names)}"]
+    pin, pout, tin, tout, win, kd, kp, phi2, phi2_turn, th_turn = park
     out = []
     if not 0 <= pin < pout:
         out.append(f"park: need 0 <= pos_in < pos_out, got {pin!r}, {pout!r}")
@@ -353,6 +361,10 @@ def park_problems(park):
         out.append(f"park: need k_p >= 0, got {kp!r}")
     if not phi2 > 0:
         out.append(f"park: need phi2_park > 0, got {phi2!r}")
+    if not phi2_turn > 0:
+        out.append(f"park: need phi2_turn > 0, got {phi2_turn!r}")
+    if not th_turn > 0:
+        out.append(f"park: need th_turn > 0, got {th_turn!r}")
     return out
 
 
@@ -371,7 +383,7 @@ def check(sc: Scenario, force=False):
     return sc.with_(forced=True) if errs else sc
 
 
-_VEC_KEYS = {"x0": 5, "p": 5, "k": 5, "rp": 4, "goal": 3, "park": 8}
+_VEC_KEYS = {"x0": 5, "p": 5, "k": 5, "rp": 4, "goal": 3, "park": None}   # park: park_names()
 _FLOAT_KEYS = ("dt", "dt_ctrl", "t_end", "tau_max", "noise_dt", "bound_pos", "bound_omega",
                "inner_kw", "d_min")
 _INT_KEYS = ("seed", "out_every")
@@ -410,8 +422,9 @@ def parse_assignments(lines, base: Scenario | None = None, where="<command line>
                 continue
             if k in _VEC_KEYS:
                 vals = tuple(float(a) for a in v.split(","))
-                if len(vals) != _VEC_KEYS[k]:
-                    raise ValueError(f"needs {_VEC_KEYS[k]} numbers")
+                want = _VEC_KEYS[k] or len(park_names())
+                if len(vals) != want:
+                    raise ValueError(f"needs {want} numbers")
                 upd[k] = vals
             elif k in _FLOAT_KEYS:
                 upd[k] = float(v)

@@ -57,7 +57,7 @@ MACROS = {"WMR_NX": "5", "WMR_NREF": "10", "WMR_NP": "5", "WMR_NK": "5", "WMR_NT
           "WMR_DIAG_XI1E": "1", "WMR_DIAG_Z1": "2", "WMR_DIAG_Z2": "3", "WMR_DIAG_Z3": "4",
           "WMR_DIAG_ETA_E": "5", "WMR_DIAG_V": "6", "WMR_OK": "0", "WMR_E_NONFINITE_INPUT": "1",
           "WMR_E_SINGULAR": "2", "WMR_E_NONFINITE_OUTPUT": "3", "WMR_E_BAD_PARAM": "4",
-          "WMR_E_BAD_CTX": "5", "WMR_PHI2_MAX": "1e3", "WMR_NPARK": "8",
+          "WMR_E_BAD_CTX": "5", "WMR_PHI2_MAX": "1e3", "WMR_NPARK": "10",
           "WMR_NDIAG_POSTURE": "8", "WMR_DIAG_MODE": "7", "WMR_MODE_LAW": "0",
           "WMR_MODE_PARKED": "1"}
 

@@ -7,7 +7,8 @@
 * ``wmr_posture_step``: the law on the state in the goal frame while running, the damping
   torque while parked, the hysteresis of the terminal mode, validated setters that lose
   nothing on bad input, the early park when the law would ask for a large phi2 near the
-  goal, and the wheel speeds from successive poses.
+  goal, the turn in place first when the law would ask for a large phi2 far from the goal,
+  and the wheel speeds from successive poses.
 """
 import ctypes
 import math
@@ -21,7 +22,8 @@ from derive import params as P
 from _codegen_common import model
 
 OK, E_IN, E_SING, E_OUT, E_PARAM, E_CTX = 0, 1, 2, 3, 4, 5
-LAW, PARKED = 0, 1
+LAW, PARKED, TURN = 0, 1, 2
+NO_TURN = (1e30, 0.785)  # phi2_turn, th_turn: the turn in place never triggers
 NBUF = 4096            # bytes; larger than wmr_ctx / wmr_state of either build
 PRECISIONS = ("double", "float")
 
@@ -131,7 +133,7 @@ def test_zeroed_or_garbage_contexts_and_states_are_refused(api):
             s, tau, _ = api.step(name, ctx, x, ref)
             assert s == E_CTX and (tau == 0).all()
         assert api.posture(ctx, api.buf(), x)[0] == E_CTX
-        for setter, arg in (("set_goal", api.arr([1, 2, 3])), ("set_park", api.arr([0.1] * 8))):
+        for setter, arg in (("set_goal", api.arr([1, 2, 3])), ("set_park", api.arr([0.1] * 10))):
             assert api.fn(setter)(ctx, arg) == E_CTX
     p, k = _pk()
     _, good = api.init(p, k)
@@ -175,6 +177,12 @@ def test_step_checks_what_changes_per_call(api):
 
 
 # ----------------------------------------------------------------------------- posture
+def _defaults():
+    """The library's default terminal-mode parameters (WMR_PARK_DEFAULT_* of wmr.h)."""
+    from harness import pysim
+    return tuple(pysim.header_constant(f"WMR_PARK_DEFAULT_{k}") for k in pysim.PARK_KEYS)
+
+
 def _ctx_with(api, goal=(0.0, 0.0, 0.0), park=None, period=None):
     p, k = _pk()
     st, ctx = api.init(p, k)
@@ -205,7 +213,7 @@ def test_posture_law_is_the_exact_law_in_the_goal_frame(api):
         x = [goal[0] + rng.uniform(-3, 3), goal[1] + rng.uniform(-3, 3),
              goal[2] + rng.uniform(0.3, 2.5) * rng.choice([-1, 1]),
              rng.uniform(-2, 2), rng.uniform(-2, 2)]
-        ctx, state = _ctx_with(api, goal)
+        ctx, state = _ctx_with(api, goal, _defaults()[:8] + NO_TURN)
         s, tau, diag = api.posture(ctx, state, x)
         s0, tau0, diag0 = api.pure("exact", _goal_frame(api, x, goal), [0.0] * 10, p, k)
         assert s == s0
@@ -225,7 +233,7 @@ def _hold(api, x, goal, park):
 
 
 def test_terminal_mode_hysteresis_and_hold_torque(api):
-    park = (0.01, 0.05, 0.02, 0.1, 0.5, 0.7, 1.3, 1e3)
+    park = (0.01, 0.05, 0.02, 0.1, 0.5, 0.7, 1.3, 1e3) + NO_TURN
     goal = (3.0, -2.0, math.pi / 2)
     ctx, state = _ctx_with(api, goal, park)
     c, s_ = math.cos(goal[2]), math.sin(goal[2])
@@ -255,25 +263,35 @@ def test_terminal_mode_hysteresis_and_hold_torque(api):
             assert (diag[:7] == 0).all()
 
 
-def test_law_refusal_near_the_goal_parks_and_far_from_it_is_reported(api):
-    """At theta = theta_g the law is undefined (D = 0): parked within the outer tolerances,
-    WMR_E_SINGULAR with zero torque beyond them (a pure lateral offset)."""
+def test_law_refusal_near_the_goal_parks_and_far_from_it_turns_or_is_reported(api):
+    """At theta = theta_g the law is undefined (D = 0): parked within the outer tolerances;
+    beyond them (a pure lateral offset) the turn in place, and once the turn of this approach
+    is done, WMR_E_SINGULAR with zero torque."""
     ctx, state = _ctx_with(api, (1.0, 1.0, 0.0))
     s, tau, diag = api.posture(ctx, state, [1.0, 1.005, 0.0, 0.0, 0.0])
     assert s == OK and diag[7] == PARKED
     ctx, state = _ctx_with(api, (1.0, 1.0, 0.0))
+    th_turn = _defaults()[9]
     s, tau, diag = api.posture(ctx, state, [1.0, 1.3, 0.0, 0.0, 0.0])
+    assert s == OK and diag[7] == TURN and (tau != 0).any()
+    s, tau, diag = api.posture(ctx, state, [1.0, 1.3, th_turn, 0.0, 0.0])   # turned
+    assert s == OK and diag[7] == LAW
+    s, tau, diag = api.posture(ctx, state, [1.0, 1.3, 0.0, 0.0, 0.0])       # back: no 2nd turn
     assert s == E_SING and (tau == 0).all() and diag[7] == LAW
 
 
 def test_setters_refuse_bad_values_and_lose_nothing(api):
-    good = (1.0, 2.0, 1.0, 2.0, 10.0, 0.5, 0.0, 1e3)
+    good = (1.0, 2.0, 1.0, 2.0, 10.0, 0.5, 0.0, 1e3, 20.0, 0.8)
     ctx, state = _ctx_with(api, park=good)
+    ok = (0.1, 0.2, 0.1, 0.2, 1, 1, 1, 1, 1, 1)
+    assert api.fn("set_park")(_ctx_with(api)[0], api.arr(ok)) == OK
     bad_parks = [(-0.1, 0.2, 0.1, 0.2, 1, 1, 1, 1), (0.2, 0.2, 0.1, 0.2, 1, 1, 1, 1),
                  (0.3, 0.2, 0.1, 0.2, 1, 1, 1, 1), (0.1, 0.2, 0.2, 0.1, 1, 1, 1, 1),
                  (0.1, 0.2, 0.1, 0.2, -1, 1, 1, 1), (0.1, 0.2, 0.1, 0.2, 1, 0, 1, 1),
                  (0.1, 0.2, 0.1, 0.2, 1, 1, -1, 1), (0.1, 0.2, 0.1, 0.2, 1, 1, 1, 0),
                  (math.nan, 0.2, 0.1, 0.2, 1, 1, 1, 1), (0.1, math.inf, 0.1, 0.2, 1, 1, 1, 1)]
+    bad_parks = [bp + (1, 1) for bp in bad_parks] + [ok[:8] + (0, 1), ok[:8] + (-1, 1),
+                                                     ok[:8] + (1, 0), ok[:8] + (1, math.nan)]
     for bp in bad_parks:
         assert api.fn("set_park")(ctx, api.arr(bp)) == E_PARAM, bp
     assert api.fn("set_goal")(ctx, api.arr([0.0, math.nan, 0.0])) == E_IN
@@ -289,7 +307,7 @@ def test_setters_refuse_bad_values_and_lose_nothing(api):
 
 
 def test_nonfinite_state_keeps_the_mode(api):
-    ctx, state = _ctx_with(api, park=(1.0, 2.0, 1.0, 2.0, 10.0, 0.5, 1.0, 1e3))
+    ctx, state = _ctx_with(api, park=(1.0, 2.0, 1.0, 2.0, 10.0, 0.5, 1.0, 1e3, 20.0, 0.8))
     assert api.posture(ctx, state, [0.1, 0.1, 0.1, 0, 0])[2][7] == PARKED
     s, tau, diag = api.posture(ctx, state, [math.nan, 0.1, 0.1, 0, 0])
     assert s == E_IN and (tau == 0).all() and diag[7] == PARKED
@@ -318,7 +336,7 @@ def test_wheel_speeds_from_successive_poses_replace_the_measured_ones(api):
 
 def test_parks_early_when_the_law_asks_for_a_large_phi2_near_the_goal(api):
     """Inside the outer tolerances, |phi2| = |N/D| > phi2_park parks; outside it does not."""
-    park = (0.001, 0.05, 0.001, 0.1, 0.1, 0.5, 1.0, 0.02)
+    park = (0.001, 0.05, 0.001, 0.1, 0.1, 0.5, 1.0, 0.02) + NO_TURN
     spec = model().function("posture")
     p, k = _pk()
     # a lateral offset of 1 cm with a small heading error: phi2 = k3 eta / (k1 theta) large
@@ -333,3 +351,58 @@ def test_parks_early_when_the_law_asks_for_a_large_phi2_near_the_goal(api):
     far = [0.0, 0.06, 0.06, 0.0, 0.0]
     s, tau, diag = api.posture(ctx, state, far)
     assert diag[7] == LAW and s == OK
+
+
+def test_turns_in_place_first_when_the_law_asks_for_a_large_phi2_far_from_the_goal(api):
+    """Nearly aligned with the goal heading and 2 m to its side, (62) asks for |phi2| of
+    hundreds of metres: the mode first rotates in place (the hold about the turned pose, on
+    the side of the heading error), then runs the law, and turns again only after a park."""
+    park = _defaults()
+    phi2_turn, th_turn = park[8], park[9]
+    goal = (3.0, -2.0, math.pi / 2)
+    c, s_ = math.cos(goal[2]), math.sin(goal[2])
+    side = (goal[0] + 2.0 * s_, goal[1] - 2.0 * c)       # 2 m to the goal's right
+    x = [*side, goal[2] + 0.01, 0.0, 0.0]
+    spec = model().function("posture")
+    p, k = _pk()
+    xg = _goal_frame(api, x, goal)
+    D, N = sampling.sympy_eval(spec, [np.array([xg]), np.array([park]), np.array([p]),
+                                      np.array([k])])[2][0]
+    assert abs(N) >= phi2_turn * abs(D)
+    ctx, state = _ctx_with(api, goal)
+    s, tau, diag = api.posture(ctx, state, x)
+    turned = (side[0], side[1], goal[2] + th_turn)     # heading error > 0: turn to +th_turn
+    assert s == OK and diag[7] == TURN and (diag[:7] == 0).all()
+    np.testing.assert_allclose(tau, _hold(api, x, turned, park),
+                               rtol=1e-5 if api.real == "float" else 1e-12)
+    # the hold about the turned pose rotates in place: equal and opposite wheel torques
+    assert tau[0] == pytest.approx(-tau[1], rel=1e-4)
+    # still turning (heading not yet within th_in, or wheels too fast): the same pose target
+    s, tau, diag = api.posture(ctx, state, [side[0], side[1], goal[2] + 0.5 * th_turn, 0, 0])
+    assert diag[7] == TURN
+    s, tau, diag = api.posture(ctx, state, [side[0], side[1], goal[2] + th_turn, 0.9, -0.9])
+    assert diag[7] == TURN
+    # at the turned heading with the wheels at rest: the law from there
+    s, tau, diag = api.posture(ctx, state, [side[0], side[1], goal[2] + th_turn, 0.0, 0.0])
+    assert s == OK and diag[7] == LAW
+    s0, tau0, _ = api.pure("exact", _goal_frame(api, [side[0], side[1], goal[2] + th_turn,
+                                                      0.0, 0.0], goal), [0.0] * 10, p, k)
+    np.testing.assert_array_equal(tau, tau0)
+    # back at the aligned pose: no second turn in this approach
+    assert api.posture(ctx, state, x)[2][7] == LAW
+    # a park ends the approach; pushed out to the side again, it turns again
+    assert api.posture(ctx, state, [goal[0], goal[1], goal[2], 0, 0])[2][7] == PARKED
+    assert api.posture(ctx, state, x)[2][7] == LAW          # leaves PARKED first
+    assert api.posture(ctx, state, x)[2][7] == TURN
+    # turning and then (pushed) within the outer tolerances of the goal: the turn is dropped
+    # and the rules of the goal apply in the same step (here: park)
+    ctx, state = _ctx_with(api, goal)
+    assert api.posture(ctx, state, x)[2][7] == TURN
+    assert api.posture(ctx, state, [goal[0], goal[1], goal[2], 0, 0])[2][7] == PARKED
+    # a negative heading error turns to -th_turn
+    ctx, state = _ctx_with(api, goal)
+    xm = [*side, goal[2] - 0.01, 0.0, 0.0]
+    s, tau, diag = api.posture(ctx, state, xm)
+    assert diag[7] == TURN
+    np.testing.assert_allclose(tau, _hold(api, xm, (side[0], side[1], goal[2] - th_turn), park),
+                               rtol=1e-5 if api.real == "float" else 1e-12)

@@ -69,6 +69,25 @@ def test_park_at_any_goal(tmp_path, goal, precision):
     assert d["x_r"][0] == pytest.approx(xg) and d["theta_r"][0] == pytest.approx(thg)
 
 
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_nearly_aligned_start_beside_the_goal_turns_first_then_parks(tmp_path, precision):
+    """A start within 1.2 deg of the goal heading and 2.4 m to its side, where (62) asks
+    for |phi2| of about 200 m: with the turn in place (default) it parks and holds for
+    300 s; with the turn switched off it is driven off at once."""
+    start = (8.706244625139075, 4.048984540413046, -0.9861524032071265, 0.0, 0.0)
+    goal = (11.129911422473029, 3.439819762498743, -1.006871685808143)
+    meta, d = _run(tmp_path, x0=start, goal=goal, t_end=300.0, precision=precision)
+    _parked_and_held(meta, d)
+    assert d["mode"][1] == 2                       # the turn in place ran first
+    assert np.hypot(d["x_e"], d["y_e"]).max() < 10.0
+    from harness import pysim
+    park = [pysim.header_constant(f"WMR_PARK_DEFAULT_{k}") for k in pysim.PARK_KEYS]
+    park[8] = 1e30                                  # phi2_turn: never turn
+    meta, d = _run(tmp_path, x0=start, goal=goal, t_end=300.0, precision=precision,
+                   park=tuple(park))
+    assert meta["diverged"]
+
+
 # the five readings of the paper's noise "signal power" (docs/results.md)
 READINGS = {"power/1ms": {}, "power/10ms": {"noise_dt": 0.01},
             "power/100ms": {"noise_dt": 0.1},

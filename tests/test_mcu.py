@@ -37,6 +37,7 @@ def test_size_report_and_budget(mcu_build):
             assert 0 < r["float_err_max_target"] <= mcu.FLOAT_TOL, name
     pm = rep["posture_mode"]
     assert pm["ctrl_mode_ctx_text"] <= 8 * 1024 and pm["stack_measured"] <= 512
+    assert pm["modes_covered"] == [0, 1, 2]       # law, parked and turn ran on the target
     ce = fns["ctrl_exact"]
     assert ce["text"] <= 8 * 1024
     assert ce["stack_static"] <= 512 and ce["stack_measured"] <= 512

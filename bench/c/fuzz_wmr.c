@@ -33,7 +33,7 @@
  * wmr_set_park 4 exactly outside 0 <= in < out, w_in >= 0, k_d > 0, k_p >= 0, phi2_park >
  * 0 or non-finite, wmr_set_period 4 exactly for dt < 0 or non-finite), a refused context
  * or an unmarked state gives 5 with zero torque, an initialised context and state give
- * 1 exactly for a non-finite state, status 0..5, finite torque and mode 0/1 on 0, zero
+ * 1 exactly for a non-finite state, status 0..5, finite torque and mode 0/1/2 on 0, zero
  * torque on any error.
  * Built with clang -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
  * (bench/fuzz.py), so out-of-bounds accesses and undefined behaviour abort as well.
@@ -361,7 +361,7 @@ static int park_ok(const double *pk)
   return pk[WMR_PARK_POS_IN] >= 0 && pk[WMR_PARK_POS_OUT] > pk[WMR_PARK_POS_IN]
          && pk[WMR_PARK_TH_IN] >= 0 && pk[WMR_PARK_TH_OUT] > pk[WMR_PARK_TH_IN]
          && pk[WMR_PARK_W_IN] >= 0 && pk[WMR_PARK_K_D] > 0 && pk[WMR_PARK_K_P] >= 0
-         && pk[WMR_PARK_PHI2] > 0;
+         && pk[WMR_PARK_PHI2] > 0 && pk[WMR_PARK_PHI2_TURN] > 0 && pk[WMR_PARK_TH_TURN] > 0;
 }
 
 static void fuzz_posture(const uint8_t *data, size_t size)
@@ -460,7 +460,7 @@ static void fuzz_posture(const uint8_t *data, size_t size)
     posture_count[flt][garbage][st]++;
     if (st == WMR_OK) {
       if (!isfinite(tau[0]) || !isfinite(tau[1])) posture_fail(flt, st, "status 0 with a non-finite torque");
-      if (mode != WMR_MODE_LAW && mode != WMR_MODE_PARKED) posture_fail(flt, st, "status 0 with a bad mode");
+      if (mode < WMR_MODE_LAW || mode > WMR_MODE_TURN) posture_fail(flt, st, "status 0 with a bad mode");
       if (want_diag && diag[WMR_DIAG_MODE] != (double)mode) posture_fail(flt, st, "diag mode != state mode");
     } else if (tau[0] != 0.0 || tau[1] != 0.0) {
       posture_fail(flt, st, "non-zero torque on an error status");

@@ -75,6 +75,7 @@ const char *wmr_batch_check(const wmr_case *c)
     X(wmr_result, control_samples) \
     X(wmr_result, steps) \
     X(wmr_result, parked_samples) \
+    X(wmr_result, turn_samples) \
     X(wmr_result, status_count) \
     X(wmr_result, worst_status) \
     X(wmr_result, rmse_x) \

@@ -324,7 +324,7 @@ int wmr_loop_run(const wmr_case *c, wmr_result *res, wmr_row_fn row_fn, void *us
     double tau_abs_max_win = 0.0, peak = 0.0, t = 0.0, t_stop = 0.0, nan = NAN;
     long nsub, nsteps, i, ctrl_idx = 0, noise_idx = -1, rows = 0, sub = 0, row_ctr = 0;
     int j, status = 0, status_worst_win = 0, worst = 0, diverged = 0, stop = 0, mode = -1;
-    long parked = 0;
+    long parked = 0, turning = 0;
     wmr_loop_ctrl cs;
     const char *reason = "";
     Rng rng[2];
@@ -364,6 +364,7 @@ int wmr_loop_run(const wmr_case *c, wmr_result *res, wmr_row_fn row_fn, void *us
             if (status < 0 || status >= WMR_LOOP_NSTATUS) status = WMR_LOOP_NSTATUS;   /* unknown code */
             res->status_count[status]++;
             if (mode == WMR_MODE_PARKED) parked++;
+            if (mode == WMR_MODE_TURN) turning++;
             if (status > worst) worst = status;
             if (status > status_worst_win) status_worst_win = status;
             if (c->tau_max > 0)
@@ -422,6 +423,7 @@ int wmr_loop_run(const wmr_case *c, wmr_result *res, wmr_row_fn row_fn, void *us
     res->rows = rows;
     res->control_samples = ctrl_idx;
     res->parked_samples = parked;
+    res->turn_samples = turning;
     res->worst_status = worst;
     res->rmse_x = sqrt(a.sx / (double)a.n);
     res->rmse_y = sqrt(a.sy / (double)a.n);

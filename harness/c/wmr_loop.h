@@ -65,7 +65,7 @@ typedef struct {
     int diverged;                /* stopped at a non-finite or out-of-bound state */
     const char *reason;          /* "" or why it diverged */
     double t_stop;
-    long rows, control_samples, steps, parked_samples;
+    long rows, control_samples, steps, parked_samples, turn_samples;
     long status_count[WMR_LOOP_NSTATUS + 1];
     int worst_status;
     /* metrics over the rows (harness/metrics.py) */

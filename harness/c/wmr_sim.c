@@ -288,11 +288,12 @@ int main(int argc, char **argv)
     fprintf(meta, "{\"diverged\": %s, \"reason\": \"%s\", \"t_stop\": %.17g, \"t_end\": %.17g, "
             "\"forced\": %s, \"rows\": %ld, \"control_samples\": %ld, \"worst_status\": %d, "
             "\"status_counts\": [%ld, %ld, %ld, %ld, %ld, %ld, %ld], \"bound_pos\": %.17g, "
-            "\"bound_omega\": %.17g, \"posture_mode\": \"%s\", \"parked_samples\": %ld}\n",
+            "\"bound_omega\": %.17g, \"posture_mode\": \"%s\", \"parked_samples\": %ld, "
+            "\"turn_samples\": %ld}\n",
             res.diverged ? "true" : "false", res.reason, res.t_stop, sc.c.t_end,
             sc.forced ? "true" : "false", res.rows, res.control_samples, res.worst_status,
             n[0], n[1], n[2], n[3], n[4], n[5], n[6], sc.c.bound_pos, sc.c.bound_omega,
-            sc.c.park_mode ? "park" : "raw", res.parked_samples);
+            sc.c.park_mode ? "park" : "raw", res.parked_samples, res.turn_samples);
     fclose(meta);
     if (res.diverged) {
         fprintf(stderr, "wmr_sim: diverged at t=%.6g s (%s); output stops at the last finite state\n",
