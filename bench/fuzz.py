@@ -10,6 +10,8 @@ Prints a summary (executions, coverage, features, corpus size, crashes) and writ
 in ``build/fuzz/crashes/``), 2 invalid options.
 
 The input format and the asserted contract are documented in ``bench/c/fuzz_wmr.c``.
+Inputs that once broke a contract stay in ``bench/corpus/`` as ``regress-*`` files (kept by
+``--seed-corpus``, replayed with every run).
 ``--seed-corpus`` rewrites ``bench/corpus/`` (valid points of :mod:`codegen.sampling`
 for every entry point, raw and scaled, plus NaN/Inf/denormal/huge/singular cases).
 """

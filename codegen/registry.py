@@ -312,7 +312,7 @@ class GenerateContext:
                " *      WMR_E_BAD_CTX (ctx NULL).\n"
                " *      wmr_set_goal: WMR_E_NONFINITE_INPUT for a non-finite goal; wmr_set_park:\n"
                " *      WMR_E_BAD_PARAM unless finite, 0 <= in < out, w_in >= 0, k_d > 0, k_p >= 0,\n"
-               " *      phi2_park > 0, phi2_turn > 0, th_turn > 0; both\n"
+               " *      phi2_park > 0, phi2_turn > 0, 0 < th_turn <= pi; both\n"
                " *      WMR_E_BAD_CTX on an uninitialised context or NULL. wmr_set_period: dt > 0\n"
                " *      makes the posture mode estimate the wheel speeds from the poses of\n"
                " *      successive steps (wmr_wheel_speeds; use it when the pose is measured much\n"

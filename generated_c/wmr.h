@@ -101,6 +101,7 @@ extern "C" {
 #define WMR_PARK_DEFAULT_PHI2 0.05
 #define WMR_PARK_DEFAULT_PHI2_TURN 20.0
 #define WMR_PARK_DEFAULT_TH_TURN 0.785398163397448310   /* 45 deg */
+#define WMR_PARK_TH_TURN_MAX 3.14159265358979323846     /* th_turn <= pi */
 #define WMR_MODE_LAW 0       /* the exact law (62)/(69) runs */
 #define WMR_MODE_PARKED 1    /* terminal mode: spring-damper hold at the goal */
 #define WMR_MODE_TURN 2      /* pre-manoeuvre: the hold about a turned pose, rotating in place */
@@ -158,7 +159,7 @@ typedef struct {
  *      WMR_E_BAD_CTX (ctx NULL).
  *      wmr_set_goal: WMR_E_NONFINITE_INPUT for a non-finite goal; wmr_set_park:
  *      WMR_E_BAD_PARAM unless finite, 0 <= in < out, w_in >= 0, k_d > 0, k_p >= 0,
- *      phi2_park > 0, phi2_turn > 0, th_turn > 0; both
+ *      phi2_park > 0, phi2_turn > 0, 0 < th_turn <= pi; both
  *      WMR_E_BAD_CTX on an uninitialised context or NULL. wmr_set_period: dt > 0
  *      makes the posture mode estimate the wheel speeds from the poses of
  *      successive steps (wmr_wheel_speeds; use it when the pose is measured much

@@ -84,7 +84,8 @@ int wmr_set_park(wmr_ctx *ctx, const double park[WMR_NPARK])
            && park[WMR_PARK_TH_IN] >= 0 && park[WMR_PARK_TH_OUT] > park[WMR_PARK_TH_IN]
            && park[WMR_PARK_W_IN] >= 0 && park[WMR_PARK_K_D] > 0
            && park[WMR_PARK_K_P] >= 0 && park[WMR_PARK_PHI2] > 0
-           && park[WMR_PARK_PHI2_TURN] > 0 && park[WMR_PARK_TH_TURN] > 0)) {
+           && park[WMR_PARK_PHI2_TURN] > 0 && park[WMR_PARK_TH_TURN] > 0
+           && park[WMR_PARK_TH_TURN] <= (double)(WMR_PARK_TH_TURN_MAX))) {
     return WMR_E_BAD_PARAM;
   }
   for (i = 0; i < WMR_NPARK; ++i) ctx->park[i] = park[i];

@@ -339,7 +339,7 @@ def park_problems(park):
     The rule of ``wmr_set_park``: ten finite numbers (pos_in, pos_out, th_in, th_out,
     w_in, k_d, k_p, phi2_park, phi2_turn, th_turn) with 0 <= pos_in < pos_out,
     0 <= th_in < th_out, w_in >= 0, k_d > 0, k_p >= 0, phi2_park > 0, phi2_turn > 0,
-    th_turn > 0.
+    0 < th_turn <= pi.
     """
     if not park:
         return []
@@ -363,8 +363,8 @@ def park_problems(park):
         out.append(f"park: need phi2_park > 0, got {phi2!r}")
     if not phi2_turn > 0:
         out.append(f"park: need phi2_turn > 0, got {phi2_turn!r}")
-    if not th_turn > 0:
-        out.append(f"park: need th_turn > 0, got {th_turn!r}")
+    if not 0 < th_turn <= math.pi:
+        out.append(f"park: need 0 < th_turn <= pi, got {th_turn!r}")
     return out
 
 

@@ -291,7 +291,8 @@ def test_setters_refuse_bad_values_and_lose_nothing(api):
                  (0.1, 0.2, 0.1, 0.2, 1, 1, -1, 1), (0.1, 0.2, 0.1, 0.2, 1, 1, 1, 0),
                  (math.nan, 0.2, 0.1, 0.2, 1, 1, 1, 1), (0.1, math.inf, 0.1, 0.2, 1, 1, 1, 1)]
     bad_parks = [bp + (1, 1) for bp in bad_parks] + [ok[:8] + (0, 1), ok[:8] + (-1, 1),
-                                                     ok[:8] + (1, 0), ok[:8] + (1, math.nan)]
+                                                     ok[:8] + (1, 0), ok[:8] + (1, math.nan),
+                                                     ok[:8] + (1, 3.2)]
     for bp in bad_parks:
         assert api.fn("set_park")(ctx, api.arr(bp)) == E_PARAM, bp
     assert api.fn("set_goal")(ctx, api.arr([0.0, math.nan, 0.0])) == E_IN
@@ -406,3 +407,16 @@ def test_turns_in_place_first_when_the_law_asks_for_a_large_phi2_far_from_the_go
     assert diag[7] == TURN
     np.testing.assert_allclose(tau, _hold(api, xm, (side[0], side[1], goal[2] - th_turn), park),
                                rtol=1e-5 if api.real == "float" else 1e-12)
+
+
+def test_a_huge_goal_heading_with_the_largest_turn_is_not_a_nonfinite_input(api):
+    """The turned heading theta_g +- th_turn stays finite for any finite goal (th_turn <= pi
+    is enforced), so a finite state is never reported as a non-finite input."""
+    big = 3e38 if api.real == "float" else 1e308
+    park = _defaults()[:9] + (math.pi,)
+    ctx, state = _ctx_with(api, (1.0, 2.0, big), park)
+    for x in ([1.0, 5.0, big, 0.0, 0.0], [1.0, 5.0, -big, 0.0, 0.0], [1.0, 5.0, 0.0, 0.0, 0.0]):
+        s, tau, diag = api.posture(ctx, state, x)
+        assert s != E_IN, (x, s)
+        assert np.isfinite(tau).all()
+        assert s != OK or diag[7] in (LAW, PARKED, TURN)

@@ -361,7 +361,8 @@ static int park_ok(const double *pk)
   return pk[WMR_PARK_POS_IN] >= 0 && pk[WMR_PARK_POS_OUT] > pk[WMR_PARK_POS_IN]
          && pk[WMR_PARK_TH_IN] >= 0 && pk[WMR_PARK_TH_OUT] > pk[WMR_PARK_TH_IN]
          && pk[WMR_PARK_W_IN] >= 0 && pk[WMR_PARK_K_D] > 0 && pk[WMR_PARK_K_P] >= 0
-         && pk[WMR_PARK_PHI2] > 0 && pk[WMR_PARK_PHI2_TURN] > 0 && pk[WMR_PARK_TH_TURN] > 0;
+         && pk[WMR_PARK_PHI2] > 0 && pk[WMR_PARK_PHI2_TURN] > 0 && pk[WMR_PARK_TH_TURN] > 0
+         && pk[WMR_PARK_TH_TURN] <= WMR_PARK_TH_TURN_MAX;
 }
 
 static void fuzz_posture(const uint8_t *data, size_t size)
