@@ -54,7 +54,8 @@ bench: venv sysdeps
 # docs/studies.md and its figures.  STUDY_CASES scales the posture grid (default 100000).
 STUDY_CASES ?= 100000
 studies: venv
-	$(PY) -m studies run posture --cases $(STUDY_CASES)
+	$(PY) -m studies run posture --cases $(STUDY_CASES) --controllers exact:park
+	$(PY) -m studies run posture --cases 1000
 	$(PY) -m studies run mismatch --cases 10000 --rel 0.2
 	$(PY) -m studies run mismatch --cases 10000 --rel 0.3
 	$(PY) -m studies run saturation

@@ -59,7 +59,7 @@ def _posture(entries, lines):
               "|x|, |y| > 100 m or a wheel speed > 1e4 rad/s.", "",
               "| variant | starts | held % | ever reached % | status != 0 % | diverged % | "
               "median reached-at [s] | median peak abs(tau) [N m] | table |", "|---|---|---|---|---|---|---|---|---|"]
-    figs = []
+    figs = {}                 # variant -> (starts, figure): the largest study of each variant
     for p, tab, prov in entries:
         c = _cols(tab)
         for v in dict.fromkeys(c["variant"].tolist()):
@@ -72,6 +72,8 @@ def _posture(entries, lines):
                          f"{100 * c['diverged'][s].mean():.1f} | "
                          f"{_f(float(np.nanmedian(ra)) if np.isfinite(ra).any() else None)} | "
                          f"{_f(float(np.median(c['peak_abs_tau'][s])))} | `{p.name}` |")
+            if n <= figs.get(v, (0, None))[0]:
+                continue
             g = prov["study"]["samples"]
             nxy, nth = g["nxy"], g["nth"]
             err = c["final_position_error"][s].reshape(nth, nxy, nxy)
@@ -93,9 +95,9 @@ def _posture(entries, lines):
             name = f"studies_posture_{v.replace(':', '_')}.png"
             fig.savefig(FIG / name, dpi=70)
             plt.close(fig)
-            figs.append((v, name))
+            figs[v] = (n, name)
     lines.append("")
-    for v, name in figs:
+    for v, (_, name) in figs.items():
         lines += [f"![posture {v}](figures/{name})", ""]
 
 

@@ -17,8 +17,8 @@ from .spec import Study
 
 #: every controller variant and mode the project has, per task (one line to add one)
 POSTURE_VARIANTS = ("exact:park", "exact:raw", "paper", "aicardi")
-TRACKING_VARIANTS = ("exact", "paper", "kanayama")
-BACKSTEPPING_VARIANTS = ("exact", "paper")
+TRACKING_VARIANTS = ("exact", "paper", "kanayama", "robust")
+BACKSTEPPING_VARIANTS = ("exact", "paper", "robust")
 
 POSTURE_NTH = 10
 MISMATCH_SEED = 20240611
