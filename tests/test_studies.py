@@ -52,7 +52,7 @@ def test_mismatch_ranges_are_checked():
 
 
 def test_cases_depend_on_the_index_only():
-    st = shipped.mismatch(cases=40, rel=0.3)
+    st = shipped.mismatch(cases=40, rel=0.3, controllers=("exact", "paper"))
     n = spec.n_cases(st)
     assert n == 2 * 2 * 40
     a_in, a = spec.case_block(st, range(n))
