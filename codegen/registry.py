@@ -527,9 +527,11 @@ def _state_fields(spec, real, pfx):
         state_decl=f"\n  {real} out_state[{n}] = {{0}};",
         state_res="\n      res[2] = out_state;",
         state_finite=f" || !{pfx}all_finite(out_state, {n})",
-        state_put=(f"\n  /* the state update; a refused call leaves the state as it was */\n"
-                   f"  {pfx}put({dst}, out_state, {n}, status == WMR_OK);\n"
-                   f"  if (status != WMR_OK) {{\n"
+        state_put=(f"\n  /* the state update; a refused call leaves the state as it was ({dst} may be\n"
+                   f"   * {src}: in place; {src} is read before {dst} is written) */\n"
+                   f"  if (status == WMR_OK) {{\n"
+                   f"    {pfx}put({dst}, out_state, {n}, 1);\n"
+                   f"  }} else {{\n"
                    f"    {pfx}put({dst}, {src}, {n}, {pfx}all_finite({src}, {n}));\n  }}"))
 
 
@@ -566,7 +568,8 @@ def _doc_block(cf):
         tau, diag = spec.outputs[:2]
         if spec.state_io is not None:
             lines.append(f" *   On error {spec.state_io[1]} = {spec.state_io[0]} (unchanged state) "
-                         f"when {spec.state_io[0]} is finite, else 0.")
+                         f"when {spec.state_io[0]} is finite, else 0; {spec.state_io[1]} may be "
+                         f"{spec.state_io[0]} (update in place).")
         lines.append(f" *   On error {tau.name} = 0 and {diag.name} = 0 except "
                      f"{diag.name}[{cf.den_index}] = {spec.singular_denominator} when it was "
                      "computed (finite inputs, valid parameters).")

@@ -393,7 +393,7 @@ int wmr_posture_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], 
  *     [2] theta_hat [rad]
  *     [3] b_hat [-]
  * Status: WMR_OK, WMR_E_NONFINITE_INPUT, WMR_E_BAD_PARAM, WMR_E_SINGULAR, WMR_E_NONFINITE_OUTPUT.
- *   On error cs_next = cs (unchanged state) when cs is finite, else 0.
+ *   On error cs_next = cs (unchanged state) when cs is finite, else 0; cs_next may be cs (update in place).
  *   On error tau = 0 and diag = 0 except diag[0] = D when it was computed (finite inputs, valid parameters).
  */
 int wmr_ctrl_robust(const double x[5], const double ref[10], const double p[5], const double k[5], const double g[4], const double cs[4], const double lim[6], double tau[2], double diag[8], double cs_next[4]);

@@ -914,9 +914,11 @@ int wmr_ctrl_robust_f(const float x[5], const float ref[10], const float p[5], c
     /* den is 0 unless it was computed (finite inputs, valid parameters) */
     diag[0] = den;
   }
-  /* the state update; a refused call leaves the state as it was */
-  wmr_ctrl_robust_f_put(cs_next, out_state, 4, status == WMR_OK);
-  if (status != WMR_OK) {
+  /* the state update; a refused call leaves the state as it was (cs_next may be
+   * cs: in place; cs is read before cs_next is written) */
+  if (status == WMR_OK) {
+    wmr_ctrl_robust_f_put(cs_next, out_state, 4, 1);
+  } else {
     wmr_ctrl_robust_f_put(cs_next, cs, 4, wmr_ctrl_robust_f_all_finite(cs, 4));
   }
   return status;

@@ -204,3 +204,32 @@ def test_python_loop_refuses_what_it_cannot_run():
         pysim.simulate(scenario("circle", "robust", t_end=0.1))
     with pytest.raises(ValueError, match="p_ctrl"):
         pysim.simulate(scenario("circle", "exact", t_end=0.1, p_ctrl=P_CTRL))
+
+
+@pytest.mark.parametrize("real", ["double", "float"])
+def test_state_update_in_place(lib, spec, real):
+    """cs_next may be cs: a refused call leaves it as it was (it used to zero it, and the next
+    call then refused b_hat = 0 for ever), an accepted one equals the separate-buffer result."""
+    import ctypes
+    ct = ctypes.c_double if real == "double" else ctypes.c_float
+    fn = getattr(lib.lib, "wmr_ctrl_robust" + ("" if real == "double" else "_f"))
+    fn.restype = ctypes.c_int
+    names = _names(spec)
+    ins = [a[:1].copy() for a in _inputs(spec, 1, seed=5)]
+    ins[names.index("lim")][0, 5] = 1.5
+    ins[names.index("lim")][0, 4] = 0.05
+    arr = lambda v: (ct * len(v))(*[ct(float(a)) for a in v])   # noqa: E731
+    _, (_, _, cs_sep) = lib.call("ctrl_robust", ins, real)
+    for bad in (False, True):
+        args = [arr(a[0]) for a in ins]
+        if bad:
+            args[names.index("lim")][0] = 0.0                          # tau_max = 0: refused
+        cs = args[names.index("cs")]
+        before = list(cs[:])
+        tau, diag = (ct * 2)(), (ct * 8)()
+        st = fn(*args, tau, diag, cs)
+        if bad:
+            assert st == E_BAD_PARAM and list(cs[:]) == before
+        else:
+            assert st == WMR_OK
+            np.testing.assert_array_equal(np.array(cs[:]), cs_sep[0])
