@@ -27,6 +27,17 @@ u2 = -k5 z3 - z2 + xi4r' + phi3'  (phi' exact total derivatives, chi' included);
 V = (chi1^2 + s1^2 + z1^2 + chi2^2 + s2^2 + z2^2 + z3^2) / 2.
 With c1 = c2 = 0 and chi = 0 every line is the ``exact`` law (checked).
 
+Bounded virtual controls (what keeps the loop stable under the torque limit)
+----------------------------------------------------------------------------
+Each damping term k_i e acts through sat(e) = e / sqrt(1 + (e/eps)^2) with
+eps = EPS_PER_NM tau_max (0.05 per N m): k1 s1, k2 z1, k3 s2, k4 z2, k5 z3 become
+k1 sat(s1), ..., k5 sat(z3); the phi' stay exact total derivatives (sat' included).  The
+Lyapunov derivatives keep their form with k_i e sat(e) >= 0 in place of k_i e^2, and
+tau_max = +inf gives eps = +inf, sat(e) = e: the unbounded law (both checked).  Without the
+bounds the law asks ~95 N m at the Sec. 6 start and the scaled torque no longer cancels
+the drift; with them the demand stays near the limit and the loop recovers (measured in
+the mismatch sweep with 1.5 N m).
+
 Torque limit (per wheel, tau_max > 0, +inf = no limit)
 ------------------------------------------------------
 sigma = min(1, tau_max / max(|tau_r|, |tau_l|)); tau_cmd = sigma tau (the torque vector
@@ -72,7 +83,38 @@ DIAGNOSTICS = ("D", "xi1e", "z1", "z2", "z3", "eta_e", "V", "sigma")
 s1_sym, s2_sym = sp.symbols("s1 s2", real=True)
 
 
-def integral_backstepping(s: trk.Signals, chi_rates):
+#: bound of the damping terms per N m of torque limit: eps = EPS_PER_NM * tau_max (our
+#: choice, from the mismatch sweep with 1.5 N m; units of the bounded signal per N m)
+EPS_PER_NM = 0.05
+#: the bound eps of the damping terms in the abstract setting (the report's claims)
+eps = sp.Symbol("epsilon", positive=True)
+
+
+def soft_sat(x, bound):
+    """The smooth saturation of the bounded virtual controls.
+
+    Parameters
+    ----------
+    x : sympy.Expr
+    bound : sympy.Expr
+        eps > 0, or +inf.
+
+    Returns
+    -------
+    sympy.Expr
+        :math:`x / \\sqrt{1 + (x/\\varepsilon)^2}`.
+
+    Notes
+    -----
+    Odd, increasing, :math:`|\\mathrm{sat}(x)| < \\varepsilon`, slope 1 at 0 and
+    :math:`x\\,\\mathrm{sat}(x) > 0` for x != 0 (so each damping term keeps its sign in
+    V_dot); with :math:`\\varepsilon = +\\infty` it is x in IEEE arithmetic
+    (x / inf = 0, sqrt(1) = 1), and so is its derivative.
+    """
+    return x / sp.sqrt(1 + (x / bound) ** 2)
+
+
+def integral_backstepping(s: trk.Signals, chi_rates, bound=None):
     """The robust recursion on a :class:`derive.sec4_tracking.Signals` bundle.
 
     Parameters
@@ -80,6 +122,9 @@ def integral_backstepping(s: trk.Signals, chi_rates):
     s : Signals
     chi_rates : dict
         ``{chi1: chi1', chi2: chi2'}`` (the design model: xi1e and eta_e).
+    bound : sympy.Expr or None
+        The bound eps of the damping terms (bounded virtual controls, :func:`soft_sat`);
+        None for the unbounded recursion.
 
     Returns
     -------
@@ -94,23 +139,24 @@ def integral_backstepping(s: trk.Signals, chi_rates):
         e = sp.sympify(e)
         return s.dt(e) + sum(sp.diff(e, c) * rate for c, rate in chi_rates.items())
 
+    sat = (lambda x: x) if bound is None else (lambda x: soft_sat(x, bound))
     s1 = s.xi1e + c1 * chi1
-    phi1 = -chi1 - c1 * s.xi1e - k1 * s1
+    phi1 = -chi1 - c1 * s.xi1e - k1 * sat(s1)
     z1_ = s.xi2e - phi1
     phi1_dot = dt(phi1)
-    u1_law = s.u1r + phi1_dot - s1 - k2 * z1_
+    u1_law = s.u1r + phi1_dot - s1 - k2 * sat(z1_)
     D = s.xi2r + phi1
     s2 = s.eta_e + c2 * chi2
-    phi2 = -(chi2 + c2 * s.eta_e + k3 * s2) / D
+    phi2 = -(chi2 + c2 * s.eta_e + k3 * sat(s2)) / D
     z2_ = s.xi3e - phi2
     phi2_dot = dt(phi2)
-    phi3 = -s2 * s.xi2r + phi2_dot - k4 * z2_
+    phi3 = -s2 * s.xi2r + phi2_dot - k4 * sat(z2_)
     z3_ = s.xi4e - phi3
     phi3_dot = dt(phi3)
     if u2 in phi3_dot.free_symbols:
         raise AssertionError("phi3dot must not depend on u2 (algebraic loop)")
     phi3_dot = phi3_dot.subs(u1, u1_law)
-    u2_law = -k5 * z3_ - z2_ + s.u2r + phi3_dot
+    u2_law = -k5 * sat(z3_) - z2_ + s.u2r + phi3_dot
     V = (chi1**2 + s1**2 + z1_**2 + chi2**2 + s2**2 + z2_**2 + z3_**2) / 2
     return dict(s1=s1, phi1=phi1, z1=z1_, phi1_dot=phi1_dot, u1=u1_law, D=D, s2=s2, phi2=phi2,
                 z2=z2_, phi2_dot=phi2_dot, phi3=phi3, z3=z3_, phi3_dot=phi3_dot, u2=u2_law, V=V,
@@ -119,10 +165,13 @@ def integral_backstepping(s: trk.Signals, chi_rates):
 
 # --------------------------------------------------------------------------- abstract setting
 @functools.lru_cache(maxsize=None)
-def abstract_law():
-    """:func:`integral_backstepping` in the paper's error coordinates (reference obeys (31))."""
+def abstract_law(bounded=False):
+    """:func:`integral_backstepping` in the paper's error coordinates (reference obeys (31)).
+
+    ``bounded``: with the bounded virtual controls of symbolic bound :data:`eps`.
+    """
     s = trk.abstract_signals()
-    return integral_backstepping(s, {chi1: xi1e, chi2: eta_e})
+    return integral_backstepping(s, {chi1: xi1e, chi2: eta_e}, bound=eps if bounded else None)
 
 
 def closed_loop_rates():
@@ -133,7 +182,7 @@ def closed_loop_rates():
 
 
 @functools.lru_cache(maxsize=None)
-def lyapunov_derivative():
+def lyapunov_derivative(bounded=False):
     """V' along the closed loop, in (chi1, s1, z1, chi2, s2, z2, z3) and the reference.
 
     Returns
@@ -145,9 +194,10 @@ def lyapunov_derivative():
     Notes
     -----
     Change of variables xi1e = s1 - c1 chi1, xi2e = z1 + phi1, eta_e = s2 - c2 chi2,
-    xi3e = z2 + phi2, xi4e = z3 + phi3.
+    xi3e = z2 + phi2, xi4e = z3 + phi3.  ``bounded``: the law with the bounded virtual
+    controls; ``base`` then has k_i e sat(e) in place of k_i e^2.
     """
-    law = abstract_law()
+    law = abstract_law(bounded)
     Vdot = law["dt"](law["V"]).subs(u1, law["u1"]).subs(u2, law["u2"])
     Z1, Z2, Z3 = sp.symbols("z1 z2 z3", real=True)
     sub1 = {xi1e: s1_sym - c1 * chi1, eta_e: s2_sym - c2 * chi2}
@@ -155,14 +205,15 @@ def lyapunov_derivative():
     phi2 = law["phi2"].subs(sub1)
     phi3 = law["phi3"].subs(sub1).subs(xi2e, Z1 + phi1).subs(xi3e, Z2 + phi2)
     e = Vdot.subs(sub1).subs(xi2e, Z1 + phi1).subs(xi3e, Z2 + phi2).subs(xi4e, Z3 + phi3)
-    base = (-c1 * chi1**2 - k1 * s1_sym**2 - k2 * Z1**2 - c2 * chi2**2 - k3 * s2_sym**2
-            - k4 * Z2**2 - k5 * Z3**2)
+    sat = (lambda x: x) if not bounded else (lambda x: soft_sat(x, eps))
+    base = (-c1 * chi1**2 - k1 * s1_sym * sat(s1_sym) - k2 * Z1 * sat(Z1) - c2 * chi2**2
+            - k3 * s2_sym * sat(s2_sym) - k4 * Z2 * sat(Z2) - k5 * Z3 * sat(Z3))
     return e, base, e - base
 
 
-def heading_lyapunov_derivative():
+def heading_lyapunov_derivative(bounded=False):
     """V_h' for V_h = (chi1^2 + s1^2 + z1^2)/2 along the heading chain with u1 of the law."""
-    law = abstract_law()
+    law = abstract_law(bounded)
     Vh = (chi1**2 + law["s1"]**2 + law["z1"]**2) / 2
     Z1 = sp.Symbol("z1", real=True)
     Vdot = law["dt"](Vh).subs(u1, law["u1"])
@@ -238,8 +289,14 @@ def _nomax(*a):
 
 
 @functools.lru_cache(maxsize=None)
-def controller():
+def controller(bounded=True):
     """The robust controller in state coordinates: torques, diagnostics, state update.
+
+    Parameters
+    ----------
+    bounded : bool
+        With the bounded virtual controls (the shipped law, bound eps = EPS_PER_NM tau_max);
+        False gives the unbounded recursion (what tau_max = +inf must reproduce).
 
     Returns
     -------
@@ -262,7 +319,8 @@ def controller():
     """
     from .symbols import L, r
     s = trk.concrete_signals()
-    law = integral_backstepping(s, {chi1: s.xi1e, chi2: s.eta_e})
+    law = integral_backstepping(s, {chi1: s.xi1e, chi2: s.eta_e},
+                                bound=None if not bounded else EPS_PER_NM * tau_max)
     to_x = dict(zip(NORMAL, nf.diffeomorphism()))
     alpha, beta = nf.alpha_beta()
     u = sp.Matrix([law["u1"], law["u2"]]).subs(to_x, simultaneous=True)
@@ -349,4 +407,32 @@ def records():
                             "[b_lo, b_hi] only removes updates that point out of the range, so "
                             "it does not increase V_o (for b in the range). b_hat -> b needs "
                             "omega_r - omega_l persistently non-zero (the robot turns)."))
+    bl, ub = abstract_law(True), abstract_law(False)
+    out.append(compare("X5", "bounded virtual controls with eps = +inf (tau_max = +inf) are the "
+                       "unbounded recursion (u1, u2)",
+                       sp.Matrix([ub["u1"], ub["u2"]]),
+                       sp.Matrix([bl["u1"], bl["u2"]]).subs(eps, sp.oo), section=sec,
+                       identity=True,
+                       note="sat(e) = e / sqrt(1 + (e/eps)^2) with eps = 0.05 tau_max per N m; "
+                            "the C code evaluates e / inf = 0 and sqrt(1) = 1, so an unlimited "
+                            "call is the unbounded law (tested on the generated C)."))
+    sat = lambda x: soft_sat(x, eps)  # noqa: E731
+    out.append(compare("X6", "bounded heading chain: V_h_dot = -c1 chi1^2 - k1 s1 sat(s1) "
+                       "- k2 z1 sat(z1)",
+                       -c1 * chi1**2 - k1 * s1_sym * sat(s1_sym) - k2 * Z1 * sat(Z1),
+                       heading_lyapunov_derivative(True), section=sec,
+                       note="e sat(e) > 0 for e != 0, so V_h_dot is negative definite in "
+                            "(chi1, s1, z1) for every eps > 0: the bounds slow the heading "
+                            "chain far from zero, they do not destabilize it. This holds while "
+                            "the torque limit is inactive (sigma = 1); under the limit the "
+                            "cancellation of (23) is lost and nothing here is claimed."))
+    Vb, baseb, _ = lyapunov_derivative(True)
+    out.append(compare("X7", "bounded law, converged heading chain (chi1 = s1 = z1 = 0): "
+                       "V_dot = -c2 chi2^2 - k3 s2 sat(s2) - k4 z2 sat(z2) - k5 z3 sat(z3)",
+                       baseb.subs(on), Vb.subs(on), section=sec,
+                       overrides={xi2r: (0.5, 3.0)},
+                       note="The same cascade argument as X3, with the bounded damping terms; "
+                            "sigma = 1 (limit inactive) assumed. Numeric points with the "
+                            "reference heading rate xi2r = D in [0.5, 3] (the law needs D != 0; "
+                            "near D = 0 the 1/D^3 terms cancel to round-off)."))
     return out

@@ -36,9 +36,10 @@ def _names(spec):
     return [p.name for p in spec.inputs]
 
 
-def _unlimited_tau(spec, ins):
-    """The law's torque beta^-1 (u - alpha) without the limit, from the SymPy model."""
-    c = R.controller()
+def _unlimited_tau(spec, ins, bounded=True):
+    """The law's torque beta^-1 (u - alpha) without the limit, from the SymPy model
+    (``bounded=False``: the recursion without the bounded virtual controls)."""
+    c = R.controller(bounded)
     sp_ = FunctionSpec("tau_unlimited", spec.inputs,
                        (Port("tau", tuple(c["tau"]), ("tau_r", "tau_l"), ("N*m",) * 2, ""),),
                        "", "")
@@ -51,9 +52,22 @@ def test_infinite_limit_gives_the_unlimited_law_exactly(lib, spec):
     st, (tau, diag, _) = lib.call("ctrl_robust", ins)
     ok = st == WMR_OK
     assert ok.mean() > 0.9
-    want = _unlimited_tau(spec, ins)
+    want = _unlimited_tau(spec, ins, bounded=False)
     assert np.all(diag[ok, R.DIAGNOSTICS.index("sigma")] == 1.0)
     assert np.max(sampling.rel_error(tau[ok], want[ok])) < 1e-12
+
+
+def test_finite_limit_bounds_the_damping_terms(lib, spec):
+    """With a finite limit the law is not the unbounded one: its damping terms are bounded
+    (eps = EPS_PER_NM tau_max), so far from the reference it asks for less torque."""
+    ins = _inputs(spec, seed=13)
+    ins[_names(spec).index("lim")][:, 0] = 1.5
+    free = _unlimited_tau(spec, ins, bounded=False)
+    bnd = _unlimited_tau(spec, ins, bounded=True)
+    ok = np.all(np.isfinite(free) & np.isfinite(bnd), axis=1)
+    assert ok.mean() > 0.9
+    differ = np.max(np.abs(bnd[ok] - free[ok]) / (1 + np.abs(free[ok])), axis=1) > 1e-6
+    assert differ.mean() > 0.5
 
 
 def test_finite_limit_bounds_and_keeps_direction(lib, spec):
@@ -134,6 +148,23 @@ def test_mismatch_run_robust_removes_the_offset(tmp_path):
     e_rob, _ = _final_error(tmp_path / "robust.csv")
     assert e_exact > 0.1          # the exact law keeps a rotated-position offset
     assert e_rob < 0.02           # the robust variant is at the 1 cm floor of theta_r = 5 t
+
+
+@pytest.mark.parametrize("p_ctrl", (None, P_CTRL))
+def test_sec6_start_under_a_1p5_Nm_limit_recovers(tmp_path, p_ctrl):
+    """From the Sec. 6 start the law asks ~95 N m; with 1.5 N m per wheel the scaled torque
+    alone (no bounded virtual controls) diverges within 40 s. The bounded law recovers:
+    torque within the limit, at the 1 cm floor of theta_r = 5 t after 40 s."""
+    over = dict(t_end=40.0, out_every=10, tau_max=1.5)
+    if p_ctrl:
+        over["p_ctrl"] = p_ctrl
+    meta = csim.run(scenario("circle", "robust", **over), tmp_path / "s.csv")
+    assert not meta["diverged"]
+    assert meta["worst_status"] == 0
+    e, _ = _final_error(tmp_path / "s.csv")
+    assert e < 0.02
+    d = csim.load_csv(tmp_path / "s.csv")
+    assert np.max(d["tau_abs_max_win"]) <= 1.5 * (1 + 1e-12)
 
 
 def test_tangent_heading_with_mismatch_reaches_1mm(tmp_path):
