@@ -52,6 +52,13 @@ def to_sx(expr, table):
                 out = ca.SX(1.0)
         elif ex == sp.Rational(1, 2):
             out = ca.sqrt(b)
+        elif ex.is_Rational and ex.q == 2:
+            # b^(n/2) = sqrt(b)^n: one sqrt (shared by the CSE) and products, no pow()
+            n = int(ex.p)
+            out = ca.sqrt(b)
+            out = ca.constpow(out, abs(n)) if abs(n) > 1 else out
+            if n < 0:
+                out = 1 / out
         else:
             out = ca.power(b, to_sx(ex, table))
     elif expr.func in (sp.Max, sp.Min):

@@ -29,10 +29,10 @@ With c1 = c2 = 0 and chi = 0 every line is the ``exact`` law (checked).
 
 Bounded virtual controls (what keeps the loop stable under the torque limit)
 ----------------------------------------------------------------------------
-Each damping term k_i e acts through sat(e) = e / sqrt(1 + (e/eps)^2) with
-eps = EPS_PER_NM tau_max (0.05 per N m): k1 s1, k2 z1, k3 s2, k4 z2, k5 z3 become
-k1 sat(s1), ..., k5 sat(z3); the phi' stay exact total derivatives (sat' included).  The
-Lyapunov derivatives keep their form with k_i e sat(e) >= 0 in place of k_i e^2, and
+The damping terms k2 z1 (in u1), k4 z2 (in phi3) and k5 z3 (in u2) act through
+sat(e) = e / sqrt(1 + (e/eps)^2) with eps = EPS_PER_NM tau_max (0.02 per N m); the phi'
+stay exact total derivatives (sat' included).  The Lyapunov derivatives keep their form
+with k_i e sat(e) >= 0 in place of k_i e^2 for those terms, and
 tau_max = +inf gives eps = +inf, sat(e) = e: the unbounded law (both checked).  Without the
 bounds the law asks ~95 N m at the Sec. 6 start and the scaled torque no longer cancels
 the drift; with them the demand stays near the limit and the loop recovers (measured in
@@ -85,7 +85,11 @@ s1_sym, s2_sym = sp.symbols("s1 s2", real=True)
 
 #: bound of the damping terms per N m of torque limit: eps = EPS_PER_NM * tau_max (our
 #: choice, from the mismatch sweep with 1.5 N m; units of the bounded signal per N m)
-EPS_PER_NM = 0.05
+#: and the signals it bounds: the last damping term of each step whose virtual control is
+#: not differentiated twice (z1 in u1, z2 in phi3, z3 in u2; bounding s1 or s2 as well
+#: nearly doubles the code and the stack on a Cortex-M4F for no gain in the sweep)
+BOUNDED = ("z1", "z2", "z3")
+EPS_PER_NM = 0.02
 #: the bound eps of the damping terms in the abstract setting (the report's claims)
 eps = sp.Symbol("epsilon", positive=True)
 
@@ -139,23 +143,29 @@ def integral_backstepping(s: trk.Signals, chi_rates, bound=None):
         e = sp.sympify(e)
         return s.dt(e) + sum(sp.diff(e, c) * rate for c, rate in chi_rates.items())
 
-    sat = (lambda x: x) if bound is None else (lambda x: soft_sat(x, bound))
+    def mk(tag):
+        if bound is None or tag not in BOUNDED:
+            return lambda x: x
+        return lambda x: soft_sat(x, bound)
     s1 = s.xi1e + c1 * chi1
-    phi1 = -chi1 - c1 * s.xi1e - k1 * sat(s1)
+    phi1 = -chi1 - c1 * s.xi1e - k1 * s1
     z1_ = s.xi2e - phi1
     phi1_dot = dt(phi1)
+    sat = mk("z1")
     u1_law = s.u1r + phi1_dot - s1 - k2 * sat(z1_)
     D = s.xi2r + phi1
     s2 = s.eta_e + c2 * chi2
-    phi2 = -(chi2 + c2 * s.eta_e + k3 * sat(s2)) / D
+    phi2 = -(chi2 + c2 * s.eta_e + k3 * s2) / D
     z2_ = s.xi3e - phi2
     phi2_dot = dt(phi2)
+    sat = mk("z2")
     phi3 = -s2 * s.xi2r + phi2_dot - k4 * sat(z2_)
     z3_ = s.xi4e - phi3
     phi3_dot = dt(phi3)
     if u2 in phi3_dot.free_symbols:
         raise AssertionError("phi3dot must not depend on u2 (algebraic loop)")
     phi3_dot = phi3_dot.subs(u1, u1_law)
+    sat = mk("z3")
     u2_law = -k5 * sat(z3_) - z2_ + s.u2r + phi3_dot
     V = (chi1**2 + s1**2 + z1_**2 + chi2**2 + s2**2 + z2_**2 + z3_**2) / 2
     return dict(s1=s1, phi1=phi1, z1=z1_, phi1_dot=phi1_dot, u1=u1_law, D=D, s2=s2, phi2=phi2,
@@ -195,7 +205,7 @@ def lyapunov_derivative(bounded=False):
     -----
     Change of variables xi1e = s1 - c1 chi1, xi2e = z1 + phi1, eta_e = s2 - c2 chi2,
     xi3e = z2 + phi2, xi4e = z3 + phi3.  ``bounded``: the law with the bounded virtual
-    controls; ``base`` then has k_i e sat(e) in place of k_i e^2.
+    controls; ``base`` then has k_i e sat(e) in place of k_i e^2 for e in BOUNDED.
     """
     law = abstract_law(bounded)
     Vdot = law["dt"](law["V"]).subs(u1, law["u1"]).subs(u2, law["u2"])
@@ -206,8 +216,8 @@ def lyapunov_derivative(bounded=False):
     phi3 = law["phi3"].subs(sub1).subs(xi2e, Z1 + phi1).subs(xi3e, Z2 + phi2)
     e = Vdot.subs(sub1).subs(xi2e, Z1 + phi1).subs(xi3e, Z2 + phi2).subs(xi4e, Z3 + phi3)
     sat = (lambda x: x) if not bounded else (lambda x: soft_sat(x, eps))
-    base = (-c1 * chi1**2 - k1 * s1_sym * sat(s1_sym) - k2 * Z1 * sat(Z1) - c2 * chi2**2
-            - k3 * s2_sym * sat(s2_sym) - k4 * Z2 * sat(Z2) - k5 * Z3 * sat(Z3))
+    base = (-c1 * chi1**2 - k1 * s1_sym**2 - k2 * Z1 * sat(Z1) - c2 * chi2**2
+            - k3 * s2_sym**2 - k4 * Z2 * sat(Z2) - k5 * Z3 * sat(Z3))
     return e, base, e - base
 
 
@@ -413,13 +423,14 @@ def records():
                        sp.Matrix([ub["u1"], ub["u2"]]),
                        sp.Matrix([bl["u1"], bl["u2"]]).subs(eps, sp.oo), section=sec,
                        identity=True,
-                       note="sat(e) = e / sqrt(1 + (e/eps)^2) with eps = 0.05 tau_max per N m; "
+                       note=f"sat(e) = e / sqrt(1 + (e/eps)^2) with eps = {EPS_PER_NM:g} "
+                            f"tau_max per N m on {', '.join(BOUNDED)}; "
                             "the C code evaluates e / inf = 0 and sqrt(1) = 1, so an unlimited "
                             "call is the unbounded law (tested on the generated C)."))
     sat = lambda x: soft_sat(x, eps)  # noqa: E731
-    out.append(compare("X6", "bounded heading chain: V_h_dot = -c1 chi1^2 - k1 s1 sat(s1) "
+    out.append(compare("X6", "bounded heading chain: V_h_dot = -c1 chi1^2 - k1 s1^2 "
                        "- k2 z1 sat(z1)",
-                       -c1 * chi1**2 - k1 * s1_sym * sat(s1_sym) - k2 * Z1 * sat(Z1),
+                       -c1 * chi1**2 - k1 * s1_sym**2 - k2 * Z1 * sat(Z1),
                        heading_lyapunov_derivative(True), section=sec,
                        note="e sat(e) > 0 for e != 0, so V_h_dot is negative definite in "
                             "(chi1, s1, z1) for every eps > 0: the bounds slow the heading "
@@ -428,7 +439,7 @@ def records():
                             "cancellation of (23) is lost and nothing here is claimed."))
     Vb, baseb, _ = lyapunov_derivative(True)
     out.append(compare("X7", "bounded law, converged heading chain (chi1 = s1 = z1 = 0): "
-                       "V_dot = -c2 chi2^2 - k3 s2 sat(s2) - k4 z2 sat(z2) - k5 z3 sat(z3)",
+                       "V_dot = -c2 chi2^2 - k3 s2^2 - k4 z2 sat(z2) - k5 z3 sat(z3)",
                        baseb.subs(on), Vb.subs(on), section=sec,
                        overrides={xi2r: (0.5, 3.0)},
                        note="The same cascade argument as X3, with the bounded damping terms; "
