@@ -323,7 +323,9 @@ def controller(bounded=True):
     :math:`\\sigma = \\min(1, \\tau_{max}/\\max(|\\tau_r|, |\\tau_l|))`,
     :math:`\\tau_{cmd} = \\sigma\\tau`;
     :math:`\\chi^+ = \\mathrm{clamp}(\\chi + h\\,\\sigma\\,(\\xi_{1e}, \\eta_e), \\pm\\chi_{max})`;
-    :math:`\\hat\\theta^+ = \\hat\\theta + h(\\hat b\\Delta\\omega + l_o e)`,
+    :math:`\\hat\\theta^+ = \\mathrm{wrap}(\\hat\\theta + h(\\hat b\\Delta\\omega + l_o e))`
+    (wrapped to (-pi, pi] by atan2(sin, cos): e only sees theta - theta_hat modulo 2 pi, and
+    a heading estimate that grows with the turns would lose its resolution in float),
     :math:`\\hat b^+ = \\mathrm{clamp}(\\hat b + h\\gamma_b e\\Delta\\omega, b_{lo}, b_{hi})` with
     e = atan2(sin(theta - theta_hat), cos(theta - theta_hat)).
     """
@@ -348,7 +350,8 @@ def controller(bounded=True):
     est = b_estimator()
     from .symbols import theta
     e_w = sp.atan2(sp.sin(theta - theta_hat), sp.cos(theta - theta_hat))
-    th_next = theta_hat + h * (b_hat * est["dw"] + l_o * e_w)
+    th_raw = theta_hat + h * (b_hat * est["dw"] + l_o * e_w)
+    th_next = sp.atan2(sp.sin(th_raw), sp.cos(th_raw))
     b_next = _nomin(_nomax(b_hat + h * gamma_b * e_w * est["dw"], b_lo), b_hi)
     diag = {"D": law["D"], "xi1e": s.xi1e, "z1": law["z1"], "z2": law["z2"], "z3": law["z3"],
             "eta_e": s.eta_e, "V": law["V"]}

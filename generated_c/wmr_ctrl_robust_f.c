@@ -3,7 +3,7 @@
  * wmr_ctrl_robust_f: EXTENSION (our design, not the paper's): robust tracking controller, the exact law with integral action on xi1e and eta_e, an adaptive estimate of b = r/(2L) with projection, a per-wheel torque limit by scaling and anti-windup.
  * Equations: extension beyond the paper: eq. (23), (27), (32) with integral backstepping, adaptation of b = r/(2L), torque limit and anti-windup (derive/ext_robust.py).
  * Precision: single precision (float only).
- * CasADi work sizes: sz_arg 7, sz_res 3, sz_iw 0, sz_w 80; SX instructions: _kernel 859, _kernel_den 55.
+ * CasADi work sizes: sz_arg 7, sz_res 3, sz_iw 0, sz_w 80; SX instructions: _kernel 862, _kernel_den 55.
  */
 #include <math.h>
 
@@ -869,17 +869,20 @@ static int wmr_ctrl_robust_f_kernel(const float** arg, float** res, int* iw, flo
   a78=(a78+a02);
   a78=(a07*a78);
   a37=(a37+a78);
-  res[2][2]=a37;
-  a37=arg[6][5];
-  a78=arg[6][4];
+  a78=sinf(a37);
+  a37=cosf(a37);
+  a78=atan2f(a78,a37);
+  res[2][2]=a78;
+  a78=arg[6][5];
+  a37=arg[6][4];
   a02=arg[4][3];
   a02=(a02*a07);
   a02=(a02*a68);
   a02=(a02*a33);
   a63=(a63+a02);
-  a78=fmaxf(a78,a63);
-  a37=fminf(a37,a78);
-  res[2][3]=a37;
+  a37=fmaxf(a37,a63);
+  a78=fminf(a78,a37);
+  res[2][3]=a78;
   return 0;
 }
 

@@ -17,17 +17,34 @@ from derive import params as P
 from . import csim, metrics
 from .scenarios import (AICARDI_GAINS, BASELINE, INNER_KW, KANAYAMA_GAINS, NOISE_POWER,
                         NOISE_SEED, POSTURE_HORIZON, SCENARIOS, scenario)
+from .sim import TAU_MAX_SIM
 
 DOC = csim.ROOT / "docs" / "results.md"
 CTRL_NAME = {"paper": "paper", "exact": "exact", "kanayama": "Kanayama", "aicardi": "Aicardi",
              "exact_raw": "exact raw, singularity test",
-             "exact_dmin": "exact raw, abs(D) < 1e-6 (former guard)"}
+             "exact_dmin": "exact raw, abs(D) < 1e-6 (former guard)",
+             "robust": "robust (extension)",
+             "robust_sat": f"robust (extension), {TAU_MAX_SIM:g} N m limit"}
 
 
 def _ctrl_name(name, ctrl):
     if ctrl == "exact" and scenario(name, "exact").task == "posture":
         return "exact, posture mode (shipped)"
     return CTRL_NAME[ctrl]
+
+
+def _pos_rmse(m):
+    return math.hypot(m["rmse_x"], m["rmse_y"])
+
+
+def _limited_text(m):
+    """One limited run in words: divergence, settle time, final error, peak torque."""
+    if m["diverged"]:
+        return f"diverged at t = {m['t_stop']:.3g} s"
+    settle = ("never settles within 2 cm" if m["settling_time_2cm"] is None
+              else f"settles within 2 cm after {m['settling_time_2cm']:.3g} s")
+    return (f"{settle}, final position error {m['final_position_error']:.3g} m, peak torque "
+            f"{m['peak_abs_tau']:.3g} N m")
 
 
 def _fmt(v, nd=4):
@@ -139,13 +156,27 @@ def write(out):
     w("RMSE over the whole run (t = 0 included), 10 ms grid. `paper` is the controller with the "
       "derivatives printed below (58); `exact` uses exact total derivatives.")
     w("")
-    w("| trajectory | quantity | paper's Table 3 | ours: paper | ours: exact | ours: Kanayama |")
-    w("|---|---|---|---|---|---|")
+    w("| trajectory | quantity | paper's Table 3 | ours: paper | ours: exact | ours: Kanayama "
+      f"| extension: robust | extension: robust, {TAU_MAX_SIM:g} N m |")
+    w("|---|---|---|---|---|---|---|---|")
     for name in ("circle", "lemniscate"):
         for q, key in (("x (m)", "x"), ("y (m)", "y"), ("theta (rad)", "theta")):
             row = summary[name]
             w(f"| {name} | {q} | {t3[name][key]:g} | {_fmt(row['paper']['rmse_' + key])} | "
-              f"{_fmt(row['exact']['rmse_' + key])} | {_fmt(row['kanayama']['rmse_' + key])} |")
+              f"{_fmt(row['exact']['rmse_' + key])} | {_fmt(row['kanayama']['rmse_' + key])} | "
+              f"{_fmt(row['robust']['rmse_' + key])} | {_fmt(row['robust_sat']['rmse_' + key])} |")
+    w("")
+    w("The two `robust` columns are our extension (`derive/ext_robust.py`), not the paper's: "
+      "integral action, adaptation of b = r/(2L), bounded virtual controls and a per-wheel "
+      "torque limit. Unlimited, its position RMSE, sqrt(rmse_x^2 + rmse_y^2), is "
+      + " / ".join(f"{_pos_rmse(summary[n]['robust']) / _pos_rmse(summary[n]['exact']):.3f}"
+                   for n in ("circle", "lemniscate"))
+      + " times the exact variant's (circle / lemniscate). With "
+      f"{TAU_MAX_SIM:g} N m per wheel (the law asks up to "
+      f"{max(summary[n]['robust']['peak_abs_tau'] for n in ('circle', 'lemniscate')):.0f} N m "
+      "unlimited) it does not diverge: circle "
+      f"{_limited_text(summary['circle']['robust_sat'])}; lemniscate (with the paper's noise) "
+      f"{_limited_text(summary['lemniscate']['robust_sat'])}.")
     w("")
 
     # ---------------------------------------------------------------- full summary

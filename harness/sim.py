@@ -4,7 +4,9 @@ Runs, for each scenario of :data:`harness.scenarios.SCENARIOS`: ``paper``, ``exa
 posture scenarios: the shipped posture mode), for posture also the raw law with the
 library's singularity test (``exact_raw``) and with the former |D| < 1e-6 threshold
 (``exact_dmin``), and the scenario's baseline, in double; and the same without the baseline
-with the float controller (for the float-vs-double check, ``build/sim/float_check.json``).  Runs go two at a time (one per
+with the float controller (for the float-vs-double check, ``build/sim/float_check.json``).
+On the tracking scenarios also the ``robust`` extension (our design, not the paper's),
+unlimited and with 1.5 N m per wheel (``robust_sat``).  Runs go two at a time (one per
 core); each writes ``build/sim/<scenario>_<controller>[_float].csv``.
 """
 from __future__ import annotations
@@ -34,17 +36,32 @@ POSTURE_VARIANTS = {
 }
 
 
+#: torque limit per wheel of the limited ``robust`` run of ``make sim`` (N m)
+TAU_MAX_SIM = 1.5
+
+#: Tracking runs of the ``robust`` extension (our design, not the paper's): label ->
+#: (controller, overrides); ``robust_sat`` with the per-wheel limit TAU_MAX_SIM.
+TRACKING_VARIANTS = {
+    "robust": ("robust", {}),
+    "robust_sat": ("robust", {"tau_max": TAU_MAX_SIM}),
+}
+
+
 def labels(name):
     """Run labels of scenario ``name`` in table order."""
-    extra = list(POSTURE_VARIANTS) if scenario(name, "exact").task == "posture" else []
+    if scenario(name, "exact").task == "posture":
+        extra = list(POSTURE_VARIANTS)
+    else:
+        extra = list(TRACKING_VARIANTS)
     return ["paper", "exact", *extra, BASELINE[name]]
 
 
 def scenario_of(name, label, **kw):
     """The :class:`~harness.scenarios.Scenario` of one labelled run."""
-    if label in POSTURE_VARIANTS:
-        ctrl, over = POSTURE_VARIANTS[label]
-        return scenario(name, ctrl, **{**over, **kw})
+    for table in (POSTURE_VARIANTS, TRACKING_VARIANTS):
+        if label in table:
+            ctrl, over = table[label]
+            return scenario(name, ctrl, **{**over, **kw})
     return scenario(name, label, **kw)
 
 

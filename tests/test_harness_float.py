@@ -24,9 +24,10 @@ def _pair(name, ctrl, t_end, tmp_path, **kw):
 
 
 @pytest.mark.parametrize("name", ["circle", "lemniscate"])
-@pytest.mark.parametrize("ctrl", ["paper", "exact"])
-def test_float_tracking(name, ctrl, tmp_path):
-    d, f = _pair(name, ctrl, 10.0, tmp_path)
+@pytest.mark.parametrize("ctrl,kw", [("paper", {}), ("exact", {}), ("robust", {}),
+                                     ("robust", {"tau_max": 1.5})])
+def test_float_tracking(name, ctrl, kw, tmp_path):
+    d, f = _pair(name, ctrl, 10.0, tmp_path, **kw)
     dev = float_deviation(d, f)
     assert dev["compared_until"] == pytest.approx(10.0)
     assert dev["position"] <= POS_TOL
