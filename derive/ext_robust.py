@@ -30,7 +30,7 @@ With c1 = c2 = 0 and chi = 0 every line is the ``exact`` law (checked).
 Bounded virtual controls (what keeps the loop stable under the torque limit)
 ----------------------------------------------------------------------------
 The damping terms k2 z1 (in u1), k4 z2 (in phi3) and k5 z3 (in u2) act through
-sat(e) = e / sqrt(1 + (e/eps)^2) with eps = EPS_PER_NM tau_max (0.02 per N m); the phi'
+sat(e) = e / sqrt(1 + (e/eps)^2) with eps = EPS_PER_NM tau_max (0.04 per N m); the phi'
 stay exact total derivatives (sat' included).  The Lyapunov derivatives keep their form
 with k_i e sat(e) >= 0 in place of k_i e^2 for those terms, and
 tau_max = +inf gives eps = +inf, sat(e) = e: the unbounded law (both checked).  Without the
@@ -83,13 +83,17 @@ DIAGNOSTICS = ("D", "xi1e", "z1", "z2", "z3", "eta_e", "V", "sigma")
 s1_sym, s2_sym = sp.symbols("s1 s2", real=True)
 
 
-#: bound of the damping terms per N m of torque limit: eps = EPS_PER_NM * tau_max (our
-#: choice, from the mismatch sweep with 1.5 N m; units of the bounded signal per N m)
-#: and the signals it bounds: the last damping term of each step whose virtual control is
-#: not differentiated twice (z1 in u1, z2 in phi3, z3 in u2; bounding s1 or s2 as well
-#: nearly doubles the code and the stack on a Cortex-M4F for no gain in the sweep)
+#: the signals whose damping term is bounded: the last one of each step whose virtual
+#: control is not differentiated twice (z1 in u1, z2 in phi3, z3 in u2).  Bounding s1 and
+#: s2 as well nearly doubles the code and the stack on a Cortex-M4F (8776 B, 712 B) for a
+#: few per cent in the mismatch sweep with 1.5 N m.
 BOUNDED = ("z1", "z2", "z3")
-EPS_PER_NM = 0.02
+#: bound per N m of torque limit, eps = EPS_PER_NM tau_max (units of the bounded signal per
+#: N m; our choice).  A compromise measured with 1.5 N m: a larger eps lets more circle runs
+#: from the Sec. 6 start diverge, a smaller one leaves the noise-driven error on the
+#: lemniscate larger (0.02: 97 % / 44 %, 0.04: 96 % / 76 %, 0.05: 94 % / 86 % success, circle
+#: +-20 % / lemniscate with noise, 200 / 100 draws).
+EPS_PER_NM = 0.04
 #: the bound eps of the damping terms in the abstract setting (the report's claims)
 eps = sp.Symbol("epsilon", positive=True)
 

@@ -137,7 +137,7 @@ static int wmr_ctrl_robust_kernel(const double** arg, double** res, int* iw, dou
   a16=(a16*a53);
   a20=(a20-a16);
   a16=arg[3][3];
-  a56=2500.;
+  a56=625.;
   a57=wmr_ctrl_robust_sq(a01);
   a58=(a56/a57);
   a59=(a35*a42);
@@ -203,7 +203,7 @@ static int wmr_ctrl_robust_kernel(const double** arg, double** res, int* iw, dou
   a65=(a65*a32);
   a65=(a65*a44);
   a20=(a20-a65);
-  a65=1250.;
+  a65=3.1250000000000000e+02;
   a70=(a65*a16);
   a70=(a70/a57);
   a71=sqrt(a58);
@@ -440,7 +440,7 @@ static int wmr_ctrl_robust_kernel(const double** arg, double** res, int* iw, dou
   a40=(a40*a45);
   a40=(a40*a59);
   a18=(a18-a40);
-  a40=-2500.;
+  a40=-625.;
   a49=(a40*a16);
   a49=(a49/a57);
   a49=(a49/a71);

@@ -137,7 +137,7 @@ static int wmr_ctrl_robust_f_kernel(const float** arg, float** res, int* iw, flo
   a16=(a16*a53);
   a20=(a20-a16);
   a16=arg[3][3];
-  a56=2500.f;
+  a56=625.f;
   a57=wmr_ctrl_robust_f_sq(a01);
   a58=(a56/a57);
   a59=(a35*a42);
@@ -203,7 +203,7 @@ static int wmr_ctrl_robust_f_kernel(const float** arg, float** res, int* iw, flo
   a65=(a65*a32);
   a65=(a65*a44);
   a20=(a20-a65);
-  a65=1250.f;
+  a65=3.1250000000000000e+02f;
   a70=(a65*a16);
   a70=(a70/a57);
   a71=sqrtf(a58);
@@ -440,7 +440,7 @@ static int wmr_ctrl_robust_f_kernel(const float** arg, float** res, int* iw, flo
   a40=(a40*a45);
   a40=(a40*a59);
   a18=(a18-a40);
-  a40=-2500.f;
+  a40=-625.f;
   a49=(a40*a16);
   a49=(a49/a57);
   a49=(a49/a71);

@@ -34,8 +34,8 @@ def _study(args):
         if args.chunk is not None:
             kw["chunk"] = args.chunk
         if args.rel is not None:
-            if args.study != "mismatch":
-                raise InvalidStudy("--rel applies to the mismatch study only")
+            if not args.study.startswith("mismatch"):
+                raise InvalidStudy("--rel applies to the mismatch studies only")
             kw["rel"] = args.rel
         if args.cases is not None and args.cases < 1:
             raise InvalidStudy(f"--cases {args.cases}: must be >= 1")

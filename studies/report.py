@@ -101,19 +101,31 @@ def _posture(entries, lines):
         lines += [f"![posture {v}](figures/{name})", ""]
 
 
+def _reference(st):
+    """The reference of a mismatch study, in the words of the table."""
+    if st["overrides"].get("heading") == "tangent":
+        return f"{st['scenario']}, tangent"
+    return st["scenario"]
+
+
 def _mismatch(entries, lines):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     lines += ["## Model mismatch", "",
-              "circle (74), Table 1 plant, Table 2 tracking gains, no noise. The controller's "
+              "Table 1 plant, Table 2 tracking gains, Sec. 6 start. The controller's "
               "(r, L, m, I, d) are the plant's times independent factors uniform in "
               "[1 - rel, 1 + rel] (one draw per case from `default_rng([seed, draw])`), without "
-              f"saturation and with abs(tau) <= {shipped.TAU_MAX_SAT} N m per wheel. **success**: "
-              f"not diverged, status always 0, final position error <= {TRACK_TOL} m.", "",
-              "| rel | variant | abs(tau) max | draws | horizon [s] | success % | diverged | "
-              "status != 0 | final error p50 / p95 [m] | corr(final error, abs(b/b0 - 1)) |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+              f"saturation and with abs(tau) <= {shipped.TAU_MAX_SAT} N m per wheel. References: "
+              "`circle` (74) with theta_r = 5 t, no noise; `lemniscate` (75) with theta_r = 5 t "
+              "and the paper's wheel-speed noise; `circle, tangent` the circle with its tangent "
+              "as the heading reference (feasible) from theta(0) = pi/2 - 0.01, no noise. "
+              f"**success**: not diverged, status always 0, final position error <= {TRACK_TOL} m; "
+              "**<= 1 mm**: the same with final error <= 1 mm.", "",
+              "| reference | rel | variant | abs(tau) max | draws | horizon [s] | success % | "
+              "<= 1 mm % | diverged | status != 0 | final error p50 / p95 [m] | "
+              "corr(final error, abs(b/b0 - 1)) |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     fig, ax = plt.subplots(figsize=(8, 4.2))
     for p, tab, prov in entries:
         c = _cols(tab)
@@ -127,12 +139,14 @@ def _mismatch(entries, lines):
                 ok = (~div) & (c["worst_status"][s] == 0) & (fin <= TRACK_TOL)
                 b = np.abs(c["factor_r"][s] / c["factor_L"][s] - 1.0)
                 corr = float(np.corrcoef(b[~div], fin[~div])[0, 1]) if (~div).sum() > 2 else None
-                lines.append(f"| +-{100 * rel:.0f} % | {v} | {tm:g} | {int(s.sum())} | "
-                             f"{st['horizon']:g} | {100 * ok.mean():.1f} | {int(div.sum())} | "
+                fine = ok & (fin <= 1e-3)
+                lines.append(f"| {_reference(st)} | +-{100 * rel:.0f} % | {v} | {tm:g} | "
+                             f"{int(s.sum())} | {st['horizon']:.4g} | {100 * ok.mean():.1f} | "
+                             f"{100 * fine.mean():.1f} | {int(div.sum())} | "
                              f"{int((c['worst_status'][s] != 0).sum())} | "
                              f"{_f(float(np.median(fin)))} / {_f(float(np.percentile(fin, 95)))} | "
                              f"{_f(corr, 2)} |")
-                if v == "exact" and tm == 0 and (~div).any():
+                if v == "exact" and tm == 0 and (~div).any() and _reference(st) == "circle":
                     ax.hist(np.log10(np.clip(fin[~div], 1e-6, None)), bins=60, histtype="step",
                             label=f"+-{100 * rel:.0f} % ({int(s.sum())} draws)")
     ax.set_xlabel("log10 final position error [m] (exact, no saturation)")

@@ -4,6 +4,11 @@
                 a grid of starts x0, y0 in [-5, 5] m, 10 heading bands, 30 s.
 ``mismatch``    circle tracking (74) with the controller's (r, L, m, I, d) off by uniform
                 factors in [1 - rel, 1 + rel], without and with |tau| <= 1.5 N m.
+``mismatch_lemniscate``  the same on the lemniscate (75) with the paper's wheel-speed
+                noise, over one period of the reference.
+``mismatch_tangent``     the same on the circle with a feasible heading reference (the
+                path's tangent, theta_r = pi/2 + w t) from theta(0) = pi/2 - 0.01, over one
+                period: the accuracy the law reaches when the reference allows it.
 ``saturation``  circle tracking from perturbed starts (+-0.2 m, +-0.3 rad) at torque
                 limits from none to 0.5 N m.
 ``noise``       lemniscate tracking with wheel-speed noise of power 0 .. 0.05 per wheel,
@@ -12,6 +17,8 @@
 from __future__ import annotations
 
 import math
+
+from harness import scenarios as hs
 
 from .spec import Study
 
@@ -57,4 +64,31 @@ def noise(cases=20, controllers=TRACKING_VARIANTS, horizon=20.0, chunk=50):
                  horizon=horizon, chunk=chunk)
 
 
-SHIPPED = {"posture": posture, "mismatch": mismatch, "saturation": saturation, "noise": noise}
+def mismatch_lemniscate(cases=500, rel=0.2, controllers=BACKSTEPPING_VARIANTS, horizon=None,
+                        chunk=50, tau_max=(0.0, TAU_MAX_SAT)):
+    """Mismatch draws on the lemniscate with the paper's noise (horizon: one period)."""
+    sc = hs.scenario("lemniscate", "exact")
+    return Study(f"mismatch_lemniscate_{int(round(100 * rel))}", "lemniscate", tuple(controllers),
+                 {"kind": "mismatch", "draws": int(cases), "rel": float(rel), "seed": MISMATCH_SEED,
+                  "params": ["r", "L", "m", "I", "d"]},
+                 levels={"tau_max": list(tau_max)},
+                 horizon=float(horizon if horizon is not None else sc.t_end), chunk=chunk)
+
+
+def mismatch_tangent(cases=500, rel=0.2, controllers=BACKSTEPPING_VARIANTS, horizon=None,
+                     chunk=50, tau_max=(0.0, TAU_MAX_SAT)):
+    """Mismatch draws on the circle with its tangent as the heading reference."""
+    sc = hs.with_heading(hs.scenario("circle", "exact"), "tangent")
+    x0 = list(sc.x0)
+    x0[2] = math.pi / 2 - 0.01
+    return Study(f"mismatch_tangent_{int(round(100 * rel))}", "circle", tuple(controllers),
+                 {"kind": "mismatch", "draws": int(cases), "rel": float(rel), "seed": MISMATCH_SEED,
+                  "params": ["r", "L", "m", "I", "d"]},
+                 levels={"tau_max": list(tau_max)},
+                 horizon=float(horizon if horizon is not None else sc.t_end), chunk=chunk,
+                 overrides={"noise_power": [0.0, 0.0], "heading": "tangent", "rp": list(sc.rp),
+                            "x0": x0})
+
+
+SHIPPED = {"posture": posture, "mismatch": mismatch, "mismatch_lemniscate": mismatch_lemniscate,
+           "mismatch_tangent": mismatch_tangent, "saturation": saturation, "noise": noise}

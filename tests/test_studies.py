@@ -68,6 +68,27 @@ def test_cases_depend_on_the_index_only():
     np.testing.assert_array_equal(f[:40], f[120:160])
 
 
+def test_mismatch_families_on_other_references():
+    """The lemniscate family keeps the paper's noise and runs one period; the tangent family
+    runs the circle with its tangent heading from theta(0) = pi/2 - 0.01, no noise."""
+    from harness.scenarios import scenario, with_heading
+    lem = shipped.mismatch_lemniscate(cases=5, controllers=("robust",))
+    tan = shipped.mismatch_tangent(cases=5, controllers=("robust",))
+    for st in (lem, tan):
+        spec.validate(st)
+    _, a = spec.case_block(lem, range(spec.n_cases(lem)))
+    sc = scenario("lemniscate", "robust")
+    assert (a["reference"] == a["reference"][0]).all()
+    np.testing.assert_array_equal(a["noise_power"], np.tile(sc.noise_power, (len(a), 1)))
+    assert sc.noise_power[0] > 0 and (a["t_end"] == sc.t_end).all()
+    _, b = spec.case_block(tan, range(spec.n_cases(tan)))
+    circ = with_heading(scenario("circle", "robust"), "tangent")
+    np.testing.assert_array_equal(b["rp"], np.tile(circ.rp, (len(b), 1)))
+    assert circ.rp[2] == pytest.approx(np.pi / 2) and circ.rp[3] == circ.rp[1]
+    assert (b["x0"][:, 2] == np.pi / 2 - 0.01).all() and (b["noise_power"] == 0).all()
+    assert set(b["tau_max"]) == {0.0, shipped.TAU_MAX_SAT}
+
+
 def test_posture_grid_layout():
     st = shipped.posture(cases=1000, controllers=("exact:park",))
     inp, arr = spec.case_block(st, range(spec.n_cases(st)))
