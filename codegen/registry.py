@@ -42,7 +42,19 @@ BUILD_FILES = {"CMakeLists.txt": "CMakeLists.txt.in", "wmr.pc.in": "wmr.pc.in",
 #: ports whose entries are physical parameters or gains, checked before evaluation.
 CHECKED_PORTS = ("p", "k", "dt")
 #: entries of the checked ports that may be zero (all others must be > 0).
-NONNEGATIVE = {("p", "d")}
+NONNEGATIVE = set()
+#: entries of the checked ports of either sign (finite only): the signed offset d of the
+#: centre of mass (> 0 behind the axle, < 0 ahead)
+SIGNED = {("p", "d")}
+
+
+def _relations(port):
+    """C conditions between the entries of one checked port: I >= m d^2 for ``p`` (I is
+    the inertia about p0, I = I_c + m d^2 with a central inertia I_c >= 0)."""
+    if port.name != "p":
+        return []
+    i = {n: j for j, n in enumerate(port.names)}
+    return [f"p[{i['I']}] >= p[{i['m']}] * p[{i['d']}] * p[{i['d']}]"]
 
 
 def _template(name):
@@ -439,8 +451,11 @@ def _conditions(spec):
     for p in spec.inputs:
         if p.name in CHECKED_PORTS:
             for i, n in enumerate(p.names):
+                if (p.name, n) in SIGNED:
+                    continue
                 op = ">=" if (p.name, n) in NONNEGATIVE else ">"
                 conds.append(f"{p.name}[{i}] {op} 0")
+            conds += _relations(p)
     return conds
 
 
@@ -486,6 +501,8 @@ def _rule(spec, port, name):
         if (pn, n) == (port, name):
             return rule
     if port in CHECKED_PORTS:
+        if (port, name) in SIGNED:
+            return "finite"
         return "nonneg" if (port, name) in NONNEGATIVE else "pos"
     return "finite"
 
@@ -506,6 +523,8 @@ def _input_checks(spec, pfx):
                 conds.append(f"{p.name}[{i}] > 0")
             elif rl == "nonneg":
                 conds.append(f"{p.name}[{i}] >= 0")
+        if p.name in CHECKED_PORTS:
+            conds += _relations(p)
     for (pl, lo), (ph, hi) in spec.ordered:
         il = next(q for q in spec.inputs if q.name == pl).names.index(lo)
         ih = next(q for q in spec.inputs if q.name == ph).names.index(hi)

@@ -9,7 +9,7 @@ Domain (uniform unless noted; every entry is drawn by its port and entry name):
 * reference jet: x_r, y_r in [-2, 2] m, their derivatives in [-1, 1]; theta_r in [-pi, pi],
   theta_r' in [-5, 5] rad/s, theta_r'', theta_r''' in [-1, 1];
 * parameters: r in [0.02, 0.1] m, L in [0.1, 0.3] m, m in [1, 10] kg, I in [0.5, 5] kg m^2,
-  d in [0, 0.1] m;
+  d in [-0.1, 0.1] m (both signs: centre of mass behind and ahead of the axle);
 * gains: k1..k5 log-uniform in [0.5, 60] (Table 2 spans 2.5 .. 60);
 * torques in [-5, 5] N m; normal coordinates eta, xi3 in [-2, 2], xi1 in [-pi, pi],
   xi2 in [-5, 5], xi4 in [-2, 2];
@@ -47,7 +47,7 @@ _RANGES = {
     ("ref", "theta_r"): (-math.pi, math.pi), ("ref", "theta_r_d"): (-5, 5),
     ("ref", "theta_r_dd"): (-1, 1), ("ref", "theta_r_ddd"): (-1, 1),
     ("p", "r"): (0.02, 0.1), ("p", "L"): (0.1, 0.3), ("p", "m"): (1, 10),
-    ("p", "I"): (0.5, 5), ("p", "d"): (0, 0.1),
+    ("p", "I"): (0.5, 5), ("p", "d"): (-0.1, 0.1),
     ("tau", "tau_r"): (-5, 5), ("tau", "tau_l"): (-5, 5),
     ("z", "eta"): (-2, 2), ("z", "xi1"): (-math.pi, math.pi), ("z", "xi2"): (-5, 5),
     ("z", "xi3"): (-2, 2), ("z", "xi4"): (-2, 2),

@@ -25,7 +25,10 @@ class Physical:
 
     Notes
     -----
-    ``L`` is half the wheel track (the paper's table gives ``2L``).
+    ``L`` is half the wheel track (the paper's table gives ``2L``).  ``d`` is the signed
+    offset of the centre of mass along the heading, p_c = p0 - d (cos theta, sin theta)
+    (:data:`derive.sec2_model.SIGMA` = -1): d > 0 behind the axle (the paper's case),
+    d < 0 ahead of it.  ``I`` is the inertia about p0, so I >= m d^2 (refused otherwise).
     """
 
     r: float
@@ -39,11 +42,12 @@ class Physical:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v)):
                 raise InvalidParameter(f"parameter {name}={v!r} is not a finite number")
-            if name == "d":
-                if v < 0:
-                    raise InvalidParameter(f"parameter d={v} must be >= 0 (distance p0-pc)")
-            elif v <= 0:
+            if name != "d" and v <= 0:
                 raise InvalidParameter(f"parameter {name}={v} must be > 0")
+        if self.I < self.m * self.d ** 2:
+            raise InvalidParameter(
+                f"I={self.I} < m d^2 = {self.m * self.d ** 2:g}: I is the inertia about p0, "
+                "I = I_c + m d^2 with I_c >= 0 the central inertia, so I >= m d^2")
 
     def as_tuple(self):
         """Values in the order of :data:`derive.symbols.PARAMS` (r, L, m, I, d)."""

@@ -74,7 +74,10 @@ def section2():
         ". Sign convention: with p_c = p0 + sigma d (cos theta, sin theta), the printed "
         "M[1,3], M[3,1], M[3,2] match only sigma = -1 (centre of mass behind p0); sigma = +1 "
         f"gives M[1,3] = ${sp.latex(M_plus[0, 2])}$. We adopt sigma = -1 throughout, with I "
-        "the moment of inertia about p0 (I = I_c + m d^2).")
+        "the moment of inertia about p0 (I = I_c + m d^2). The offset d is signed (d > 0: "
+        "centre of mass behind p0, the paper's case; d < 0: ahead of it): M, C, alpha, beta, "
+        "T and both controllers are rational in d, so none of them depends on its sign, and "
+        "the code refuses only I < m d^2 (a negative central inertia).")
     out.append(rec)
     out.append(compare("9", "Coriolis matrix C(q, qdot) from the Christoffel symbols of M",
                        pr("C").expr, s2.coriolis_matrix(), section=sec, restored=pr("C").restored))

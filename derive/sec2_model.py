@@ -17,6 +17,9 @@ from .symbols import (Q, QDOT, STATE, TAU, I_, I_c, I_m, L, d, m, m_c, m_w, omeg
 #: SIGMA = -1 (p_c a distance d *behind* p0 along the heading) is the convention
 #: under which the printed M(q) of eq. (9) follows from the kinetic energy; see the
 #: record "M(9)" of the derivation report, which also shows that SIGMA = +1 does not.
+#: d itself is signed: d > 0 puts the centre of mass behind p0, d < 0 ahead of it (every
+#: expression of the model is rational in d, checked by the tests, so nothing depends on
+#: its sign).
 SIGMA = -1
 
 

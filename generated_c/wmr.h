@@ -50,7 +50,7 @@ extern "C" {
 #define WMR_E_NONFINITE_INPUT 1   /* an input entry is NaN or +-Inf */
 #define WMR_E_SINGULAR 2          /* controller: phi2 = -N/D of (43) undefined or beyond WMR_PHI2_MAX */
 #define WMR_E_NONFINITE_OUTPUT 3  /* a result entry is NaN or +-Inf (overflow) */
-#define WMR_E_BAD_PARAM 4         /* r, L, m, I or a gain k1..k5 <= 0, or d < 0; bad park tolerances */
+#define WMR_E_BAD_PARAM 4         /* r, L, m, I or a gain k1..k5 <= 0, or I < m d^2; bad park tolerances */
 #define WMR_E_BAD_CTX 5           /* context/state not initialised or corrupted, or a required pointer is NULL */
 
 /* Singularity test of the controllers (tracking and posture).  phi2 = -N / D (43), with

@@ -77,7 +77,7 @@ int wmr_Tinv_f(const float z[5], const float p[5], float x[5])
                p[1] > 0 &&
                p[2] > 0 &&
                p[3] > 0 &&
-               p[4] >= 0)) {
+               p[3] >= p[2] * p[4] * p[4])) {
     status = WMR_E_BAD_PARAM;
   } else {
     const float *arg[2];

@@ -68,7 +68,7 @@ int wmr_body_vel(const double x[5], const double p[5], double vw[2])
                p[1] > 0 &&
                p[2] > 0 &&
                p[3] > 0 &&
-               p[4] >= 0)) {
+               p[3] >= p[2] * p[4] * p[4])) {
     status = WMR_E_BAD_PARAM;
   } else {
     const double *arg[2];

@@ -425,7 +425,7 @@ int wmr_ctrl_exact_f(const float x[5], const float ref[10], const float p[5], co
                p[1] > 0 &&
                p[2] > 0 &&
                p[3] > 0 &&
-               p[4] >= 0 &&
+               p[3] >= p[2] * p[4] * p[4] &&
                k[0] > 0 &&
                k[1] > 0 &&
                k[2] > 0 &&

@@ -361,7 +361,7 @@ int wmr_ctrl_paper(const double x[5], const double ref[10], const double p[5], c
                p[1] > 0 &&
                p[2] > 0 &&
                p[3] > 0 &&
-               p[4] >= 0 &&
+               p[3] >= p[2] * p[4] * p[4] &&
                k[0] > 0 &&
                k[1] > 0 &&
                k[2] > 0 &&

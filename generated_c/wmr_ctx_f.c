@@ -32,7 +32,7 @@ int wmr_init_f(wmr_ctx_f *ctx, const float p[5], const float k[5])
         p[1] > 0 &&
         p[2] > 0 &&
         p[3] > 0 &&
-        p[4] >= 0 &&
+        p[3] >= p[2] * p[4] * p[4] &&
         k[0] > 0 &&
         k[1] > 0 &&
         k[2] > 0 &&

@@ -84,7 +84,7 @@ int wmr_wheel_speeds(const double x[5], const double pose_prev[3], const double 
                p[1] > 0 &&
                p[2] > 0 &&
                p[3] > 0 &&
-               p[4] >= 0)) {
+               p[3] >= p[2] * p[4] * p[4])) {
     status = WMR_E_BAD_PARAM;
   } else {
     const double *arg[4];

@@ -84,7 +84,7 @@ int wmr_wheel_speeds_f(const float x[5], const float pose_prev[3], const float d
                p[1] > 0 &&
                p[2] > 0 &&
                p[3] > 0 &&
-               p[4] >= 0)) {
+               p[3] >= p[2] * p[4] * p[4])) {
     status = WMR_E_BAD_PARAM;
   } else {
     const float *arg[4];

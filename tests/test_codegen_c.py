@@ -111,7 +111,15 @@ def test_bad_parameters(lib, name, real):
         if port.name not in ("p", "k"):
             continue
         for i, entry in enumerate(port.names):
-            for val, ok in ((0.0, entry == "d"), (-1e-3, False), (-5.0, False)):
+            cases = ((0.0, False), (-1e-3, False), (-5.0, False))
+            if entry == "d":
+                # signed offset: any sign, as long as I >= m d^2 (I is about p0)
+                m_, I_ = (base[j][0, port.names.index(n)] for n in ("m", "I"))
+                edge = math.sqrt(I_ / m_)
+                cases = ((0.0, True), (-1e-3, True), (1e-3, True), (0.99 * edge, True),
+                         (-0.99 * edge, True), (1.01 * edge, False), (-1.01 * edge, False),
+                         (-5.0, False))
+            for val, ok in cases:
                 ins = [a.copy() for a in base]
                 ins[j][0, i] = val
                 status, outs = lib.call(name, ins, real)
@@ -243,6 +251,8 @@ def test_overflow_gives_nonfinite_output(lib, name, real):
             if port.name in ("goal", "pose_prev"):   # opposite to x: the differences overflow
                 v = -v
             ins[j][0, :] = np.abs(v) if port.name in ("p", "k") else v
+            if port.name == "p":       # a huge d would be refused (I < m d^2)
+                ins[j][0, port.names.index("d")] = 0.0
     status, outs = lib.call(name, ins, real)
     assert status[0] in (E_NONFINITE_OUT,), status
     _zero_outputs_expected(spec, outs, ins, den=1.0 if spec.singular_denominator else 0.0,

@@ -322,3 +322,28 @@ def test_invalid_parameters_are_rejected(name, bad):
 def test_unknown_task_is_rejected():
     with pytest.raises(params.InvalidParameter):
         params.table2("parking")
+
+
+def test_every_model_expression_is_rational_in_the_signed_offset_d():
+    """The offset d of the centre of mass is signed (d > 0 behind the axle, d < 0 ahead) and
+    declared positive only for the derivation's simplifications.  Every expression of the
+    model and of both controllers is a rational function of d (no Abs, sqrt or sign of d that
+    a positivity assumption could have produced), so it holds for either sign: a rational
+    identity on d > 0 holds for all real d where it is defined."""
+    import sympy as sp
+
+    from derive import sec2_model as M2, sec3_normal_form as nf, sec4_tracking as trk
+    from derive.symbols import d
+
+    alpha, beta = nf.alpha_beta()
+    pieces = {"M(q)": M2.mass_matrix(), "C(q, qdot)": M2.coriolis_matrix(),
+              "state space": M2.xdot(), "alpha": alpha, "beta": beta,
+              "T(x)": nf.diffeomorphism(), "T^-1(z)": nf.inverse_T()}
+    for variant in ("paper", "exact"):
+        c = trk.controller(variant)
+        pieces[f"{variant} tau"] = c["tau"]
+        pieces[f"{variant} D, N"] = sp.Matrix([c["D"], c["phi2_num"]])
+    assert any(sp.Matrix(v).has(d) for v in pieces.values())
+    for name, val in pieces.items():
+        for e in sp.Matrix(val):
+            assert sp.sympify(e).is_rational_function(d) is True, name

@@ -192,3 +192,23 @@ def test_module_entry_point_help():
     res = subprocess.run([sys.executable, "-m", "harness", "--help"], capture_output=True,
                          text=True, cwd=csim.ROOT)
     assert res.returncode == 0 and "sim" in res.stdout and "figures" in res.stdout
+
+
+def test_signed_offset_runs_and_an_unphysical_inertia_is_refused(tmp_path):
+    """A centre of mass ahead of the axle (d < 0) is a valid robot; I < m d^2 (a negative
+    central inertia) is refused by the scenario check and by the C loop itself."""
+    r, L, m, I, d = scenario("circle", "exact").p
+    ahead = scenario("circle", "exact", p=(r, L, m, I, -d), t_end=20.0, out_every=100)
+    assert problems(ahead) == []
+    meta = csim.run(ahead, tmp_path / "ahead.csv")
+    assert not meta["diverged"] and meta["worst_status"] == 0
+    dat = csim.load_csv(tmp_path / "ahead.csv")
+    assert math.hypot(dat["x_e"][-1], dat["y_e"][-1]) < 0.02
+    bad_d = -1.01 * math.sqrt(I / m)
+    bad = scenario("circle", "exact", p=(r, L, m, I, bad_d))
+    assert any("I < m d^2" in e or "I=" in e for e in problems(bad))
+    with pytest.raises(InvalidScenario):
+        check(bad)
+    # the C loop refuses it on its own (no Python check): exit 2 with the reason
+    with pytest.raises(csim.SimulationError, match="I < m d\\^2"):
+        csim.run(bad, tmp_path / "bad.csv", validate=False)

@@ -8,7 +8,7 @@
  * Asserts (abort, reported by libFuzzer) the documented contract of generated_c/README.md:
  *   - the status is one of 0..4;
  *   - any non-finite input entry gives WMR_E_NONFINITE_INPUT (1) (checked first);
- *   - with finite inputs, an invalid parameter/gain (r, L, m, I, k1..k5 <= 0 or d < 0) gives
+ *   - with finite inputs, an invalid parameter/gain (r, L, m, I, k1..k5 <= 0 or I < m d^2) gives
  *     WMR_E_BAD_PARAM (4);
  *   - status 0: every output entry is finite;
  *   - status != 0: every output is 0, except the controllers' diag[WMR_DIAG_D], which may
@@ -520,7 +520,7 @@ static void fuzz_robust(const uint8_t *data, size_t size)
   }
   for (j = 0; j < 4; ++j)
     if (!(p[j] > 0)) bad = 1;
-  if (!(p[4] >= 0)) bad = 1;
+  if (!(p[3] >= p[2] * p[4] * p[4])) bad = 1;
   for (j = 0; j < 5; ++j)
     if (!(k[j] > 0)) bad = 1;
   if (!(g[0] >= 0 && g[1] >= 0 && g[2] > 0 && g[3] >= 0 && cs[3] > 0)) bad = 1;

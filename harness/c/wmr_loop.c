@@ -42,10 +42,15 @@ const char *wmr_case_check(const wmr_case *c)
     if ((c->noise_power[0] > 0 || c->noise_power[1] > 0) && !(c->noise_dt > 0))
         return "noise_dt must be > 0 when noise is on";
     for (i = 0; i < WMR_NP; i++) {
-        if (i == 4 ? !(c->p[i] >= 0) : !(c->p[i] > 0)) return "physical parameters must be > 0 (d >= 0)";
-        if (i == 4 ? !(c->p_ctrl[i] >= 0) : !(c->p_ctrl[i] > 0))
-            return "controller parameters must be > 0 (d >= 0)";
+        if (i == 4 ? !isfinite(c->p[i]) : !(c->p[i] > 0))
+            return "physical parameters must be > 0 (d finite, of either sign)";
+        if (i == 4 ? !isfinite(c->p_ctrl[i]) : !(c->p_ctrl[i] > 0))
+            return "controller parameters must be > 0 (d finite, of either sign)";
     }
+    if (!(c->p[3] >= c->p[2] * c->p[4] * c->p[4]))
+        return "physical parameters: I < m d^2 (I is about p0: I = I_c + m d^2)";
+    if (!(c->p_ctrl[3] >= c->p_ctrl[2] * c->p_ctrl[4] * c->p_ctrl[4]))
+        return "controller parameters: I < m d^2 (I is about p0: I = I_c + m d^2)";
     for (i = 0; i < WMR_NX; i++)
         if (!isfinite(c->x0[i])) return "x0 must be finite";
     for (i = 0; i < WMR_NRP; i++)
