@@ -58,6 +58,8 @@ studies: venv
 	$(PY) -m studies run posture --cases 1000
 	$(PY) -m studies run mismatch --cases 10000 --rel 0.2
 	$(PY) -m studies run mismatch --cases 10000 --rel 0.3
+	$(PY) -m studies run mismatch_lemniscate --cases 500
+	$(PY) -m studies run mismatch_tangent --cases 500
 	$(PY) -m studies run saturation
 	$(PY) -m studies run noise
 	$(PY) -m studies report

@@ -295,12 +295,13 @@ def _robust_reading(runs):
            f"({100 * r['stable_rate']:.1f} % stable)"
            for m in runs for r in [m["configs"].get("robust_sat")] if r]
     return ["", "Robust variant (extension beyond the paper: integral action on xi1e and eta_e, "
-            "adaptive b_hat projected on [b_lo, b_hi], torque scaling with anti-windup), no "
-            "saturation: " + "; ".join(parts) + ". The integrators remove the b-driven steady "
-            "offset of the paper's laws; what remains is the adaptation's range. With the "
-            "torque limit: " + ", ".join(sat) + "; scaling the start transient's torque "
-            "down to the limit (direction kept, integrators frozen) does not keep every run "
-            "on the circle."]
+            "adaptive b_hat projected on [b_lo, b_hi], bounded virtual controls, torque "
+            "scaling with anti-windup), no saturation: " + "; ".join(parts) + ". The "
+            "integrators remove the b-driven steady offset of the paper's laws; what remains "
+            "is the adaptation's range. With the torque limit: " + ", ".join(sat) + ". From "
+            "the Sec. 6 start the unbounded law asks ~95 N m; its damping terms bounded by "
+            "eps = 0.04 tau_max per N m (derive/ext_robust.py) keep the demand near the limit, "
+            "so the scaled torque (direction kept, integrators frozen) recovers in most draws."]
 
 
 def _sweeps(s):
