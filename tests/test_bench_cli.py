@@ -29,7 +29,7 @@ def _run(module, *args, env=None):
     (("--seed", "-1"), "--seed must be >= 0"),
     (("--p", "0.05,0.135,-4,2.5,0.05"), "parameter m=-4.0 must be > 0"),
     (("--p", "0.05,0.135,4,2.5"), "--p needs 5 numbers"),
-    (("--p", "0.05,0.135,4,2.5,-0.1"), "parameter d=-0.1 must be >= 0"),
+    (("--p", "0.05,0.135,4,2.5,-1"), "I=2.5 < m d^2 = 4"),
     (("--k-posture", "1,1,6,20,10"), "C1 of Theorem 3"),
     (("--k-tracking", "2.5,8,0,60,9"), "gain k3=0.0 must be a finite number > 0"),
     (("--k-tracking", "2.5,8,inf,60,9"), "gain k3=inf"),

@@ -133,7 +133,7 @@ def _cli(*args, timeout=120):
 def test_cli_refuses_bad_input_before_running(tmp_path):
     for args, msg in ((["run", "nope"], "unknown study 'nope'"),
                       (["run", "posture", "--cases", "0"], "--cases 0"),
-                      (["run", "posture", "--rel", "0.2"], "--rel applies to the mismatch study only"),
+                      (["run", "posture", "--rel", "0.2"], "--rel applies to the mismatch studies only"),
                       (["run", "posture", "--controllers", "exact,kanayama"], "kanayama is a tracking"),
                       (["run", "mismatch", "--rel", "0"], "rel must be > 0"),
                       (["run", "posture", "--tls-ca", "x.pem"], "TLS needs all of")):
