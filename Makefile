@@ -56,6 +56,7 @@ STUDY_CASES ?= 100000
 studies: venv
 	$(PY) -m studies run posture --cases $(STUDY_CASES) --controllers exact:park
 	$(PY) -m studies run posture --cases 1000
+	$(PY) -m studies run posture_goals --cases 500
 	$(PY) -m studies run mismatch --cases 10000 --rel 0.2
 	$(PY) -m studies run mismatch --cases 10000 --rel 0.3
 	$(PY) -m studies run mismatch_lemniscate --cases 500

@@ -13,7 +13,8 @@ control samples, the last sample, and after a divergence the last finite state)
     ``settling_time`` (2 cm band, NaN if not settled), ``first_time_band``,
     ``reached_at`` (first row within ``pos_tol`` and ``th_tol``, NaN if never),
     ``ever_reached``, ``held_to_end`` (the last row is within the tolerance and the run did
-    not diverge), ``held_since``, ``worst_status``, ``status_count`` (control samples per
+    not diverge), ``held_since``, ``max_error_after_reach`` (the largest position error from
+    ``reached_at`` on, NaN if never reached), ``worst_status``, ``status_count`` (control samples per
     status code 0..4, and unknown codes), ``diverged``, ``t_stop``, ``x_final``.
     The definitions are those of :mod:`harness.metrics` (tests/test_batch.py checks the
     equality on 50 cases).
@@ -64,6 +65,7 @@ RESULT = np.dtype([
     ("final_position_error", "f8"), ("final_theta_error", "f8"), ("peak_abs_tau", "f8"),
     ("tau_sq_integral", "f8"), ("settling_time", "f8"), ("first_time_band", "f8"),
     ("reached_at", "f8"), ("held_since", "f8"), ("ever_reached", "i4"), ("held_to_end", "i4"),
+    ("max_error_after_reach", "f8"),
     ("x_final", "f8", NX)], align=True)
 
 #: scalar metrics of :data:`RESULT` (``reason`` is a C pointer and is not reported)

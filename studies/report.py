@@ -101,6 +101,38 @@ def _posture(entries, lines):
         lines += [f"![posture {v}](figures/{name})", ""]
 
 
+HOLD_TOL = 0.02     # m: once reached, a held run never leaves this disc (as bench/sweep.py)
+
+
+def _posture_goals(entries, lines):
+    lines += ["## Posture: random goal poses", "",
+              "forward_parking family (Table 1 plant, Table 2 posture gains, no noise), the "
+              "library's posture mode at goal poses x_g, y_g uniform in [-20, 20] m, theta_g in "
+              "[-pi, pi), from starts within +-5 m of the goal with any heading, wheels at rest; "
+              "one pair per case from `default_rng([seed, case])`. **held**: within 1 cm / 1 deg "
+              f"at some row, never farther than {100 * HOLD_TOL:g} cm from the goal after that "
+              "(`max_error_after_reach`) and within the tolerance at the last row (10 ms rows).", "",
+              "| variant | pairs | horizon [s] | held % | reached, then lost % | never reached % | "
+              "diverged | turned in place | max error after reach p50 / max [m] | table |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+    for p, tab, prov in entries:
+        c = _cols(tab)
+        st = prov["study"]
+        for v in dict.fromkeys(c["variant"].tolist()):
+            s = c["variant"] == v
+            ever = c["ever_reached"][s].astype(bool)
+            after = c["max_error_after_reach"][s].astype(float)
+            held = ever & (np.nan_to_num(after, nan=np.inf) <= HOLD_TOL) & \
+                c["held_to_end"][s].astype(bool) & ~c["diverged"][s].astype(bool)
+            fin = after[np.isfinite(after)]
+            lines.append(f"| {v} | {int(s.sum())} | {st['horizon']:g} | {100 * held.mean():.1f} | "
+                         f"{100 * (ever & ~held).mean():.1f} | {100 * (~ever).mean():.1f} | "
+                         f"{int(c['diverged'][s].sum())} | {int((c['turn_samples'][s] > 0).sum())} | "
+                         f"{_f(float(np.median(fin)) if fin.size else None)} / "
+                         f"{_f(float(fin.max()) if fin.size else None)} | `{p.name}` |")
+    lines.append("")
+
+
 def _reference(st):
     """The reference of a mismatch study, in the words of the table."""
     if st["overrides"].get("heading") == "tangent":
@@ -209,6 +241,8 @@ def main(out=None):
     _runs(found, lines)
     if "posture" in found:
         _posture(sorted(found["posture"], key=lambda e: e[1].num_rows), lines)
+    if "posture_goals" in found:
+        _posture_goals(found["posture_goals"][-1:], lines)
     mm = [e for k in sorted(found) if k.startswith("mismatch_") for e in found[k][-2:]]
     if mm:
         _mismatch(mm, lines)

@@ -2,6 +2,8 @@
 
 ``posture``     region of attraction: forward_parking (Table 1 plant, Table 2 posture gains),
                 a grid of starts x0, y0 in [-5, 5] m, 10 heading bands, 30 s.
+``posture_goals``  the shipped posture mode at random goal poses (x_g, y_g in [-20, 20] m,
+                any heading) from starts within +-5 m of them, 300 s.
 ``mismatch``    circle tracking (74) with the controller's (r, L, m, I, d) off by uniform
                 factors in [1 - rel, 1 + rel], without and with |tau| <= 1.5 N m.
 ``mismatch_lemniscate``  the same on the lemniscate (75) with the paper's wheel-speed
@@ -29,6 +31,7 @@ BACKSTEPPING_VARIANTS = ("exact", "paper", "robust")
 
 POSTURE_NTH = 10
 MISMATCH_SEED = 20240611
+GOALS_SEED = 20261213
 TAU_MAX_SAT = 1.5           # N m per wheel (30 N of traction with 5 cm wheels)
 
 
@@ -48,6 +51,14 @@ def mismatch(cases=10_000, rel=0.2, controllers=BACKSTEPPING_VARIANTS, horizon=2
                   "params": ["r", "L", "m", "I", "d"]},
                  levels={"tau_max": list(tau_max)}, horizon=horizon, chunk=chunk,
                  overrides={"noise_power": [0.0, 0.0]})
+
+
+def posture_goals(cases=500, controllers=("exact:park",), horizon=300.0, chunk=25):
+    """Random goal poses (x_g, y_g in [-20, 20] m, any heading) and starts within +-5 m."""
+    return Study("posture_goals", "forward_parking", tuple(controllers),
+                 {"kind": "random_goals", "n": int(cases), "seed": GOALS_SEED,
+                  "goal_half_width": 20.0, "start_radius": 5.0},
+                 horizon=horizon, chunk=chunk)
 
 
 def saturation(cases=50, controllers=TRACKING_VARIANTS, horizon=20.0, chunk=100):
@@ -90,5 +101,5 @@ def mismatch_tangent(cases=500, rel=0.2, controllers=BACKSTEPPING_VARIANTS, hori
                             "x0": x0})
 
 
-SHIPPED = {"posture": posture, "mismatch": mismatch, "mismatch_lemniscate": mismatch_lemniscate,
+SHIPPED = {"posture": posture, "posture_goals": posture_goals, "mismatch": mismatch, "mismatch_lemniscate": mismatch_lemniscate,
            "mismatch_tangent": mismatch_tangent, "saturation": saturation, "noise": noise}

@@ -24,6 +24,10 @@ Sample families
     [-heading, heading] (theta); sample ``s`` from ``default_rng([seed, s])``.
 ``seeds`` {n, seed}
     the scenario's start, noise seed ``seed + s``.
+``random_goals`` {n, seed, goal_half_width, start_radius}
+    a goal pose with x_g, y_g uniform in [-goal_half_width, goal_half_width] and theta_g in
+    [-pi, pi), a start within +-start_radius of it (x, y) with a uniform heading (never the
+    goal's), wheels at rest; sample ``s`` from ``default_rng([seed, s])``.
 """
 from __future__ import annotations
 
@@ -38,7 +42,7 @@ import numpy as np
 from harness import batch
 from harness import scenarios as hs
 
-SAMPLE_KINDS = ("posture_grid", "mismatch", "start_offsets", "seeds")
+SAMPLE_KINDS = ("posture_grid", "mismatch", "start_offsets", "seeds", "random_goals")
 LEVEL_KEYS = ("tau_max", "noise_power", "dt_ctrl")
 PARAM_NAMES = ("r", "L", "m", "I", "d")
 POSTURE_MODES = ("park", "raw")
@@ -185,8 +189,8 @@ def validate(study):
             known.append((label, ctrl, mode))
     if not errs:
         for label, ctrl, mode in known:
-            if study.samples["kind"] == "posture_grid" and not posture:
-                errs.append("samples posture_grid needs a posture scenario")
+            if study.samples["kind"] in ("posture_grid", "random_goals") and not posture:
+                errs.append(f"samples {study.samples['kind']} needs a posture scenario")
                 break
             try:
                 sc = base_scenario(study, ctrl, mode)
@@ -249,6 +253,11 @@ def _sample_problems(s):
         need_pos("radius", strict=False)
         need_pos("heading", strict=False)
         need_int("seed", 0)
+    elif k == "random_goals":
+        need_int("n")
+        need_int("seed", 0)
+        need_pos("goal_half_width", strict=False)
+        need_pos("start_radius")
     else:
         need_int("n")
         need_int("seed", 0)
@@ -266,6 +275,17 @@ def _base(study, ctrl, mode):
     return _BASE[key]
 
 
+def _goal_and_start(rng, half_width, radius):
+    """One (goal, start) pair of the ``random_goals`` family."""
+    g = rng.uniform(-1.0, 1.0, 2) * half_width
+    th_g = rng.uniform(-math.pi, math.pi)
+    off = rng.uniform(-1.0, 1.0, 2) * radius
+    th = rng.uniform(-math.pi, math.pi)
+    while math.atan2(math.sin(th - th_g), math.cos(th - th_g)) == 0.0:
+        th = rng.uniform(-math.pi, math.pi)
+    return (g[0], g[1], th_g), (g[0] + off[0], g[1] + off[1], th, 0.0, 0.0)
+
+
 def case_block(study, indices):
     """Cases ``indices`` of the study: (inputs, batch case array).
 
@@ -280,6 +300,7 @@ def case_block(study, indices):
     x0 = np.zeros((len(idx), 5))
     fac = np.ones((len(idx), 5))
     seeds = np.zeros(len(idx), np.uint64)
+    goals = np.zeros((len(idx), 3))
     smp = study.samples
     for vl in sorted(set(zip(v_i.tolist(), l_i.tolist()))):
         sel = np.nonzero((v_i == vl[0]) & (l_i == vl[1]))[0]
@@ -293,6 +314,7 @@ def case_block(study, indices):
         xs = np.tile(np.array(sc.x0, float), (m, 1))
         f = np.ones((m, 5))
         sd = np.full(m, sc.seed, np.uint64)
+        gl = np.tile(np.array(sc.goal, float), (m, 1))
         if smp["kind"] == "posture_grid":
             nxy, nth, hw = int(smp["nxy"]), int(smp["nth"]), float(smp["half_width"])
             th_j, rem2 = np.divmod(s, nxy * nxy)
@@ -311,14 +333,20 @@ def case_block(study, indices):
             scale = np.array([smp["radius"], smp["radius"], smp["heading"]], float)
             for j, si in enumerate(s):
                 xs[j, :3] += np.random.default_rng([int(smp["seed"]), int(si)]).uniform(-1, 1, 3) * scale
+        elif smp["kind"] == "random_goals":
+            hw, rad = float(smp["goal_half_width"]), float(smp["start_radius"])
+            for j, si in enumerate(s):
+                gl[j], xs[j] = _goal_and_start(np.random.default_rng([int(smp["seed"]), int(si)]),
+                                               hw, rad)
         else:
             sd = (int(smp["seed"]) + s).astype(np.uint64)
-        arr[sel] = batch.cases(sc, m, x0=xs, p_ctrl=np.array(sc.p, float) * f, seed=sd)
-        x0[sel], fac[sel], seeds[sel] = xs, f, sd
+        arr[sel] = batch.cases(sc, m, x0=xs, p_ctrl=np.array(sc.p, float) * f, seed=sd, goal=gl)
+        x0[sel], fac[sel], seeds[sel], goals[sel] = xs, f, sd, gl
     inputs = {"case": idx, "variant": [vs[v][0] for v in v_i], "level": l_i.astype(np.int32),
               "sample": s_i, "x0": x0[:, 0], "y0": x0[:, 1], "theta0": x0[:, 2],
               "tau_max": arr["tau_max"], "noise_power_r": arr["noise_power"][:, 0],
-              "noise_power_l": arr["noise_power"][:, 1], "dt_ctrl": arr["dt_ctrl"], "seed": seeds}
+              "noise_power_l": arr["noise_power"][:, 1], "dt_ctrl": arr["dt_ctrl"], "seed": seeds,
+              "goal_x": goals[:, 0], "goal_y": goals[:, 1], "goal_theta": goals[:, 2]}
     for pi, name in enumerate(PARAM_NAMES):
         inputs[f"factor_{name}"] = fac[:, pi]
     return inputs, arr

@@ -16,10 +16,11 @@ METRIC_COLUMNS = (*batch.METRICS, *(f"status_count_{i}" for i in range(batch.NST
 
 
 #: version of the table layout (part of every chunk's cache key)
-FORMAT = 2
+FORMAT = 3
 
 #: times that may not exist (not settled, never reached): null in the table, NaN in C
-NULL_IF_NAN = ("settling_time", "first_time_band", "reached_at", "held_since")
+NULL_IF_NAN = ("settling_time", "first_time_band", "reached_at", "held_since",
+               "max_error_after_reach")
 
 
 def chunk_table(inputs, res):

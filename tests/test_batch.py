@@ -82,6 +82,8 @@ def test_batch_metrics_equal_the_harness(tmp_path):
         np.testing.assert_equal(r["reached_at"], d["t"][np.argmax(inside)] if inside.any() else np.nan)
         held = bool(inside[-1]) and not m["diverged"]
         assert bool(r["held_to_end"]) == held, i
+        want = ep[np.argmax(inside):].max() if inside.any() else np.nan
+        np.testing.assert_equal(r["max_error_after_reach"], want, err_msg=f"{i}")
         assert r["final_theta_error"] == abs(d["theta_e"][-1])
         np.testing.assert_array_equal(r["x_final"], [d[k][-1] for k in ("x0", "y0", "theta", "omega_r", "omega_l")])
     assert n_div >= 2          # the set reaches the divergence path

@@ -150,3 +150,26 @@ def test_cli_runs_and_prints_the_table_last(tmp_path):
     path = res.stdout.strip().splitlines()[-1]
     tab = pq.read_table(path)
     assert tab.num_rows == 6 and set(tab.column("tau_max").to_pylist()) == {0.0, shipped.TAU_MAX_SAT}
+
+
+def test_random_goals_layout():
+    """Goals in the square, starts within the radius of their goal, never at the goal's
+    heading, wheels at rest; the same pair for the same (seed, case) wherever it runs."""
+    st = shipped.posture_goals(cases=200)
+    spec.validate(st)
+    inp, arr = spec.case_block(st, range(spec.n_cases(st)))
+    g = arr["goal"]
+    assert np.abs(g[:, :2]).max() <= 20.0 and np.abs(g[:, 2]).max() <= np.pi
+    assert np.abs(arr["x0"][:, :2] - g[:, :2]).max() <= 5.0
+    dth = np.arctan2(np.sin(arr["x0"][:, 2] - g[:, 2]), np.cos(arr["x0"][:, 2] - g[:, 2]))
+    assert (dth != 0).all() and (arr["x0"][:, 3:] == 0).all()
+    assert np.unique(g, axis=0).shape[0] == 200
+    np.testing.assert_array_equal(inp["goal_x"], g[:, 0])
+    _, again = spec.case_block(st, [150, 7])
+    np.testing.assert_array_equal(again["goal"], g[[150, 7]])
+    np.testing.assert_array_equal(again["x0"], arr["x0"][[150, 7]])
+    with pytest.raises(spec.InvalidStudy, match="needs a posture scenario"):
+        spec.validate(spec.Study("g", "circle", ("exact",), st.samples, horizon=10.0))
+    bad = dict(st.samples, start_radius=0.0)
+    with pytest.raises(spec.InvalidStudy, match="start_radius"):
+        spec.validate(spec.Study("g", "forward_parking", ("exact:park",), bad, horizon=10.0))

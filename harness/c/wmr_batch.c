@@ -95,6 +95,7 @@ const char *wmr_batch_check(const wmr_case *c)
     X(wmr_result, held_since) \
     X(wmr_result, ever_reached) \
     X(wmr_result, held_to_end) \
+    X(wmr_result, max_error_after_reach) \
     X(wmr_result, x_final) \
 
 #define WMR_BATCH_PUT(s, f) \

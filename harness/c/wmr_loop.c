@@ -352,7 +352,7 @@ int wmr_loop_control(const wmr_case *c, wmr_loop_ctrl *cs, const double xm[WMR_N
 typedef struct {
     double sx, sy, sth, maxe, ep, eth, last_t;
     long n;
-    double first_band, first_tol, after_out_band, after_out_tol;
+    double first_band, first_tol, after_out_band, after_out_tol, max_after;
     int last_in_band, last_in_tol, have_out_band, have_out_tol, ever;
 } Acc;
 
@@ -370,7 +370,8 @@ static void acc_row(Acc *a, const wmr_case *c, double t, const double x[WMR_NX],
     if (!in_band) a->have_out_band = 1;
     if (!in_tol) a->have_out_tol = 1;
     if (in_band && a->first_band != a->first_band) a->first_band = t;
-    if (in_tol && a->first_tol != a->first_tol) { a->first_tol = t; a->ever = 1; }
+    if (in_tol && a->first_tol != a->first_tol) { a->first_tol = t; a->ever = 1; a->max_after = ep; }
+    if (a->ever && ep > a->max_after) a->max_after = ep;
     a->last_in_band = in_band;
     a->last_in_tol = in_tol;
     a->ep = ep; a->eth = eth; a->last_t = t;
@@ -496,6 +497,7 @@ int wmr_loop_run(const wmr_case *c, wmr_result *res, wmr_row_fn row_fn, void *us
     res->first_time_band = a.first_band;
     res->reached_at = a.first_tol;
     res->ever_reached = a.ever;
+    res->max_error_after_reach = a.ever ? a.max_after : nan;
     res->held_to_end = !diverged && a.last_in_tol;
     res->held_since = res->held_to_end ? (a.have_out_tol ? a.after_out_tol : 0.0) : nan;
     for (j = 0; j < WMR_NX; j++) res->x_final[j] = x[j];

@@ -84,6 +84,8 @@ typedef struct {
     double reached_at;           /* first row time within (pos_tol, th_tol), NaN if never */
     double held_since;           /* row time from which the tolerance holds to the end, NaN if not */
     int ever_reached, held_to_end;
+    double max_error_after_reach; /* max position error from reached_at (inclusive) to the end,
+                                     NaN if never reached */
     double x_final[WMR_NX];
 } wmr_result;
 
