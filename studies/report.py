@@ -18,6 +18,7 @@ from harness import csim
 from . import engine, shipped, table
 
 TRACK_TOL = 0.05    # m, final position error of a successful tracking run (as bench/sweep.py)
+HOLD_TOL = 0.02     # m: once reached, a held run never leaves this disc (as bench/sweep.py)
 DOC = csim.ROOT / "docs" / "studies.md"
 FIG = csim.ROOT / "docs" / "figures"
 
@@ -54,11 +55,15 @@ def _posture(entries, lines):
               "controller every 1 ms (ZOH), 30 s; goal the origin. Starts: x0, y0 on an nxy x nxy "
               "grid of [-5, 5] m, theta0 in 10 heading bands theta_j = -pi + (j + 1/2) 2 pi / 10, "
               "zero wheel speeds. **held**: within 1 cm / 1 deg at the last row (10 ms grid) and "
-              "not diverged; **ever**: within the tolerance at some row; **status**: a non-zero "
+              "not diverged; **held, 2 cm**: held and never farther than 2 cm from the goal after "
+              "the first reach (`max_error_after_reach`, the held rule of the bench sweeps; -- for "
+              "tables written before the metric); **ever**: within the tolerance at some row; "
+              "**status**: a non-zero "
               "controller status at some sample; **diverged**: stopped at a non-finite state, "
               "|x|, |y| > 100 m or a wheel speed > 1e4 rad/s.", "",
-              "| variant | starts | held % | ever reached % | status != 0 % | diverged % | "
-              "median reached-at [s] | median peak abs(tau) [N m] | table |", "|---|---|---|---|---|---|---|---|---|"]
+              "| variant | starts | held % | held, 2 cm % | ever reached % | status != 0 % | "
+              "diverged % | median reached-at [s] | median peak abs(tau) [N m] | table |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     figs = {}                 # variant -> (starts, figure): the largest study of each variant
     for p, tab, prov in entries:
         c = _cols(tab)
@@ -66,7 +71,12 @@ def _posture(entries, lines):
             s = c["variant"] == v
             n = int(s.sum())
             ra = c["reached_at"][s].astype(float)
-            lines.append(f"| {v} | {n} | {100 * c['held_to_end'][s].mean():.1f} | "
+            if "max_error_after_reach" in c:
+                after = np.nan_to_num(c["max_error_after_reach"][s].astype(float), nan=np.inf)
+                h2 = f"{100 * (c['held_to_end'][s].astype(bool) & (after <= HOLD_TOL)).mean():.1f}"
+            else:
+                h2 = "--"
+            lines.append(f"| {v} | {n} | {100 * c['held_to_end'][s].mean():.1f} | {h2} | "
                          f"{100 * c['ever_reached'][s].mean():.1f} | "
                          f"{100 * (c['worst_status'][s] != 0).mean():.1f} | "
                          f"{100 * c['diverged'][s].mean():.1f} | "
@@ -99,9 +109,6 @@ def _posture(entries, lines):
     lines.append("")
     for v, (_, name) in figs.items():
         lines += [f"![posture {v}](figures/{name})", ""]
-
-
-HOLD_TOL = 0.02     # m: once reached, a held run never leaves this disc (as bench/sweep.py)
 
 
 def _posture_goals(entries, lines):
