@@ -88,22 +88,29 @@ def test_libfuzzer_smoke_over_committed_corpus(tmp_path):
         assert steps[name + "_garbage"][5] > 0, steps[name + "_garbage"]
 
 
+def _fuzz_broken_copy(tmp_path, name, old, new):
+    """Run the fuzzer, without fuzzing, on the committed corpus against a copy of the
+    generated C in which ``old`` (which must be there) is replaced by ``new`` in ``name``."""
+    from bench import fuzz
+    broken = tmp_path / "gen"
+    shutil.copytree(common.GENERATED, broken)
+    f = broken / name
+    text = f.read_text()
+    assert old in text
+    f.write_text(text.replace(old, new))
+    exe = tmp_path / "fuzz_broken"
+    common.run([fuzz.clang(), "-std=c99", "-g", "-O1", *fuzz.SAN, f"-I{broken}", "-o", exe,
+                common.BENCH_C / "fuzz_wmr.c", *sorted(broken.glob("wmr_*.c")), "-lm"])
+    return subprocess.run([str(exe), "-runs=0", f"-artifact_prefix={tmp_path}/",
+                           str(fuzz.CORPUS)], capture_output=True, text=True)
+
+
 @needs_clang
 def test_fuzzer_catches_a_broken_contract(tmp_path):
     """A copy of the generated C whose controller reports NaN inputs as OK must crash the
     fuzzer on the committed NaN seed."""
-    from bench import fuzz
-    broken = tmp_path / "gen"
-    shutil.copytree(common.GENERATED, broken)
-    f = broken / "wmr_ctrl_paper.c"
-    text = f.read_text()
-    assert "status = WMR_E_NONFINITE_INPUT;" in text
-    f.write_text(text.replace("status = WMR_E_NONFINITE_INPUT;", "status = WMR_OK;"))
-    exe = tmp_path / "fuzz_broken"
-    common.run([fuzz.clang(), "-std=c99", "-g", "-O1", *fuzz.SAN, f"-I{broken}", "-o", exe,
-                common.BENCH_C / "fuzz_wmr.c", *sorted(broken.glob("wmr_*.c")), "-lm"])
-    res = subprocess.run([str(exe), "-runs=0", f"-artifact_prefix={tmp_path}/",
-                          str(fuzz.CORPUS)], capture_output=True, text=True)
+    res = _fuzz_broken_copy(tmp_path, "wmr_ctrl_paper.c", "status = WMR_E_NONFINITE_INPUT;",
+                            "status = WMR_OK;")
     assert res.returncode != 0
     assert re.search(r"fuzz_wmr: wmr_ctrl_paper(_step)? returned", res.stderr)
 
@@ -112,18 +119,7 @@ def test_fuzzer_catches_a_broken_contract(tmp_path):
 def test_fuzzer_catches_a_step_that_accepts_a_bad_context(tmp_path):
     """A copy whose exact step skips the validity word must crash the fuzzer on the
     committed init + step seeds (refused init, garbage context image)."""
-    from bench import fuzz
-    broken = tmp_path / "gen"
-    shutil.copytree(common.GENERATED, broken)
-    f = broken / "wmr_ctrl_exact.c"
-    text = f.read_text()
-    assert "ctx->valid != WMR_CTX_VALID" in text
-    f.write_text(text.replace("ctx->valid != WMR_CTX_VALID", "0"))
-    exe = tmp_path / "fuzz_broken"
-    common.run([fuzz.clang(), "-std=c99", "-g", "-O1", *fuzz.SAN, f"-I{broken}", "-o", exe,
-                common.BENCH_C / "fuzz_wmr.c", *sorted(broken.glob("wmr_*.c")), "-lm"])
-    res = subprocess.run([str(exe), "-runs=0", f"-artifact_prefix={tmp_path}/",
-                          str(fuzz.CORPUS)], capture_output=True, text=True)
+    res = _fuzz_broken_copy(tmp_path, "wmr_ctrl_exact.c", "ctx->valid != WMR_CTX_VALID", "0")
     assert res.returncode != 0
     assert "fuzz_wmr: wmr_ctrl_exact_step returned" in res.stderr
 
@@ -132,19 +128,8 @@ def test_fuzzer_catches_a_step_that_accepts_a_bad_context(tmp_path):
 def test_fuzzer_catches_a_robust_call_that_loses_the_state(tmp_path):
     """A copy of the robust variant that zeroes the state on a refused call (instead of
     returning it unchanged) must crash the fuzzer on the committed robust seeds."""
-    from bench import fuzz
-    broken = tmp_path / "gen"
-    shutil.copytree(common.GENERATED, broken)
-    f = broken / "wmr_ctrl_robust.c"
-    text = f.read_text()
     keep = "wmr_ctrl_robust_put(cs_next, cs, 4, wmr_ctrl_robust_all_finite(cs, 4));"
-    assert keep in text
-    f.write_text(text.replace(keep, ""))
-    exe = tmp_path / "fuzz_broken"
-    common.run([fuzz.clang(), "-std=c99", "-g", "-O1", *fuzz.SAN, f"-I{broken}", "-o", exe,
-                common.BENCH_C / "fuzz_wmr.c", *sorted(broken.glob("wmr_*.c")), "-lm"])
-    res = subprocess.run([str(exe), "-runs=0", f"-artifact_prefix={tmp_path}/",
-                          str(fuzz.CORPUS)], capture_output=True, text=True)
+    res = _fuzz_broken_copy(tmp_path, "wmr_ctrl_robust.c", keep, "")
     assert res.returncode != 0
     assert "fuzz_wmr: wmr_ctrl_robust returned" in res.stderr
     assert "state changed by a refused call" in res.stderr
