@@ -97,8 +97,14 @@ static const char *const STEP_NAMES[4] = {"wmr_ctrl_paper_step", "wmr_ctrl_exact
 
 /* I >= m d^2 (p = r, L, m, I, d): the relation wmr_init and every entry point check, in
  * the precision of the library that checks it */
-static int inertia_ok_d(const double *p) { return p[3] >= p[2] * p[4] * p[4]; }
-static int inertia_ok_f(const float *p) { return p[3] >= p[2] * p[4] * p[4]; }
+static int inertia_ok(const double *p, int flt)
+{
+  if (flt) {
+    const float m = (float)p[2], inertia = (float)p[3], d = (float)p[4];
+    return inertia >= m * d * d;
+  }
+  return p[3] >= p[2] * p[4] * p[4];
+}
 
 static void fail(const Fn *f, int st, const char *what)
 {
@@ -145,15 +151,10 @@ static void check(const Fn *f, int st, const double *in, const double *out)
   for (j = 0; j < f->nin; ++j) {
     int e;
     if (j == f->p_port) {
-      double dp[5];
-      float fp[5];
-      for (e = 0; e < 5; ++e) {
+      for (e = 0; e < 5; ++e)
         if (e != 4 && !(in[off + e] > 0)) badparam = 1;
-        dp[e] = in[off + e];
-        fp[e] = (float)in[off + e];
-      }
       /* I >= m d^2, in the precision of the function under test */
-      if (!badparam && !(f->dbl ? inertia_ok_d(dp) : inertia_ok_f(fp))) badparam = 1;
+      if (!badparam && !inertia_ok(in + off, !f->dbl)) badparam = 1;
     }
     if (j == f->k_port)
       for (e = 0; e < 5; ++e)
@@ -239,7 +240,7 @@ static void fuzz_step(const uint8_t *data, size_t size)
       pk[j] = next_value(data, size, &pos, scaled, !flt);
       if (!isfinite(pk[j]) || (j != 4 && !(pk[j] > 0))) bad_pk = 1;
     }
-    if (!bad_pk && !inertia_ok_d(pk)) bad_pk = 1;
+    if (!bad_pk && !inertia_ok(pk, 0)) bad_pk = 1;
   }
   for (j = 0; j < 15; ++j) {
     xr[j] = next_value(data, size, &pos, scaled, !flt);
@@ -261,7 +262,7 @@ static void fuzz_step(const uint8_t *data, size_t size)
       bad_pk = 0;
       for (j = 0; j < 10; ++j)
         if (!isfinite(fpk[j]) || (j != 4 && !(fpk[j] > 0))) bad_pk = 1;
-      if (!bad_pk && !inertia_ok_f(fpk)) bad_pk = 1;
+      if (!bad_pk && !inertia_ok(pk, 1)) bad_pk = 1;
       init_st = wmr_init_f(&fc, fpk, fpk + 5);
     }
     nonfinite = 0;
@@ -429,11 +430,7 @@ static void fuzz_posture(const uint8_t *data, size_t size)
   }
   for (j = 0; j < 10; ++j)
     if (!isfinite(v[j]) || (j != 4 && !(v[j] > 0))) bad_pk = 1;
-  if (!bad_pk) {
-    float fv[5];
-    for (j = 0; j < 5; ++j) fv[j] = (float)v[j];
-    if (!(flt ? inertia_ok_f(fv) : inertia_ok_d(v))) bad_pk = 1;
-  }
+  if (!bad_pk && !inertia_ok(v, flt)) bad_pk = 1;
   if (!flt) {
     int goal_bad = !isfinite(v[10]) || !isfinite(v[11]) || !isfinite(v[12]);
     init_st = wmr_init(&dc, v, v + 5);
@@ -540,11 +537,7 @@ static void fuzz_robust(const uint8_t *data, size_t size)
   }
   for (j = 0; j < 4; ++j)
     if (!(p[j] > 0)) bad = 1;
-  if (!bad) {
-    float fp[5];
-    for (j = 0; j < 5; ++j) fp[j] = (float)p[j];
-    if (!(flt ? inertia_ok_f(fp) : inertia_ok_d(p))) bad = 1;
-  }
+  if (!bad && !inertia_ok(p, flt)) bad = 1;
   for (j = 0; j < 5; ++j)
     if (!(k[j] > 0)) bad = 1;
   if (!(g[0] >= 0 && g[1] >= 0 && g[2] > 0 && g[3] >= 0 && cs[3] > 0)) bad = 1;
