@@ -22,6 +22,22 @@ void wmr_case_defaults(wmr_case *c)
     c->pos_tol = 0.01; c->th_tol = WMR_LOOP_PI / 180.0; c->settle_band = 0.02;
 }
 
+/* r, L, m, I (p = r, L, m, I, d) must be > 0, d finite of either sign, I >= m d^2 (I is
+ * about p0); 0 = valid, 1 = a range, 2 = the inertia */
+static int param_problem(const double p[WMR_NP])
+{
+    int i;
+    for (i = 0; i < WMR_NP; i++)
+        if (i == 4 ? !isfinite(p[i]) : !(p[i] > 0)) return 1;
+    return p[3] >= p[2] * p[4] * p[4] ? 0 : 2;
+}
+
+static const char *const PARAM_MSG[2][2] = {
+    {"physical parameters must be > 0 (d finite, of either sign)",
+     "physical parameters: I < m d^2 (I is about p0: I = I_c + m d^2)"},
+    {"controller parameters must be > 0 (d finite, of either sign)",
+     "controller parameters: I < m d^2 (I is about p0: I = I_c + m d^2)"}};
+
 const char *wmr_case_check(const wmr_case *c)
 {
     int i;
@@ -41,16 +57,8 @@ const char *wmr_case_check(const wmr_case *c)
         if (!(c->noise_power[i] >= 0)) return "noise power must be >= 0";
     if ((c->noise_power[0] > 0 || c->noise_power[1] > 0) && !(c->noise_dt > 0))
         return "noise_dt must be > 0 when noise is on";
-    for (i = 0; i < WMR_NP; i++) {
-        if (i == 4 ? !isfinite(c->p[i]) : !(c->p[i] > 0))
-            return "physical parameters must be > 0 (d finite, of either sign)";
-        if (i == 4 ? !isfinite(c->p_ctrl[i]) : !(c->p_ctrl[i] > 0))
-            return "controller parameters must be > 0 (d finite, of either sign)";
-    }
-    if (!(c->p[3] >= c->p[2] * c->p[4] * c->p[4]))
-        return "physical parameters: I < m d^2 (I is about p0: I = I_c + m d^2)";
-    if (!(c->p_ctrl[3] >= c->p_ctrl[2] * c->p_ctrl[4] * c->p_ctrl[4]))
-        return "controller parameters: I < m d^2 (I is about p0: I = I_c + m d^2)";
+    if ((i = param_problem(c->p)) != 0) return PARAM_MSG[0][i - 1];
+    if ((i = param_problem(c->p_ctrl)) != 0) return PARAM_MSG[1][i - 1];
     for (i = 0; i < WMR_NX; i++)
         if (!isfinite(c->x0[i])) return "x0 must be finite";
     for (i = 0; i < WMR_NRP; i++)
