@@ -41,10 +41,8 @@ BUILD_FILES = {"CMakeLists.txt": "CMakeLists.txt.in", "wmr.pc.in": "wmr.pc.in",
                "cmake/arm-none-eabi-cortex-m4f.cmake": "arm-none-eabi-cortex-m4f.cmake.in"}
 #: ports whose entries are physical parameters or gains, checked before evaluation.
 CHECKED_PORTS = ("p", "k", "dt")
-#: entries of the checked ports that may be zero (all others must be > 0).
-NONNEGATIVE = set()
-#: entries of the checked ports of either sign (finite only): the signed offset d of the
-#: centre of mass (> 0 behind the axle, < 0 ahead)
+#: entries of the checked ports of either sign (finite only; all others must be > 0): the
+#: signed offset d of the centre of mass (> 0 behind the axle, < 0 ahead)
 SIGNED = {("p", "d")}
 
 
@@ -451,10 +449,8 @@ def _conditions(spec):
     for p in spec.inputs:
         if p.name in CHECKED_PORTS:
             for i, n in enumerate(p.names):
-                if (p.name, n) in SIGNED:
-                    continue
-                op = ">=" if (p.name, n) in NONNEGATIVE else ">"
-                conds.append(f"{p.name}[{i}] {op} 0")
+                if (p.name, n) not in SIGNED:
+                    conds.append(f"{p.name}[{i}] > 0")
             conds += _relations(p)
     return conds
 
@@ -501,9 +497,7 @@ def _rule(spec, port, name):
         if (pn, n) == (port, name):
             return rule
     if port in CHECKED_PORTS:
-        if (port, name) in SIGNED:
-            return "finite"
-        return "nonneg" if (port, name) in NONNEGATIVE else "pos"
+        return "finite" if (port, name) in SIGNED else "pos"
     return "finite"
 
 
