@@ -122,6 +122,18 @@ def soft_sat(x, bound):
     return x / sp.sqrt(1 + (x / bound) ** 2)
 
 
+def damping(tag, e, bound):
+    """The signal a damping term of step ``tag`` (s1, z1, s2, z2, z3) acts through.
+
+    Returns
+    -------
+    sympy.Expr
+        ``soft_sat(e, bound)`` for the steps in :data:`BOUNDED` when ``bound`` is given,
+        else ``e`` (the unbounded recursion).
+    """
+    return e if bound is None or tag not in BOUNDED else soft_sat(e, bound)
+
+
 def integral_backstepping(s: trk.Signals, chi_rates, bound=None):
     """The robust recursion on a :class:`derive.sec4_tracking.Signals` bundle.
 
@@ -147,30 +159,23 @@ def integral_backstepping(s: trk.Signals, chi_rates, bound=None):
         e = sp.sympify(e)
         return s.dt(e) + sum(sp.diff(e, c) * rate for c, rate in chi_rates.items())
 
-    def mk(tag):
-        if bound is None or tag not in BOUNDED:
-            return lambda x: x
-        return lambda x: soft_sat(x, bound)
     s1 = s.xi1e + c1 * chi1
-    phi1 = -chi1 - c1 * s.xi1e - k1 * s1
+    phi1 = -chi1 - c1 * s.xi1e - k1 * damping("s1", s1, bound)
     z1_ = s.xi2e - phi1
     phi1_dot = dt(phi1)
-    sat = mk("z1")
-    u1_law = s.u1r + phi1_dot - s1 - k2 * sat(z1_)
+    u1_law = s.u1r + phi1_dot - s1 - k2 * damping("z1", z1_, bound)
     D = s.xi2r + phi1
     s2 = s.eta_e + c2 * chi2
-    phi2 = -(chi2 + c2 * s.eta_e + k3 * s2) / D
+    phi2 = -(chi2 + c2 * s.eta_e + k3 * damping("s2", s2, bound)) / D
     z2_ = s.xi3e - phi2
     phi2_dot = dt(phi2)
-    sat = mk("z2")
-    phi3 = -s2 * s.xi2r + phi2_dot - k4 * sat(z2_)
+    phi3 = -s2 * s.xi2r + phi2_dot - k4 * damping("z2", z2_, bound)
     z3_ = s.xi4e - phi3
     phi3_dot = dt(phi3)
     if u2 in phi3_dot.free_symbols:
         raise AssertionError("phi3dot must not depend on u2 (algebraic loop)")
     phi3_dot = phi3_dot.subs(u1, u1_law)
-    sat = mk("z3")
-    u2_law = -k5 * sat(z3_) - z2_ + s.u2r + phi3_dot
+    u2_law = -k5 * damping("z3", z3_, bound) - z2_ + s.u2r + phi3_dot
     V = (chi1**2 + s1**2 + z1_**2 + chi2**2 + s2**2 + z2_**2 + z3_**2) / 2
     return dict(s1=s1, phi1=phi1, z1=z1_, phi1_dot=phi1_dot, u1=u1_law, D=D, s2=s2, phi2=phi2,
                 z2=z2_, phi2_dot=phi2_dot, phi3=phi3, z3=z3_, phi3_dot=phi3_dot, u2=u2_law, V=V,
@@ -219,10 +224,15 @@ def lyapunov_derivative(bounded=False):
     phi2 = law["phi2"].subs(sub1)
     phi3 = law["phi3"].subs(sub1).subs(xi2e, Z1 + phi1).subs(xi3e, Z2 + phi2)
     e = Vdot.subs(sub1).subs(xi2e, Z1 + phi1).subs(xi3e, Z2 + phi2).subs(xi4e, Z3 + phi3)
-    sat = (lambda x: x) if not bounded else (lambda x: soft_sat(x, eps))
-    base = (-c1 * chi1**2 - k1 * s1_sym**2 - k2 * Z1 * sat(Z1) - c2 * chi2**2
-            - k3 * s2_sym**2 - k4 * Z2 * sat(Z2) - k5 * Z3 * sat(Z3))
+    base = -c1 * chi1**2 - c2 * chi2**2 + _damping_terms(
+        (("s1", k1, s1_sym), ("z1", k2, Z1), ("s2", k3, s2_sym), ("z2", k4, Z2), ("z3", k5, Z3)),
+        eps if bounded else None)
     return e, base, e - base
+
+
+def _damping_terms(steps, bound):
+    """-sum k e damping(e) over (tag, k, e): what the damping terms contribute to V_dot."""
+    return -sum(k * e * damping(tag, e, bound) for tag, k, e in steps)
 
 
 def heading_lyapunov_derivative(bounded=False):
@@ -434,10 +444,9 @@ def records():
                             f"tau_max per N m on {', '.join(BOUNDED)}; "
                             "the C code evaluates e / inf = 0 and sqrt(1) = 1, so an unlimited "
                             "call is the unbounded law (tested on the generated C)."))
-    sat = lambda x: soft_sat(x, eps)  # noqa: E731
     out.append(compare("X6", "bounded heading chain: V_h_dot = -c1 chi1^2 - k1 s1^2 "
                        "- k2 z1 sat(z1)",
-                       -c1 * chi1**2 - k1 * s1_sym**2 - k2 * Z1 * sat(Z1),
+                       -c1 * chi1**2 + _damping_terms((("s1", k1, s1_sym), ("z1", k2, Z1)), eps),
                        heading_lyapunov_derivative(True), section=sec,
                        note="e sat(e) > 0 for e != 0, so V_h_dot is negative definite in "
                             "(chi1, s1, z1) for every eps > 0: the bounds slow the heading "
