@@ -33,12 +33,10 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from harness.batch import HOLD_TOL, POS_TOL, TH_TOL, TRACK_TOL
+
 from . import common
 
-POS_TOL = 0.01                 # m
-TH_TOL = math.radians(1.0)     # rad
-HOLD_TOL = 0.02                # m: once reached, a held run never leaves this disc
-TRACK_TOL = 0.05               # m, final position error of a successful tracking run
 OUTCOMES = ("held", "lost", "not_reached", "status", "diverged")
 EVER_EVERY = 100               # CSV row every 100 steps (0.1 s) to see whether the goal was ever met
 MISMATCH_PARAMS = ("m", "I", "d", "r", "L")

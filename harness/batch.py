@@ -74,6 +74,8 @@ METRICS = tuple(n for n in RESULT.names if n not in ("reason", "status_count", "
 POS_TOL = 0.01                       # m
 TH_TOL = float(np.radians(1.0))      # rad
 SETTLE_BAND = 0.02                   # m, as harness.metrics.SETTLE_BAND
+HOLD_TOL = 0.02                      # m: once reached, a held posture run never leaves this disc
+TRACK_TOL = 0.05                     # m: final position error of a successful tracking run
 
 
 class BatchError(ValueError):

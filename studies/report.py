@@ -14,11 +14,10 @@ import pathlib
 import numpy as np
 
 from harness import csim
+from harness.batch import HOLD_TOL, TRACK_TOL
 
 from . import engine, shipped, table
 
-TRACK_TOL = 0.05    # m, final position error of a successful tracking run (as bench/sweep.py)
-HOLD_TOL = 0.02     # m: once reached, a held run never leaves this disc (as bench/sweep.py)
 DOC = csim.ROOT / "docs" / "studies.md"
 FIG = csim.ROOT / "docs" / "figures"
 
@@ -35,6 +34,13 @@ def _tables(out):
 
 def _cols(tab):
     return {n: tab.column(n).to_numpy(zero_copy_only=False) for n in tab.column_names}
+
+
+def _held(c, s):
+    """Held (the rule of the bench sweeps): within the tolerance at the last row, not
+    diverged, and never farther than HOLD_TOL from the goal after the first reach."""
+    after = np.nan_to_num(c["max_error_after_reach"][s].astype(float), nan=np.inf)
+    return c["held_to_end"][s].astype(bool) & (after <= HOLD_TOL)
 
 
 def _f(x, nd=3):
@@ -71,11 +77,7 @@ def _posture(entries, lines):
             s = c["variant"] == v
             n = int(s.sum())
             ra = c["reached_at"][s].astype(float)
-            if "max_error_after_reach" in c:
-                after = np.nan_to_num(c["max_error_after_reach"][s].astype(float), nan=np.inf)
-                h2 = f"{100 * (c['held_to_end'][s].astype(bool) & (after <= HOLD_TOL)).mean():.1f}"
-            else:
-                h2 = "--"
+            h2 = f"{100 * _held(c, s).mean():.1f}" if "max_error_after_reach" in c else "--"
             lines.append(f"| {v} | {n} | {100 * c['held_to_end'][s].mean():.1f} | {h2} | "
                          f"{100 * c['ever_reached'][s].mean():.1f} | "
                          f"{100 * (c['worst_status'][s] != 0).mean():.1f} | "
@@ -128,9 +130,8 @@ def _posture_goals(entries, lines):
         for v in dict.fromkeys(c["variant"].tolist()):
             s = c["variant"] == v
             ever = c["ever_reached"][s].astype(bool)
+            held = _held(c, s)
             after = c["max_error_after_reach"][s].astype(float)
-            held = ever & (np.nan_to_num(after, nan=np.inf) <= HOLD_TOL) & \
-                c["held_to_end"][s].astype(bool) & ~c["diverged"][s].astype(bool)
             fin = after[np.isfinite(after)]
             lines.append(f"| {v} | {int(s.sum())} | {st['horizon']:g} | {100 * held.mean():.1f} | "
                          f"{100 * (ever & ~held).mean():.1f} | {100 * (~ever).mean():.1f} | "
