@@ -64,6 +64,9 @@ DT = 1e-3                       # s, RK4 step
 DT_CTRL = 1e-3                  # s, controller period
 OUT_EVERY = 10                  # control samples per CSV row (10 ms)
 NOISE_SEED = 20240607
+#: the per-wheel torque limit of the limited runs (make sim, the studies): 1.5 N m, 30 N of
+#: traction per wheel with Table 1's 5 cm wheels
+TAU_MAX_LIMITED = 1.5
 BOUND_POS = 100.0               # m
 BOUND_OMEGA = 1e4               # rad/s
 INNER_KW = 50.0                 # 1/s, bandwidth of the baselines' wheel-speed loop

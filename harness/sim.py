@@ -19,7 +19,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from . import csim, metrics
-from .scenarios import BASELINE, SCENARIOS, scenario
+from .scenarios import BASELINE, SCENARIOS, TAU_MAX_LIMITED, scenario
 
 OUT = csim.ROOT / "build" / "sim"
 
@@ -37,7 +37,7 @@ POSTURE_VARIANTS = {
 
 
 #: torque limit per wheel of the limited ``robust`` run of ``make sim`` (N m)
-TAU_MAX_SIM = 1.5
+TAU_MAX_SIM = TAU_MAX_LIMITED
 
 #: Tracking runs of the ``robust`` extension (our design, not the paper's): label ->
 #: (controller, overrides); ``robust_sat`` with the per-wheel limit TAU_MAX_SIM.

@@ -32,7 +32,7 @@ BACKSTEPPING_VARIANTS = ("exact", "paper", "robust")
 POSTURE_NTH = 10
 MISMATCH_SEED = 20240611
 GOALS_SEED = 20261213
-TAU_MAX_SAT = 1.5           # N m per wheel (30 N of traction with 5 cm wheels)
+TAU_MAX_SAT = hs.TAU_MAX_LIMITED   # N m per wheel
 
 
 def posture(cases=100_000, controllers=POSTURE_VARIANTS, horizon=30.0, chunk=500):
@@ -43,14 +43,22 @@ def posture(cases=100_000, controllers=POSTURE_VARIANTS, horizon=30.0, chunk=500
                  horizon=horizon, chunk=chunk)
 
 
+def _mismatch_study(name, scenario, cases, rel, controllers, horizon, chunk, tau_max,
+                    overrides=None):
+    """A mismatch study: ``cases`` draws of all five controller parameters per variant and
+    torque limit."""
+    return Study(f"{name}_{int(round(100 * rel))}", scenario, tuple(controllers),
+                 {"kind": "mismatch", "draws": int(cases), "rel": float(rel), "seed": MISMATCH_SEED,
+                  "params": ["r", "L", "m", "I", "d"]},
+                 levels={"tau_max": list(tau_max)}, horizon=float(horizon), chunk=chunk,
+                 overrides=overrides or {})
+
+
 def mismatch(cases=10_000, rel=0.2, controllers=BACKSTEPPING_VARIANTS, horizon=20.0,
              chunk=250, tau_max=(0.0, TAU_MAX_SAT)):
     """``cases`` mismatch draws per variant and torque limit."""
-    return Study(f"mismatch_{int(round(100 * rel))}", "circle", tuple(controllers),
-                 {"kind": "mismatch", "draws": int(cases), "rel": float(rel), "seed": MISMATCH_SEED,
-                  "params": ["r", "L", "m", "I", "d"]},
-                 levels={"tau_max": list(tau_max)}, horizon=horizon, chunk=chunk,
-                 overrides={"noise_power": [0.0, 0.0]})
+    return _mismatch_study("mismatch", "circle", cases, rel, controllers, horizon, chunk,
+                           tau_max, {"noise_power": [0.0, 0.0]})
 
 
 def posture_goals(cases=500, controllers=("exact:park",), horizon=300.0, chunk=25):
@@ -79,11 +87,8 @@ def mismatch_lemniscate(cases=500, rel=0.2, controllers=BACKSTEPPING_VARIANTS, h
                         chunk=50, tau_max=(0.0, TAU_MAX_SAT)):
     """Mismatch draws on the lemniscate with the paper's noise (horizon: one period)."""
     sc = hs.scenario("lemniscate", "exact")
-    return Study(f"mismatch_lemniscate_{int(round(100 * rel))}", "lemniscate", tuple(controllers),
-                 {"kind": "mismatch", "draws": int(cases), "rel": float(rel), "seed": MISMATCH_SEED,
-                  "params": ["r", "L", "m", "I", "d"]},
-                 levels={"tau_max": list(tau_max)},
-                 horizon=float(horizon if horizon is not None else sc.t_end), chunk=chunk)
+    return _mismatch_study("mismatch_lemniscate", "lemniscate", cases, rel, controllers,
+                           sc.t_end if horizon is None else horizon, chunk, tau_max)
 
 
 def mismatch_tangent(cases=500, rel=0.2, controllers=BACKSTEPPING_VARIANTS, horizon=None,
@@ -92,12 +97,9 @@ def mismatch_tangent(cases=500, rel=0.2, controllers=BACKSTEPPING_VARIANTS, hori
     sc = hs.with_heading(hs.scenario("circle", "exact"), "tangent")
     x0 = list(sc.x0)
     x0[2] = math.pi / 2 - 0.01
-    return Study(f"mismatch_tangent_{int(round(100 * rel))}", "circle", tuple(controllers),
-                 {"kind": "mismatch", "draws": int(cases), "rel": float(rel), "seed": MISMATCH_SEED,
-                  "params": ["r", "L", "m", "I", "d"]},
-                 levels={"tau_max": list(tau_max)},
-                 horizon=float(horizon if horizon is not None else sc.t_end), chunk=chunk,
-                 overrides={"noise_power": [0.0, 0.0], "heading": "tangent", "rp": list(sc.rp),
+    return _mismatch_study("mismatch_tangent", "circle", cases, rel, controllers,
+                           sc.t_end if horizon is None else horizon, chunk, tau_max,
+                           {"noise_power": [0.0, 0.0], "heading": "tangent", "rp": list(sc.rp),
                             "x0": x0})
 
 
