@@ -1,6 +1,8 @@
 """``docs/benchmarks.md`` from ``bench.json`` (deterministic structure; the numbers vary)."""
 from __future__ import annotations
 
+from derive.ext_robust import EPS_PER_NM
+
 from . import common
 
 NS_TARGET = 100.0     # ns/call, exact controller, double, host
@@ -300,7 +302,8 @@ def _robust_reading(runs):
             "integrators remove the b-driven steady offset of the paper's laws; what remains "
             "is the adaptation's range. With the torque limit: " + ", ".join(sat) + ". From "
             "the Sec. 6 start the unbounded law asks ~95 N m; its damping terms bounded by "
-            "eps = 0.04 tau_max per N m (derive/ext_robust.py) keep the demand near the limit, "
+            f"eps = {EPS_PER_NM:g} tau_max per N m (derive/ext_robust.py) keep the demand near "
+            "the limit, "
             "so the scaled torque (direction kept, integrators frozen) recovers in most draws."]
 
 
