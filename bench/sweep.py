@@ -71,17 +71,14 @@ def posture_grid(nxy, nth):
 
 def random_starts_and_goals(n, seed):
     """``n`` (start, goal) pairs: goals uniform in [-20, 20]^2 x (-pi, pi], starts within
-    +-5 m of their goal with any heading (never the goal's), wheels at rest."""
+    +-5 m of their goal with any heading (never the goal's), wheels at rest; one generator
+    for all pairs (:func:`studies.spec.goal_and_start`)."""
+    from studies.spec import goal_and_start
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(n):
-        g = (float(rng.uniform(-20, 20)), float(rng.uniform(-20, 20)),
-             float(rng.uniform(-math.pi, math.pi)))
-        th = float(rng.uniform(-math.pi, math.pi))
-        while math.atan2(math.sin(th - g[2]), math.cos(th - g[2])) == 0.0:
-            th = float(rng.uniform(-math.pi, math.pi))
-        out.append(((g[0] + float(rng.uniform(-5, 5)), g[1] + float(rng.uniform(-5, 5)), th),
-                    g))
+        g, st = goal_and_start(rng, 20.0, 5.0)
+        out.append((st[:3], g))
     return out
 
 

@@ -275,15 +275,23 @@ def _base(study, ctrl, mode):
     return _BASE[key]
 
 
-def _goal_and_start(rng, half_width, radius):
-    """One (goal, start) pair of the ``random_goals`` family."""
-    g = rng.uniform(-1.0, 1.0, 2) * half_width
-    th_g = rng.uniform(-math.pi, math.pi)
-    off = rng.uniform(-1.0, 1.0, 2) * radius
-    th = rng.uniform(-math.pi, math.pi)
-    while math.atan2(math.sin(th - th_g), math.cos(th - th_g)) == 0.0:
-        th = rng.uniform(-math.pi, math.pi)
-    return (g[0], g[1], th_g), (g[0] + off[0], g[1] + off[1], th, 0.0, 0.0)
+def goal_and_start(rng, half_width, radius):
+    """One (goal, start) pair of the ``random_goals`` family, drawn from ``rng``.
+
+    Returns
+    -------
+    goal : (x_g, y_g, theta_g)
+        x_g, y_g uniform in [-half_width, half_width], theta_g in [-pi, pi).
+    start : (x0, y0, theta0, 0, 0)
+        Within +-radius of the goal, any heading but the goal's, wheels at rest.
+    """
+    g = (float(rng.uniform(-half_width, half_width)), float(rng.uniform(-half_width, half_width)),
+         float(rng.uniform(-math.pi, math.pi)))
+    th = float(rng.uniform(-math.pi, math.pi))
+    while math.atan2(math.sin(th - g[2]), math.cos(th - g[2])) == 0.0:
+        th = float(rng.uniform(-math.pi, math.pi))
+    return g, (g[0] + float(rng.uniform(-radius, radius)),
+               g[1] + float(rng.uniform(-radius, radius)), th, 0.0, 0.0)
 
 
 def case_block(study, indices):
@@ -336,8 +344,8 @@ def case_block(study, indices):
         elif smp["kind"] == "random_goals":
             hw, rad = float(smp["goal_half_width"]), float(smp["start_radius"])
             for j, si in enumerate(s):
-                gl[j], xs[j] = _goal_and_start(np.random.default_rng([int(smp["seed"]), int(si)]),
-                                               hw, rad)
+                gl[j], xs[j] = goal_and_start(np.random.default_rng([int(smp["seed"]), int(si)]),
+                                              hw, rad)
         else:
             sd = (int(smp["seed"]) + s).astype(np.uint64)
         arr[sel] = batch.cases(sc, m, x0=xs, p_ctrl=np.array(sc.p, float) * f, seed=sd, goal=gl)
