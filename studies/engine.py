@@ -41,9 +41,10 @@ class StudyError(RuntimeError):
 
 
 def code_hash():
-    """Hash of what decides the results: generated C and the loop sources."""
+    """Hash of what decides the results: generated C, the loop sources and the module that
+    turns a study into its cases (studies/spec.py: how starts, goals and draws are made)."""
     h = hashlib.sha256(batch.generated_hash().encode())
-    for p in sorted([*batch.BATCH_SOURCES, *batch.C_DIR.glob("*.h")]):
+    for p in sorted([*batch.BATCH_SOURCES, *batch.C_DIR.glob("*.h")]) + [pathlib.Path(S.__file__)]:
         h.update(p.name.encode())
         h.update(p.read_bytes())
     h.update(" ".join(batch.CFLAGS).encode())
