@@ -37,10 +37,17 @@ def _cols(tab):
 
 
 def _held(c, s):
-    """Held (the rule of the bench sweeps): within the tolerance at the last row, not
+    """Held: within the tolerance at the last row, not
     diverged, and never farther than HOLD_TOL from the goal after the first reach."""
     after = np.nan_to_num(c["max_error_after_reach"][s].astype(float), nan=np.inf)
     return c["held_to_end"][s].astype(bool) & (after <= HOLD_TOL)
+
+
+def _hold_stats(c, s):
+    """(ever reached, held within HOLD_TOL, finite max errors after the first reach) of the
+    rows ``s``."""
+    after = c["max_error_after_reach"][s].astype(float)
+    return c["ever_reached"][s].astype(bool), _held(c, s), after[np.isfinite(after)]
 
 
 def _f(x, nd=3):
@@ -52,37 +59,53 @@ def _run_record(p):
     return json.loads(r.read_text()) if r.is_file() else None
 
 
-def _posture(entries, lines):
+POSTURE_TITLES = {"posture": "Posture: region of attraction",
+                  "posture_hold": "Posture over minutes: parked and staying parked"}
+
+
+def _posture(entries, lines, name="posture"):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    lines += ["## Posture: region of attraction", "",
+    horizons = sorted({float(prov["study"]["horizon"]) for _, _, prov in entries})
+    lines += [f"## {POSTURE_TITLES[name]}", "",
               "forward_parking family: Table 1 plant, Table 2 posture gains, no noise, RK4 1 ms, "
-              "controller every 1 ms (ZOH), 30 s; goal the origin. Starts: x0, y0 on an nxy x nxy "
-              "grid of [-5, 5] m, theta0 in 10 heading bands theta_j = -pi + (j + 1/2) 2 pi / 10, "
-              "zero wheel speeds. **held**: within 1 cm / 1 deg at the last row (10 ms grid) and "
-              "not diverged; **held, 2 cm**: held and never farther than 2 cm from the goal after "
-              "the first reach (`max_error_after_reach`, the held rule of the bench sweeps; -- for "
-              "tables written before the metric); **ever**: within the tolerance at some row; "
+              "controller every 1 ms (ZOH), "
+              f"{' / '.join(f'{h:g}' for h in horizons)} s; goal the origin. Starts: x0, y0 on an "
+              "nxy x nxy grid of [-5, 5] m, theta0 in 10 heading bands theta_j = -pi + (j + 1/2) "
+              "2 pi / 10, zero wheel speeds. Variants: `park` the library's posture mode "
+              "(`wmr_posture_step`, its defaults, wheel speeds from successive poses), `raw` the "
+              "law (62)/(69) alone with the singularity test of the library, `float` the float "
+              "build, `d_min=1e-6` the raw law behind an absolute threshold abs(D) < 1e-6 (zero "
+              "torque, emulated by the harness: the safeguard of an earlier release). "
+              "**held**: within 1 cm / 1 deg at the last row (10 ms grid) and "
+              f"not diverged; **held, {100 * HOLD_TOL:g} cm**: held and never farther than "
+              f"{100 * HOLD_TOL:g} cm from the goal after the first reach "
+              "(`max_error_after_reach`); **lost**: reached, then not held within "
+              f"{100 * HOLD_TOL:g} cm; **ever**: within the tolerance at some row; "
               "**status**: a non-zero "
               "controller status at some sample; **diverged**: stopped at a non-finite state, "
-              "|x|, |y| > 100 m or a wheel speed > 1e4 rad/s.", "",
-              "| variant | starts | held % | held, 2 cm % | ever reached % | status != 0 % | "
-              "diverged % | median reached-at [s] | median peak abs(tau) [N m] | table |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+              "abs(x), abs(y) > 100 m or a wheel speed > 1e4 rad/s.", "",
+              f"| variant | starts | horizon [s] | held % | held, {100 * HOLD_TOL:g} cm % | lost % | "
+              "ever reached % | status != 0 % | diverged % | median reached-at [s] | "
+              "max error after reach p99 [m] | median peak abs(tau) [N m] | table |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     figs = {}                 # variant -> (starts, figure): the largest study of each variant
     for p, tab, prov in entries:
         c = _cols(tab)
+        hz = float(prov["study"]["horizon"])
         for v in dict.fromkeys(c["variant"].tolist()):
             s = c["variant"] == v
             n = int(s.sum())
             ra = c["reached_at"][s].astype(float)
-            h2 = f"{100 * _held(c, s).mean():.1f}" if "max_error_after_reach" in c else "--"
-            lines.append(f"| {v} | {n} | {100 * c['held_to_end'][s].mean():.1f} | {h2} | "
-                         f"{100 * c['ever_reached'][s].mean():.1f} | "
+            ever, held2, fin = _hold_stats(c, s)
+            lines.append(f"| {v} | {n} | {hz:g} | {100 * c['held_to_end'][s].mean():.1f} | "
+                         f"{100 * held2.mean():.1f} | {100 * (ever & ~held2).mean():.1f} | "
+                         f"{100 * ever.mean():.1f} | "
                          f"{100 * (c['worst_status'][s] != 0).mean():.1f} | "
                          f"{100 * c['diverged'][s].mean():.1f} | "
                          f"{_f(float(np.nanmedian(ra)) if np.isfinite(ra).any() else None)} | "
+                         f"{_f(float(np.percentile(fin, 99)) if fin.size else None)} | "
                          f"{_f(float(np.median(c['peak_abs_tau'][s])))} | `{p.name}` |")
             if n <= figs.get(v, (0, None))[0]:
                 continue
@@ -103,14 +126,14 @@ def _posture(entries, lines):
                 ax.set_xlabel("x0 [m]", fontsize=8)
                 ax.set_ylabel("y0 [m]", fontsize=8)
             fig.colorbar(im, ax=axes, fraction=0.02, label="log10 final position error [m] (diverged: 2)")
-            fig.suptitle(f"posture, {v}: {n} starts, 30 s (batch driver)")
-            name = f"studies_posture_{v.replace(':', '_')}.png"
-            fig.savefig(FIG / name, dpi=70)
+            fig.suptitle(f"{name}, {v}: {n} starts, {hz:g} s (batch driver)")
+            fig_name = f"studies_{name}_{v.replace(':', '_').replace('=', '')}.png"
+            fig.savefig(FIG / fig_name, dpi=70)
             plt.close(fig)
-            figs[v] = (n, name)
+            figs[v] = (n, fig_name)
     lines.append("")
-    for v, (_, name) in figs.items():
-        lines += [f"![posture {v}](figures/{name})", ""]
+    for v, (_, fig_name) in figs.items():
+        lines += [f"![{name} {v}](figures/{fig_name})", ""]
 
 
 def _posture_goals(entries, lines):
@@ -129,10 +152,7 @@ def _posture_goals(entries, lines):
         st = prov["study"]
         for v in dict.fromkeys(c["variant"].tolist()):
             s = c["variant"] == v
-            ever = c["ever_reached"][s].astype(bool)
-            held = _held(c, s)
-            after = c["max_error_after_reach"][s].astype(float)
-            fin = after[np.isfinite(after)]
+            ever, held, fin = _hold_stats(c, s)
             lines.append(f"| {v} | {int(s.sum())} | {st['horizon']:g} | {100 * held.mean():.1f} | "
                          f"{100 * (ever & ~held).mean():.1f} | {100 * (~ever).mean():.1f} | "
                          f"{int(c['diverged'][s].sum())} | {int((c['turn_samples'][s] > 0).sum())} | "
@@ -247,8 +267,9 @@ def main(out=None):
     head = (csim.ROOT / "studies" / "studies_head.md").read_text().rstrip().split("\n")
     lines = head + [""]
     _runs(found, lines)
-    if "posture" in found:
-        _posture(sorted(found["posture"], key=lambda e: e[1].num_rows), lines)
+    for name in POSTURE_TITLES:
+        if name in found:
+            _posture(sorted(found[name], key=lambda e: e[1].num_rows), lines, name)
     if "posture_goals" in found:
         _posture_goals(found["posture_goals"][-1:], lines)
     mm = [e for k in sorted(found) if k.startswith("mismatch_") for e in found[k][-2:]]

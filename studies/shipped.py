@@ -2,6 +2,8 @@
 
 ``posture``     region of attraction: forward_parking (Table 1 plant, Table 2 posture gains),
                 a grid of starts x0, y0 in [-5, 5] m, 10 heading bands, 30 s.
+``posture_hold``   the same grid family over 300 s for the law in its two modes, double and
+                float: a parked robot must stay parked for minutes.
 ``posture_goals``  the shipped posture mode at random goal poses (x_g, y_g in [-20, 20] m,
                 any heading) from starts within +-5 m of them, 300 s.
 ``mismatch``    circle tracking (74) with the controller's (r, L, m, I, d) off by uniform
@@ -24,8 +26,12 @@ from harness import scenarios as hs
 
 from .spec import Study
 
-#: every controller variant and mode the project has, per task (one line to add one)
-POSTURE_VARIANTS = ("exact:park", "exact:raw", "paper", "aicardi")
+#: every controller variant and mode the project has, per task (one line to add one);
+#: ``exact:raw:d_min=1e-6`` is the raw law behind a former absolute threshold |D| < 1e-6
+POSTURE_VARIANTS = ("exact:park", "exact:park:float", "exact:raw", "exact:raw:float",
+                    "exact:raw:d_min=1e-6", "paper", "aicardi")
+#: the backstepping law in its two posture modes and both builds (the long-horizon study)
+HOLD_VARIANTS = ("exact:park", "exact:park:float", "exact:raw", "exact:raw:float")
 TRACKING_VARIANTS = ("exact", "paper", "kanayama", "robust")
 BACKSTEPPING_VARIANTS = ("exact", "paper", "robust")
 
@@ -35,12 +41,18 @@ GOALS_SEED = 20261213
 TAU_MAX_SAT = hs.TAU_MAX_LIMITED   # N m per wheel
 
 
-def posture(cases=100_000, controllers=POSTURE_VARIANTS, horizon=30.0, chunk=500):
+def posture(cases=100_000, controllers=POSTURE_VARIANTS, horizon=30.0, chunk=500,
+            name="posture"):
     """Posture grid with about ``cases`` starts per variant (nxy^2 x 10 headings)."""
     nxy = max(2, int(round(math.sqrt(cases / POSTURE_NTH))))
-    return Study("posture", "forward_parking", tuple(controllers),
+    return Study(name, "forward_parking", tuple(controllers),
                  {"kind": "posture_grid", "nxy": nxy, "nth": POSTURE_NTH, "half_width": 5.0},
                  horizon=horizon, chunk=chunk)
+
+
+def posture_hold(cases=2000, controllers=HOLD_VARIANTS, horizon=300.0, chunk=50):
+    """The posture grid over minutes: about ``cases`` starts per variant, 300 s."""
+    return posture(cases, controllers, horizon, chunk, name="posture_hold")
 
 
 def _mismatch_study(name, scenario, cases, rel, controllers, horizon, chunk, tau_max,
@@ -61,7 +73,8 @@ def mismatch(cases=10_000, rel=0.2, controllers=BACKSTEPPING_VARIANTS, horizon=2
                            tau_max, {"noise_power": [0.0, 0.0]})
 
 
-def posture_goals(cases=500, controllers=("exact:park",), horizon=300.0, chunk=25):
+def posture_goals(cases=500, controllers=("exact:park", "exact:park:float"), horizon=300.0,
+                  chunk=25):
     """Random goal poses (x_g, y_g in [-20, 20] m, any heading) and starts within +-5 m."""
     return Study("posture_goals", "forward_parking", tuple(controllers),
                  {"kind": "random_goals", "n": int(cases), "seed": GOALS_SEED,
@@ -103,5 +116,5 @@ def mismatch_tangent(cases=500, rel=0.2, controllers=BACKSTEPPING_VARIANTS, hori
                             "x0": x0})
 
 
-SHIPPED = {"posture": posture, "posture_goals": posture_goals, "mismatch": mismatch, "mismatch_lemniscate": mismatch_lemniscate,
+SHIPPED = {"posture": posture, "posture_hold": posture_hold, "posture_goals": posture_goals, "mismatch": mismatch, "mismatch_lemniscate": mismatch_lemniscate,
            "mismatch_tangent": mismatch_tangent, "saturation": saturation, "noise": noise}

@@ -1,7 +1,7 @@
 """A study as data, its validation, and the cases it stands for.
 
 A study (:class:`Study`) names a scenario family of Sec. 6 (:data:`harness.scenarios.SCENARIOS`),
-a list of controller variants (``controller`` or ``controller:posture_mode``), a sample
+a list of controller variants (``controller`` with tags, see :func:`variants`), a sample
 family (``samples``: a grid of posture starts, model-mismatch draws, start offsets, noise
 seeds), levels crossed with it (``levels``: torque limits, noise powers), a horizon and the
 chunk size.  Case ``i`` of the study is a pure function of the study and ``i``
@@ -46,6 +46,9 @@ SAMPLE_KINDS = ("posture_grid", "mismatch", "start_offsets", "seeds", "random_go
 LEVEL_KEYS = ("tau_max", "noise_power", "dt_ctrl")
 PARAM_NAMES = ("r", "L", "m", "I", "d")
 POSTURE_MODES = ("park", "raw")
+#: variant tags: a tag -> (scenario field, value); ``field=number`` for the numeric fields
+VARIANT_TAGS = {"float": ("precision", "float")}
+VARIANT_FIELDS = ("d_min",)
 
 
 class InvalidStudy(ValueError):
@@ -62,8 +65,11 @@ class Study:
     scenario : str
         Base scenario of :func:`harness.scenarios.scenario` (plant, gains, start, reference).
     controllers : tuple of str
-        Variants ``paper``, ``exact``, ``kanayama``, ``aicardi``, optionally with a posture
-        mode ``exact:park`` / ``exact:raw`` (posture scenarios; default: the scenario's).
+        Variants ``paper``, ``exact``, ``kanayama``, ``aicardi``, ``robust``, each optionally
+        followed by ``:``-separated tags: a posture mode ``park`` / ``raw`` (posture
+        scenarios; default: the scenario's), ``float`` (the float build of the controller),
+        ``d_min=1e-6`` (an absolute threshold |D| < d_min emulated by the harness), e.g.
+        ``exact:raw:float``.
     samples : dict
         ``{"kind": ..., ...}``, see the module notes.
     levels : dict
@@ -103,12 +109,34 @@ class Study:
 
 
 # ------------------------------------------------------------------ structure
+def parse_variant(label):
+    """``controller[:tag]...`` -> (controller, posture mode or None, scenario fields, problems)."""
+    ctrl, *tags = str(label).split(":")
+    mode, fields, problems = None, {}, []
+    for tag in tags:
+        key, eq, val = tag.partition("=")
+        if not eq and tag in POSTURE_MODES and mode is None:
+            mode = tag
+        elif not eq and tag in VARIANT_TAGS and VARIANT_TAGS[tag][0] not in fields:
+            fields[VARIANT_TAGS[tag][0]] = VARIANT_TAGS[tag][1]
+        elif eq and key in VARIANT_FIELDS and key not in fields:
+            try:
+                fields[key] = float(val)
+            except ValueError:
+                problems.append(f"{label}: {key}={val!r} is not a number")
+        else:
+            problems.append(f"{label}: unknown or repeated tag {tag!r} (expected a posture mode "
+                            f"{', '.join(POSTURE_MODES)}, {', '.join(VARIANT_TAGS)}, or "
+                            f"{', '.join(f + '=NUMBER' for f in VARIANT_FIELDS)})")
+    return ctrl, mode, fields, problems
+
+
 def variants(study):
-    """(label, controller, posture_mode or None) per variant."""
+    """(label, controller, posture mode or None, scenario fields) per variant."""
     out = []
     for v in study.controllers:
-        ctrl, _, mode = str(v).partition(":")
-        out.append((str(v), ctrl, mode or None))
+        ctrl, mode, fields, _ = parse_variant(v)
+        out.append((str(v), ctrl, mode, fields))
     return out
 
 
@@ -133,12 +161,15 @@ def n_cases(study):
     return len(study.controllers) * len(level_list(study)) * n_samples(study)
 
 
-def base_scenario(study, ctrl, mode):
-    """The scenario of a variant with the study's horizon and overrides."""
+def base_scenario(study, ctrl, mode, fields=None):
+    """The scenario of a variant with the study's horizon and overrides, then the variant's
+    posture mode and tag fields."""
     over = {k: (tuple(v) if isinstance(v, list) else v) for k, v in study.overrides.items()}
     sc = hs.scenario(study.scenario, ctrl, t_end=float(study.horizon), **over)
     if mode:
         sc = sc.with_(posture_mode=mode, speed_estimate="pose" if mode == "park" else "measured")
+    if fields:
+        sc = sc.with_(**fields)
     return sc
 
 
@@ -176,24 +207,27 @@ def validate(study):
                 errs.append(f"level {key}: {v!r} out of range ({'>= 0' if key == 'tau_max' else '> 0'})")
     posture = study.scenario in hs.SCENARIOS and hs.scenario(study.scenario, "exact").reference == "posture"
     known = []
-    for label, ctrl, mode in variants(study):
+    for label in study.controllers:
+        ctrl, mode, fields, problems = parse_variant(label)
         if ctrl not in hs.CONTROLLERS:
             errs.append(f"unknown controller {ctrl!r} (expected one of {', '.join(hs.CONTROLLERS)})")
-        elif mode is not None and mode not in POSTURE_MODES:
-            errs.append(f"{label}: unknown posture mode {mode!r} (expected park, raw)")
+        elif problems:
+            errs += problems
         elif ctrl == "kanayama" and posture:
             errs.append(f"{label}: kanayama is a tracking controller; {study.scenario} is a posture scenario")
         elif ctrl == "aicardi" and not posture and study.scenario in hs.SCENARIOS:
             errs.append(f"{label}: aicardi is a posture regulator; {study.scenario} is a tracking scenario")
         else:
-            known.append((label, ctrl, mode))
+            known.append((label, ctrl, mode, fields))
+    if len(set(map(str, study.controllers))) != len(study.controllers):
+        errs.append("controllers: a variant is listed twice")
     if not errs:
-        for label, ctrl, mode in known:
+        for label, ctrl, mode, fields in known:
             if study.samples["kind"] in ("posture_grid", "random_goals") and not posture:
                 errs.append(f"samples {study.samples['kind']} needs a posture scenario")
                 break
             try:
-                sc = base_scenario(study, ctrl, mode)
+                sc = base_scenario(study, ctrl, mode, fields)
             except (TypeError, ValueError) as exc:
                 errs.append(f"overrides: {exc}")
                 break
@@ -268,10 +302,11 @@ def _sample_problems(s):
 _BASE = {}
 
 
-def _base(study, ctrl, mode):
-    key = (study.digest(), ctrl, mode)
+def _base(study, label):
+    key = (study.digest(), label)
     if key not in _BASE:
-        _BASE[key] = base_scenario(study, ctrl, mode)
+        ctrl, mode, fields, _ = parse_variant(label)
+        _BASE[key] = base_scenario(study, ctrl, mode, fields)
     return _BASE[key]
 
 
@@ -312,8 +347,7 @@ def case_block(study, indices):
     smp = study.samples
     for vl in sorted(set(zip(v_i.tolist(), l_i.tolist()))):
         sel = np.nonzero((v_i == vl[0]) & (l_i == vl[1]))[0]
-        label, ctrl, mode = vs[vl[0]]
-        sc = _base(study, ctrl, mode)
+        sc = _base(study, vs[vl[0]][0])
         lev = levels[vl[1]]
         if lev:
             sc = sc.with_(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in lev.items()})

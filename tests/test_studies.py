@@ -25,7 +25,12 @@ def _posture(**kw):
     ({"scenario": "nope"}, "unknown scenario 'nope'"),
     ({"controllers": ("exact", "pid")}, "unknown controller 'pid'"),
     ({"controllers": ()}, "controllers: empty list"),
-    ({"controllers": ("exact:fly",)}, "unknown posture mode 'fly'"),
+    ({"controllers": ("exact:fly",)}, "unknown or repeated tag 'fly'"),
+    ({"controllers": ("exact:park:park",)}, "unknown or repeated tag 'park'"),
+    ({"controllers": ("exact:raw:d_min=tiny",)}, "d_min='tiny' is not a number"),
+    ({"controllers": ("exact:raw:d_min=-1",)}, "d_min=-1.0 must be >= 0"),
+    ({"controllers": ("aicardi:float",)}, "double only"),
+    ({"controllers": ("aicardi", "aicardi")}, "a variant is listed twice"),
     ({"controllers": ("kanayama",)}, "kanayama is a tracking controller"),
     ({"samples": {**GRID, "nxy": 0}}, "nxy must be an integer >= 1"),
     ({"samples": {**GRID, "half_width": -1.0}}, "half_width must be > 0"),
@@ -173,3 +178,40 @@ def test_random_goals_layout():
     bad = dict(st.samples, start_radius=0.0)
     with pytest.raises(spec.InvalidStudy, match="start_radius"):
         spec.validate(spec.Study("g", "forward_parking", ("exact:park",), bad, horizon=10.0))
+
+
+def test_variant_tags_reach_the_cases():
+    """``float`` selects the float build and ``d_min=`` the emulated absolute threshold; the
+    samples are the same for every variant."""
+    st = _posture(controllers=("exact:raw", "exact:raw:float", "exact:park:float",
+                               "exact:raw:d_min=1e-6"))
+    spec.validate(st)
+    _, arr = spec.case_block(st, range(spec.n_cases(st)))
+    n = spec.n_samples(st)
+    v = np.repeat(np.arange(4), n)
+    assert (arr["precision_float"] == np.isin(v, (1, 2))).all()
+    assert (arr["park_mode"] == (v == 2)).all()
+    assert (arr["d_min"] == np.where(v == 3, 1e-6, 0.0)).all()
+    for j in range(1, 4):
+        np.testing.assert_array_equal(arr["x0"][j * n:(j + 1) * n], arr["x0"][:n])
+
+
+def test_absolute_threshold_loses_the_goal_the_posture_mode_holds_it():
+    """On a small grid over 30 s the raw law behind abs(D) < 1e-6 trips the singular status
+    near the goal and loses it; the posture mode, double and float, holds every start within
+    2 cm after the first reach; the baseline reports no status."""
+    st = spec.Study("p", "forward_parking", ("exact:park", "exact:park:float",
+                                             "exact:raw:d_min=1e-6", "aicardi"),
+                    {"kind": "posture_grid", "nxy": 3, "nth": 2, "half_width": 5.0},
+                    horizon=30.0, chunk=18)
+    spec.validate(st)
+    inp, arr = spec.case_block(st, range(spec.n_cases(st)))
+    res = batch.run(arr)
+    var = np.asarray(inp["variant"])
+    after = np.nan_to_num(res["max_error_after_reach"], nan=np.inf)
+    held = res["held_to_end"].astype(bool) & (after <= batch.HOLD_TOL)
+    for v in ("exact:park", "exact:park:float"):
+        assert held[var == v].all(), v
+    old = var == "exact:raw:d_min=1e-6"
+    assert (res["status_count"][old, 2] > 0).any() and not held[old].all()
+    assert (res["worst_status"][var == "aicardi"] == 0).all()
