@@ -46,7 +46,7 @@ PIL_SECONDS ?= 10
 pil: venv sysdeps
 	$(PY) -m harness.pil --t-end $(PIL_SECONDS)
 
-# Benchmarks + robustness sweeps -> build/bench, build/sweep, docs/benchmarks.md (~5-10 min).
+# Benchmarks (measurements of the code) -> build/bench, docs/benchmarks.md (~3-5 min).
 bench: venv sysdeps
 	$(PY) -m bench
 
@@ -56,9 +56,12 @@ STUDY_CASES ?= 100000
 studies: venv
 	$(PY) -m studies run posture --cases $(STUDY_CASES) --controllers exact:park
 	$(PY) -m studies run posture --cases 1000
+	$(PY) -m studies run posture_hold
 	$(PY) -m studies run posture_goals --cases 500
 	$(PY) -m studies run mismatch --cases 10000 --rel 0.2
 	$(PY) -m studies run mismatch --cases 10000 --rel 0.3
+	$(PY) -m studies run mismatch_period --rel 0.2
+	$(PY) -m studies run mismatch_period --rel 0.3
 	$(PY) -m studies run mismatch_lemniscate --cases 500
 	$(PY) -m studies run mismatch_tangent --cases 500
 	$(PY) -m studies run saturation

@@ -1,20 +1,18 @@
-"""``python -m bench`` (``make bench``): benchmarks and robustness sweeps, one run.
+"""``python -m bench`` (``make bench``): measurements of the code, one run.
 
-Writes ``build/bench/bench.json``, ``build/sweep/posture.json``, ``build/sweep/mismatch.json``
-(and ``mismatch_rel0.3.json``),
-``docs/figures/sweep_posture.png``, ``docs/figures/sweep_mismatch.png`` and
-``docs/benchmarks.md``.  Sections: controller cost on the host (ns/call, callgrind
-Ir/call, vs references (a) SymPy cse and (b) hand-written (57)/(58)), CasADi op counts,
-closed-loop throughput (C harness vs Python/CasADi loop vs solve_ivp), Cortex-M4F
-instructions/call and sizes on QEMU, wall time of ``make derive`` and ``make codegen``,
-and the two sweeps.  Invalid options are refused with a message and exit status 2.
+Writes ``build/bench/bench.json`` and ``docs/benchmarks.md``.  Sections: controller cost on
+the host (ns/call, callgrind Ir/call, vs references (a) SymPy cse and (b) hand-written
+(57)/(58)), CasADi op counts, closed-loop throughput (C harness and batch driver vs
+Python/CasADi loop vs solve_ivp), Cortex-M4F instructions/call and sizes on QEMU, wall time
+of ``make derive`` and ``make codegen``.  The robustness studies of the controller are
+``python -m studies`` (``make studies``).  Invalid options are refused with a message and
+exit status 2.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import math
-import pathlib
 import subprocess
 import sys
 import time
@@ -41,19 +39,6 @@ def _num(name, lo=None, hi=None, integer=False, lo_open=False):
     return conv
 
 
-def _vector(name, n):
-    def conv(v):
-        try:
-            vals = tuple(float(a) for a in v.split(","))
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be {n} comma-separated numbers, "
-                                             f"got {v!r}") from None
-        if len(vals) != n:
-            raise argparse.ArgumentTypeError(f"{name} needs {n} numbers, got {len(vals)}")
-        return vals
-    return conv
-
-
 def parse_args(argv=None):
     """Parse and validate the command line (exit status 2 with a message on error)."""
     ap = argparse.ArgumentParser(prog="python -m bench", description=__doc__.splitlines()[0])
@@ -61,49 +46,10 @@ def parse_args(argv=None):
                     help="controller calls per timing repetition (>= 1e5)")
     ap.add_argument("--reps", type=_num("--reps", 5, integer=True), default=7,
                     help="timing repetitions, the median is reported (>= 5)")
-    ap.add_argument("--grid", type=_num("--grid", 2, 201, integer=True), default=13,
-                    help="posture grid points per axis in x0, y0 (default 13)")
-    ap.add_argument("--headings", type=_num("--headings", 1, 360, integer=True), default=12,
-                    help="posture grid headings (default 12; 13 x 13 x 12 = 2028 starts)")
-    ap.add_argument("--draws", type=_num("--draws", 1, 100_000, integer=True), default=500,
-                    help="model-mismatch draws (default 500)")
-    ap.add_argument("--mismatch", type=_num("--mismatch", 0.0, 0.95, lo_open=True), default=0.2,
-                    help="relative parameter mismatch bound, 0 < rel <= 0.95 (default 0.2)")
-    ap.add_argument("--tau-max", type=_num("--tau-max", 0.0, lo_open=True), default=1.5,
-                    help="torque saturation per wheel of the saturated sweep [N m] (> 0)")
-    ap.add_argument("--seed", type=_num("--seed", 0, 2**63 - 1, integer=True), default=20240611,
-                    help="seed of the mismatch draws")
-    ap.add_argument("--jobs", type=_num("--jobs", 1, 64, integer=True), default=2,
-                    help="parallel workers of the sweeps (default 2)")
-    ap.add_argument("--p", type=_vector("--p", 5), default=None, metavar="r,L,m,I,d",
-                    help="plant parameters of the sweeps (default Table 1)")
-    ap.add_argument("--k-posture", type=_vector("--k-posture", 5), default=None,
-                    metavar="k1,..,k5", help="posture gains of the sweep (default Table 2)")
-    ap.add_argument("--k-tracking", type=_vector("--k-tracking", 5), default=None,
-                    metavar="k1,..,k5", help="tracking gains of the sweep (default Table 2)")
-    ap.add_argument("--posture-json", default=None, metavar="PATH",
-                    help="reuse a finished posture sweep (build/sweep/posture.json of an "
-                         "earlier run, about 30 min on 2 cores) instead of running it")
     ap.add_argument("--skip", action="append", default=[],
-                    choices=("controller", "valgrind", "throughput", "mcu", "walltime", "sweeps"),
+                    choices=("controller", "valgrind", "throughput", "mcu", "walltime"),
                     help="leave a section out (repeatable; the report says so)")
     args = ap.parse_args(argv)
-    if args.posture_json is not None and not pathlib.Path(args.posture_json).is_file():
-        ap.error(f"--posture-json: no such file {args.posture_json}")
-    from derive import params as P
-    try:
-        if args.p is not None:
-            P.Physical(*args.p)
-        for name in ("k_posture", "k_tracking"):
-            k = getattr(args, name)
-            if k is not None:
-                g = P.Gains(*k)
-                if g.theorem3_c1() <= 0:
-                    raise P.InvalidParameter(
-                        f"--{name.replace('_', '-')}: gains violate condition C1 of Theorem 3: "
-                        f"(k1+k2)^2 - 4(1+k1 k2) = {g.theorem3_c1():.6g} <= 0")
-    except P.InvalidParameter as exc:
-        ap.error(str(exc))
     return args
 
 
@@ -162,12 +108,6 @@ def main(argv=None):
             res["wall_times"] = wall_times()
             log("bench: wall time " + ", ".join(f"{k} {v['wall_s']:.1f} s"
                                                 for k, v in res["wall_times"].items()))
-        if "sweeps" not in args.skip:
-            from . import sweep
-            res["sweeps"] = sweep.main(args.grid, args.headings, args.draws, args.mismatch,
-                                       args.seed, args.tau_max, args.jobs, p=args.p,
-                                       k_posture=args.k_posture, k_tracking=args.k_tracking,
-                                       log=log, posture=args.posture_json)
     except common.BenchError as exc:
         print(f"bench: error: {exc}", file=sys.stderr)
         return 1

@@ -1,8 +1,6 @@
 """``docs/benchmarks.md`` from ``bench.json`` (deterministic structure; the numbers vary)."""
 from __future__ import annotations
 
-from derive.ext_robust import EPS_PER_NM
-
 from . import common
 
 NS_TARGET = 100.0     # ns/call, exact controller, double, host
@@ -244,188 +242,15 @@ def _mcu(m):
     return lines
 
 
-def _posture_table(ctrls):
-    lines = ["| variant | horizon [s] | reached and held | lost again | never reached | "
-             "status code, never reached | diverged | held % | ever reached % | runs with a "
-             "status | runs that turned in place | status samples 0 / 1 / 2 / 3 |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for c, r in ctrls.items():
-        k = r["counts"]
-        ss = r["status_samples"]
-        lines.append(f"| {c.replace('|D|', 'abs(D)')} | {r['t_end']:g} | {k['held']} | {k['lost']} | {k['not_reached']} | "
-                     f"{k['status']} | {k['diverged']} | {100 * r['held_rate']:.1f} | "
-                     f"{100 * r['ever_reached_rate']:.1f} | {r['runs_with_status']} | "
-                     f"{r['runs_with_turn'] if 'runs_with_turn' in r else '-'} | "
-                     f"{ss[0]} / {ss[1]} / {ss[2]} / {ss[3]} |")
-    return lines
-
-
-def _mismatch_table(mm):
-    """The markdown table of one mismatch sweep (one row per controller and saturation)."""
-    lines = ["| controller | saturation | success % | stable % | diverged | status != 0 | "
-             "position RMSE p5 / p50 / p95 [m] (non-diverged) |", "|---|---|---|---|---|---|---|"]
-    for n, r in mm["configs"].items():
-        pc = r["rmse_pos_percentiles"]
-        q = ("-" if pc is None else
-             f"{pc['5']:.3g} / {pc['50']:.3g} / {pc['95']:.3g}" if "5" in pc else
-             f"{pc[5]:.3g} / {pc[50]:.3g} / {pc[95]:.3g}")
-        sat = f"{r['tau_max']:g} N m" if r["tau_max"] > 0 else "none"
-        lines.append(f"| {r['controller']} | {sat} | {100 * r['success_rate']:.1f} | "
-                     f"{100 * r['stable_rate']:.1f} | {r['diverged']} | {r['status_nonzero']} "
-                     f"| {q} |")
-    return lines
-
-
-def _robust_reading(runs):
-    """The paragraph on the robust variant's rows (none if it was not swept)."""
-    parts = []
-    for m in runs:
-        r = m["configs"].get("robust_nosat")
-        if not r or "b_outside_range" not in r:
-            continue
-        c = r.get("corr_final_error_vs_abs_param_error") or {}
-        parts.append(f"at +-{100 * m['setup']['rel']:g} % {100 * r['success_rate']:.1f} % "
-                     f"succeed (correlation of the final error with |b factor - 1|: "
-                     f"{c.get('b=r/(2L)', float('nan')):+.2f}); of the "
-                     f"{r['b_outside_range']} draws whose plant b lies outside the projection "
-                     f"range [{r['b_range'][0]:g}, {r['b_range'][1]:g}] x the controller's "
-                     f"r/(2L), {r['failed_b_outside_range']} fail, of the others "
-                     f"{r['failed_b_inside_range']}")
-    if not parts:
-        return []
-    sat = [f"+-{100 * m['setup']['rel']:g} % {100 * r['success_rate']:.1f} % succeed "
-           f"({100 * r['stable_rate']:.1f} % stable)"
-           for m in runs for r in [m["configs"].get("robust_sat")] if r]
-    return ["", "Robust variant (extension beyond the paper: integral action on xi1e and eta_e, "
-            "adaptive b_hat projected on [b_lo, b_hi], bounded virtual controls, torque "
-            "scaling with anti-windup), no saturation: " + "; ".join(parts) + ". The "
-            "integrators remove the b-driven steady offset of the paper's laws; what remains "
-            "is the adaptation's range. With the torque limit: " + ", ".join(sat) + ". From "
-            "the Sec. 6 start the unbounded law asks ~95 N m; its damping terms bounded by "
-            f"eps = {EPS_PER_NM:g} tau_max per N m (derive/ext_robust.py) keep the demand near "
-            "the limit, "
-            "so the scaled torque (direction kept, integrators frozen) recovers in most draws."]
-
-
-def _sweeps(s):
-    pg, mm = s["posture"], s["mismatch"]
-    g = pg["grid"]
-    cs = pg["controllers"]
-    lines = ["## Robustness sweeps (C closed loop, 2 workers)", "",
-             f"### Posture stabilization from {g['n_starts']} starts", "",
-             f"Grid {g['nxy']} x {g['nxy']} positions x0, y0 in [-5, 5] m times {g['nth']} "
-             f"headings theta_j = {g['theta']} (never 0, where D = -k1 theta(0) = 0); zero "
-             "wheel speeds; Table 1 plant, Table 2 posture gains, no noise, through the C "
-             "harness (`build/harness/wmr_sim`), rows every 0.1 s. **Reached and held**: the "
-             f"position error got within {100 * g['pos_tol']:g} cm and the heading error within "
-             f"{g['theta_tol_deg']:g} deg, and from then on the position error never exceeded "
-             f"{100 * g['hold_tol']:g} cm and the run ended within the tolerance. Lost again: "
-             "reached but not held. Status code, never reached: a non-zero controller status "
-             "at some sample and the tolerance never met. Data: `build/sweep/posture.json`.", "",
-             "Variants: `exact, posture mode` is what the library ships (`wmr_posture_step` "
-             "with its defaults: the exact law, the terminal mode, the turn in place, wheel "
-             "speeds from successive poses); `exact raw, singularity test` is the law (62)/(69) alone with the "
-             "library's singularity test; `exact raw, abs(D) < 1e-6` adds the absolute threshold "
-             "the library had before (emulated by the harness); `paper raw` uses the printed "
-             "derivatives; `aicardi` is the baseline.", ""]
-    lines += _posture_table(cs)
-    gs = pg.get("goals")
-    if gs:
-        st = gs["setup"]
-        lines += ["", f"Random starts and goals ({st['n']} pairs, seed {st['seed']}): goals "
-                  f"{st['goals']}, starts {st['starts']}; same classification.", ""]
-        lines += _posture_table(gs["controllers"])
-    old = cs.get("exact raw, |D| < 1e-6")
-    raw = cs.get("exact raw, singularity test")
-    rawf = cs.get("exact raw, singularity test, float")
-    mode = cs.get("exact, posture mode")
-    modef = cs.get("exact, posture mode, float")
-    if old and raw and mode and modef and rawf:
-        lines += ["", f"With the former absolute threshold the exact law holds the goal from "
-                  f"{100 * old['held_rate']:.1f} % of the starts although it reaches it from "
-                  f"{100 * old['ever_reached_rate']:.1f} %: the threshold, not (62), stops it "
-                  "at zero torque near the goal and the robot coasts away. With the library's "
-                  "singularity test the raw law holds from "
-                  f"{100 * raw['held_rate']:.1f} % of the starts over {raw['t_end']:g} s in "
-                  f"double (status samples {raw['status_samples'][2]} singular, "
-                  f"{raw['status_samples'][3]} non-finite) but only "
-                  f"{100 * rawf['held_rate']:.1f} % in float, where theta underflows and the "
-                  "quotients overflow (non-finite output, zero torque). The shipped posture "
-                  f"mode holds from {100 * mode['held_rate']:.1f} % (double) and "
-                  f"{100 * modef['held_rate']:.1f} % (float) of the starts"
-                  + (f", and from {100 * gs['controllers']['exact, posture mode']['held_rate']:.1f} % / "
-                     f"{100 * gs['controllers']['exact, posture mode, float']['held_rate']:.1f} % "
-                     "of the random start-goal pairs" if gs else "") + ".", ""]
-    st = mm["setup"]
-    if gs and "pairs" in gs:
-        import math as _m
-        r = gs["controllers"]["exact, posture mode"]
-        dth = [abs(_m.atan2(_m.sin(st_[2] - g_[2]), _m.cos(st_[2] - g_[2])))
-               for st_, g_ in gs["pairs"]]
-        bad = [d for d, o in zip(dth, r["outcome"]) if o != "held"]
-        near = [o for d, o in zip(dth, r["outcome"]) if d <= _m.radians(2.0)]
-        if "runs_with_turn" in r:
-            lines += [f"{len(near)} of the random pairs start within 2 deg of the goal heading, "
-                      "where (62) asks for an excursion |phi2| = k3 |eta| / (k1 |theta|) that "
-                      "grows like 1/theta for a lateral offset of metres (the grid never starts "
-                      f"within 15 deg of it); {sum(o == 'held' for o in near)} of them are held. "
-                      f"The posture mode turned in place first in {r['runs_with_turn']} of the "
-                      f"{len(r['outcome'])} runs (the law asked for |phi2| >= phi2_turn).", ""]
-        if bad:
-            lines += [f"The {len(bad)} random pairs the posture mode does not hold all start within "
-                      f"{_m.degrees(max(bad)):.1f} deg of the goal heading (the grid never starts "
-                      "within 15 deg of it): from there (62) asks for an excursion |phi2| = k3 |eta| / "
-                      "(k1 |theta|) that grows like 1/theta for a lateral offset of metres, and the "
-                      "robot leaves the 100 m divergence bound on it. Of the pairs starting within "
-                      f"that angle, {sum(1 for d, o in zip(dth, r['outcome']) if d <= max(bad) and o == 'held')} "
-                      "are held.", ""]
-    lines += ["", "![posture sweep](figures/sweep_posture.png)", ""]
-    return lines + _mismatch_section(s)
-
-
-def _mismatch_section(s):
-    """The section on the model-mismatch sweep(s) of ``s`` (the summary of the sweeps)."""
-    mm = s["mismatch"]
-    st = mm["setup"]
-    lines = ["### Tracking with model mismatch", "",
-             f"{st['scenario']}, {st['t_end']:.1f} s. The controller's "
-             f"({', '.join(st['params_perturbed'])}) are the plant's times independent factors "
-             f"uniform in [{1 - st['rel']:g}, {1 + st['rel']:g}] ({st['draws']} draws, seed "
-             f"{st['seed']}); without saturation and with |tau| <= {st['tau_max']:g} N m per "
-             "wheel (a realistic limit for a 4 kg robot with 5 cm wheels: 30 N of traction "
-             "per wheel; the nominal Sec. 6 circle runs of `make sim` peak at about 90-130 N m). "
-             f"Success: {st['success']}. Stable: not diverged and status always 0. "
-             "Driver: `bench/c/sweep_mismatch.c` (the harness's loop with separate plant and "
-             "controller parameters). Data: `build/sweep/mismatch.json`.", "",
-             *_mismatch_table(mm)]
-    for mx in s.get("mismatch_extra", ()):
-        sx = mx["setup"]
-        lines += ["", f"The same sweep with factors uniform in [{1 - sx['rel']:g}, "
-                      f"{1 + sx['rel']:g}] (+-{100 * sx['rel']:g} %, {sx['draws']} draws, seed "
-                      f"{sx['seed']}; data: `build/sweep/mismatch_rel{sx['rel']:g}.json`):", "",
-                  *_mismatch_table(mx)]
-    ex = mm["configs"].get("exact_nosat", {}).get("corr_final_error_vs_abs_param_error") or {}
-    if ex:
-        lines += ["", "Which mismatch matters (exact, no saturation): Pearson correlation of the "
-                  "final position error with |factor - 1| per parameter: " + ", ".join(
-                      f"{k} {v:+.2f}" for k, v in ex.items()) + ". Reading: the error follows the "
-                  "mismatch of the kinematic ratio b = r/(2L) of eq. (8) (with which the "
-                  "controller turns wheel speeds into the heading rate xi2 = b (omega_r - "
-                  "omega_l)) far more than any single parameter; the dynamic parameters "
-                  "(m, I, d) barely matter. The law has no integral action on the position "
-                  "error, so a biased xi2 leaves a steady tracking error."]
-    lines += _robust_reading([mm, *s.get("mismatch_extra", ())])
-    lines += ["", "![mismatch sweep](figures/sweep_mismatch.png)", ""]
-    return lines
-
-
 def render(res):
     """The markdown text."""
     h = res["host"]
-    lines = ["# Benchmarks, robustness sweeps and hostile input", "",
-             "Generated by `make bench` (`python -m bench`); raw data in `build/bench/bench.json` "
-             "and `build/sweep/*.json`. The numbers are from one run on the machine below; "
-             "the structure of this file is fixed.", "",
+    lines = ["# Benchmarks and hostile input", "",
+             "Generated by `make bench` (`python -m bench`); raw data in `build/bench/bench.json`. "
+             "The numbers are from one run on the machine below; the structure of this file is "
+             "fixed. The robustness studies of the controller (posture region of attraction, "
+             "holding for minutes, model mismatch, saturation, noise) are `make studies`, "
+             "`docs/studies.md`.", "",
              f"Host CPU: **{h['model']}** ({h.get('detail', '')}; {h['cpus']} CPUs, "
              f"{h['machine']}; ISA extensions present: {h.get('isa') or '-'}, not used by the "
              "portable -O2 build). "
@@ -504,8 +329,6 @@ def render(res):
         lines += ["", "`derive` runs with `--check` (same work; the committed report is compared, "
                   "not rewritten), `codegen` into `build/bench/codegen_out/` (the committed "
                   "`generated_c/` is not touched). One run each, after the venv exists.", ""]
-    if res.get("sweeps"):
-        lines += _sweeps(res["sweeps"])
     return "\n".join(lines + _hostile(res))
 
 

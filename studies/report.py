@@ -15,6 +15,7 @@ import numpy as np
 
 from harness import csim
 from harness.batch import HOLD_TOL, TRACK_TOL
+from harness.scenarios import ROBUST_B_RANGE as B_RANGE
 
 from . import engine, shipped, table
 
@@ -91,6 +92,7 @@ def _posture(entries, lines, name="posture"):
               "max error after reach p99 [m] | median peak abs(tau) [N m] | table |",
               "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     figs = {}                 # variant -> (starts, figure): the largest study of each variant
+    rates = {}                # variant -> (held 2 cm, ever reached, horizon) of its largest table
     for p, tab, prov in entries:
         c = _cols(tab)
         hz = float(prov["study"]["horizon"])
@@ -109,6 +111,7 @@ def _posture(entries, lines, name="posture"):
                          f"{_f(float(np.median(c['peak_abs_tau'][s])))} | `{p.name}` |")
             if n <= figs.get(v, (0, None))[0]:
                 continue
+            rates[v] = (100 * held2.mean(), 100 * ever.mean(), hz)
             g = prov["study"]["samples"]
             nxy, nth = g["nxy"], g["nth"]
             err = c["final_position_error"][s].reshape(nth, nxy, nxy)
@@ -132,8 +135,26 @@ def _posture(entries, lines, name="posture"):
             plt.close(fig)
             figs[v] = (n, fig_name)
     lines.append("")
+    lines += _posture_reading(rates)
     for v, (_, fig_name) in figs.items():
         lines += [f"![{name} {v}](figures/{fig_name})", ""]
+
+
+def _posture_reading(rates):
+    """Sentences comparing the variants present (held within HOLD_TOL, ever reached)."""
+    out = []
+    for v, (h, e, hz) in rates.items():
+        if "d_min=" in v:
+            out.append(f"Behind an absolute threshold (`{v}`) the raw law holds the goal from "
+                       f"{h:.1f} % of the starts although it reaches it from {e:.1f} %: near the "
+                       "goal abs(D) falls below the threshold, the torque is set to zero and the "
+                       "robot coasts away; the threshold, not (62), loses the goal.")
+    for mode in ("park", "raw"):
+        d, f = rates.get(f"exact:{mode}"), rates.get(f"exact:{mode}:float")
+        if d and f and d[2] == f[2]:
+            out.append(f"`exact:{mode}` holds from {d[0]:.1f} % of the starts in double and "
+                       f"{f[0]:.1f} % in float over {d[2]:g} s.")
+    return [" ".join(out), ""] if out else []
 
 
 def _posture_goals(entries, lines):
@@ -181,11 +202,15 @@ def _mismatch(entries, lines):
               "and the paper's wheel-speed noise; `circle, tangent` the circle with its tangent "
               "as the heading reference (feasible) from theta(0) = pi/2 - 0.01, no noise. "
               f"**success**: not diverged, status always 0, final position error <= {TRACK_TOL} m; "
-              "**<= 1 mm**: the same with final error <= 1 mm.", "",
+              "**<= 1 mm**: the same with final error <= 1 mm. b = r/(2L) of eq. (8) turns "
+              "wheel speeds into the heading rate; b0 is the controller's, b the plant's. "
+              "**failed, b outside**: failures whose plant b lies outside the robust variant's "
+              f"projection range [{B_RANGE[0]:g}, {B_RANGE[1]:g}] x b0; **failed, b0 < b**: "
+              "failures whose controller underestimates b.", "",
               "| reference | rel | variant | abs(tau) max | draws | horizon [s] | success % | "
               "<= 1 mm % | diverged | status != 0 | final error p50 / p95 [m] | "
-              "corr(final error, abs(b/b0 - 1)) |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+              "corr(final error, abs(b/b0 - 1)) | failed: b outside / b0 < b |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     fig, ax = plt.subplots(figsize=(8, 4.2))
     for p, tab, prov in entries:
         c = _cols(tab)
@@ -197,15 +222,18 @@ def _mismatch(entries, lines):
                 div = c["diverged"][s]
                 fin = c["final_position_error"][s]
                 ok = (~div) & (c["worst_status"][s] == 0) & (fin <= TRACK_TOL)
-                b = np.abs(c["factor_r"][s] / c["factor_L"][s] - 1.0)
+                b0_b = c["factor_r"][s] / c["factor_L"][s]      # controller's b / plant's b
+                b = np.abs(b0_b - 1.0)
                 corr = float(np.corrcoef(b[~div], fin[~div])[0, 1]) if (~div).sum() > 2 else None
                 fine = ok & (fin <= 1e-3)
+                outside = (1.0 / b0_b < B_RANGE[0]) | (1.0 / b0_b > B_RANGE[1])
                 lines.append(f"| {_reference(st)} | +-{100 * rel:.0f} % | {v} | {tm:g} | "
                              f"{int(s.sum())} | {st['horizon']:.4g} | {100 * ok.mean():.1f} | "
                              f"{100 * fine.mean():.1f} | {int(div.sum())} | "
                              f"{int((c['worst_status'][s] != 0).sum())} | "
                              f"{_f(float(np.median(fin)))} / {_f(float(np.percentile(fin, 95)))} | "
-                             f"{_f(corr, 2)} |")
+                             f"{_f(corr, 2)} | {int((~ok & outside).sum())} / "
+                             f"{int((~ok & (b0_b < 1.0)).sum())} of {int((~ok).sum())} |")
                 if v == "exact" and tm == 0 and (~div).any() and _reference(st) == "circle":
                     ax.hist(np.log10(np.clip(fin[~div], 1e-6, None)), bins=60, histtype="step",
                             label=f"+-{100 * rel:.0f} % ({int(s.sum())} draws)")

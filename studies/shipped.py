@@ -8,6 +8,7 @@
                 any heading) from starts within +-5 m of them, 300 s.
 ``mismatch``    circle tracking (74) with the controller's (r, L, m, I, d) off by uniform
                 factors in [1 - rel, 1 + rel], without and with |tau| <= 1.5 N m.
+``mismatch_period``  the same over one period of the circle (125.7 s), 500 draws.
 ``mismatch_lemniscate``  the same on the lemniscate (75) with the paper's wheel-speed
                 noise, over one period of the reference.
 ``mismatch_tangent``     the same on the circle with a feasible heading reference (the
@@ -96,6 +97,14 @@ def noise(cases=20, controllers=TRACKING_VARIANTS, horizon=20.0, chunk=50):
                  horizon=horizon, chunk=chunk)
 
 
+def mismatch_period(cases=500, rel=0.2, controllers=BACKSTEPPING_VARIANTS, horizon=None,
+                    chunk=50, tau_max=(0.0, TAU_MAX_SAT)):
+    """Mismatch draws on the circle over one period of the reference."""
+    return _mismatch_study("mismatch_period", "circle", cases, rel, controllers,
+                           hs.scenario("circle", "exact").t_end if horizon is None else horizon,
+                           chunk, tau_max, {"noise_power": [0.0, 0.0]})
+
+
 def mismatch_lemniscate(cases=500, rel=0.2, controllers=BACKSTEPPING_VARIANTS, horizon=None,
                         chunk=50, tau_max=(0.0, TAU_MAX_SAT)):
     """Mismatch draws on the lemniscate with the paper's noise (horizon: one period)."""
@@ -116,5 +125,6 @@ def mismatch_tangent(cases=500, rel=0.2, controllers=BACKSTEPPING_VARIANTS, hori
                             "x0": x0})
 
 
-SHIPPED = {"posture": posture, "posture_hold": posture_hold, "posture_goals": posture_goals, "mismatch": mismatch, "mismatch_lemniscate": mismatch_lemniscate,
+SHIPPED = {"posture": posture, "posture_hold": posture_hold, "posture_goals": posture_goals, "mismatch": mismatch,
+           "mismatch_period": mismatch_period, "mismatch_lemniscate": mismatch_lemniscate,
            "mismatch_tangent": mismatch_tangent, "saturation": saturation, "noise": noise}

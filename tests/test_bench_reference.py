@@ -2,7 +2,6 @@
 (b) the hand-written (57)/(58) against wmr_ctrl_paper(_f), (a) the SymPy-cse print against
 both generated variants, and the mismatch driver against the harness at zero mismatch."""
 import ctypes
-import math
 
 import numpy as np
 import pytest
@@ -92,27 +91,6 @@ def test_sympy_reference_source_is_generated_not_committed():
     proto, src, ntemp = refgen.function_source(build_model().function("ctrl_paper"), "float")
     assert "sinf(" in src and " sin(" not in src and ntemp > 0
     assert "const float p_3 = p[3];" in src      # the inertia symbol I is renamed
-
-
-def test_mismatch_driver_matches_harness_at_zero_mismatch(tmp_path):
-    from bench import sweep
-    from harness import csim, metrics
-    from harness.scenarios import scenario
-    sc = scenario("circle", "exact", noise_power=(0.0, 0.0), t_end=3.0)
-    meta = csim.run(sc, tmp_path / "h.csv")
-    m = metrics.compute(csim.load_csv(meta["csv"]), meta)
-    exe = sweep._build_mismatch_driver(tmp_path)
-    line = sweep.case_line("exact", 0.0, sc, np.array(sc.p), np.array(sc.p))
-    (row,) = sweep.run_batch(exe, [line], jobs=1)
-    assert int(row[0]) == 0 and int(row[1]) == 0
-    assert math.isclose(float(row[3]), m["rmse_x"], rel_tol=1e-9)
-    assert math.isclose(float(row[4]), m["rmse_y"], rel_tol=1e-9)
-    assert math.isclose(float(row[5]), m["rmse_theta"], rel_tol=1e-9)
-    assert math.isclose(float(row[7]), m["peak_abs_tau"], rel_tol=1e-9)
-    # and a 20 % mismatch changes the result (the controller really gets p_ctrl)
-    line2 = sweep.case_line("exact", 0.0, sc, np.array(sc.p), np.array(sc.p) * 1.2)
-    (row2,) = sweep.run_batch(exe, [line2], jobs=1)
-    assert abs(float(row2[3]) - m["rmse_x"]) > 1e-6
 
 
 @pytest.mark.parametrize("variant", ("paper", "exact"))
