@@ -176,8 +176,9 @@ def _throughput(t):
             f"| C harness (`wmr_sim`) | {c['steps']} RK4 steps ({c['t_end']:.1f} s), CSV reduced "
             f"to 2 rows, median of {len(c['wall_runs'])} | {c['steps_per_s']:.3g} | "
             f"{c['wall_median']:.3f} s | 1 |",
-            *([f"| batch driver (`harness/c/wmr_batch.c`, the same loop, metrics in C, no "
-               f"files; target >= 1e7) | {t['batch_driver']['cases']} cases x "
+            *([f"| batch driver (`harness/c/wmr_batch.c`, the same loop, groups of 8 cases in "
+               f"lockstep, metrics in C, no files; target >= 1e7: "
+               f"{_met(t['batch_driver']['steps_per_s'] >= 1e7)}) | {t['batch_driver']['cases']} cases x "
                f"{t['batch_driver']['t_end']:.1f} s in one call, one core, median of "
                f"{len(t['batch_driver']['wall_runs'])} | {t['batch_driver']['steps_per_s']:.3g} | "
                f"{t['batch_driver']['wall_median']:.3f} s | "
@@ -305,6 +306,11 @@ def render(res):
         lines.append(f"| C harness >= {PY_RATIO_TARGET:.0f} x the Python loop | "
                      f"{t['ratio_c_vs_python_steps']:.0f} x | "
                      f"{_met(t['ratio_c_vs_python_steps'] >= PY_RATIO_TARGET)} |")
+        bd = t.get("batch_driver")
+        if bd:
+            lines.append(f"| batch driver >= 1e7 closed-loop RK4 steps/s on one core (circle, exact, "
+                         f"controller every step) | {bd['steps_per_s']:.3g} ({bd['cases']} cases, "
+                         f"median of {len(bd['wall_runs'])}) | {_met(bd['steps_per_s'] >= 1e7)} |")
     w = res.get("wall_times")
     if w:
         lines.append(f"| `make derive` <= 60 s | {w['derive']['wall_s']:.1f} s | "

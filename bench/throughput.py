@@ -115,12 +115,12 @@ def scipy_ivp(horizon=10.0):
             "success": bool(sol.success)}
 
 
-def batch_driver(reps=5, cases=8, t_end=None):
+def batch_driver(reps=5, cases=64, t_end=None):
     """Median wall time and RK4 steps/s of the batch driver (``harness/batch.py``), one core.
 
-    ``cases`` copies of the circle scenario in one call (the metrics computed in C, no
-    files); the library is loaded before timing.  The target of the batch driver is
-    >= 1e7 steps/s.
+    ``cases`` copies of the circle scenario in one call (groups of WMR_LOOP_LANES in
+    lockstep, the metrics computed in C, no files); the library is loaded before timing.
+    The target of the batch driver is >= 1e7 steps/s.
     """
     from harness import batch
     kw = {"t_end": t_end} if t_end else {}

@@ -22,11 +22,12 @@ def _generate(outdir):
 def check(target):
     """Regenerate into a temporary folder and diff against ``target``; return an exit code."""
     target = pathlib.Path(target)
-    from .registry import BUILD_FILES
+    from .registry import BUILD_FILES, LANES_FILE
     with tempfile.TemporaryDirectory() as tmp:
         fresh = {p.relative_to(tmp).as_posix(): p.read_text() for p in _generate(tmp)}
     have = {p.name: p.read_text() for p in sorted(target.glob("wmr*.[ch]"))}
-    have.update({n: (target / n).read_text() for n in BUILD_FILES if (target / n).exists()})
+    have.update({n: (target / n).read_text() for n in (*BUILD_FILES, LANES_FILE)
+                 if (target / n).exists()})
     bad = 0
     for name in sorted(set(fresh) | set(have)):
         if name not in have:

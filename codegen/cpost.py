@@ -221,3 +221,53 @@ def work_usage(src):
     _, bodies = extract_kernels(src)
     code = "".join(text.split("{", 1)[1] for _, text in bodies)
     return (re.search(r"\biw\b", code) is not None, re.search(r"\bw\b", code) is not None)
+
+
+_ARG_REF = re.compile(r"\barg\[(\d+)\]\[(\d+)\]")
+_RES_REF = re.compile(r"\bres\[(\d+)\]\[(\d+)\]")
+_RES_TEST = re.compile(r"\bif \(res\[(\d+)\]!=0\) ")
+
+
+def lane_kernels(kernels, lanes_macro="WMR_LANES"):
+    """Lane versions of post-processed kernels (the output of :func:`kernel_source`, double).
+
+    Each kernel ``static int K(arg, res, iw, w, mem)`` becomes
+    ``static inline void K_lanes(const double *const *arg, double *const *res)``: entry ``j`` of
+    port ``i`` of lane ``l`` is ``arg[i][j * WMR_LANES + l]`` (structure of arrays), and the
+    body runs in a ``#pragma omp simd`` loop over the lanes.  The statements are
+    CasADi's: only the indexing of the ports changes.  Helpers (``*_sq``) are kept as they
+    are.  Kernels that use the work vectors are refused (CasADi 3.8 keeps temporaries in
+    locals).  Null tests on output ports are dropped: every port gets an array.
+
+    Returns
+    -------
+    str
+    """
+    helpers, parts = [], []
+    pos = 0
+    for mt in re.finditer(r"^static int (\w+)\(const double\*\* arg, double\*\* res, int\* iw, "
+                          r"double\* w, int mem\) \{$", kernels, re.M):
+        helpers.append(kernels[pos:mt.start()])
+        text = _block(kernels, mt.start())
+        pos = mt.start() + len(text)
+        body = text.split("{", 1)[1].rsplit("return 0;", 1)[0]
+        body = body.replace("(void)iw; (void)w; (void)mem;", "")
+        if re.search(r"\b(iw|w|mem)\b", body):
+            raise UnexpectedCasadiOutput(f"{mt.group(1)} uses the work vectors; no lane form")
+        ins = sorted({int(m.group(1)) for m in _ARG_REF.finditer(body)})
+        outs = sorted({int(m.group(1)) for m in _RES_REF.finditer(body)})
+        body = _ARG_REF.sub(lambda m: f"A{m.group(1)}[{m.group(2)} * {lanes_macro} + l]", body)
+        body = _RES_REF.sub(lambda m: f"R{m.group(1)}[{m.group(2)} * {lanes_macro} + l]", body)
+        body = _RES_TEST.sub("", body)
+        ptrs = "".join(f"  const double *restrict A{i} = arg[{i}];\n" for i in ins)
+        ptrs += "".join(f"  double *restrict R{i} = res[{i}];\n" for i in outs)
+        lines = [ln for ln in body.strip("\n").split("\n") if ln.strip()]
+        parts.append(f"static inline void {mt.group(1)}_lanes(const double *const *arg, "
+                     f"double *const *res)\n"
+                     f"{{\n{ptrs}  int l;\n#pragma omp simd\n  for (l = 0; l < {lanes_macro}; ++l) {{\n"
+                     + "\n".join("  " + ln for ln in lines) + "\n  }\n}\n")
+    if not parts:
+        raise UnexpectedCasadiOutput("no kernel found")
+    helpers.append(kernels[pos:])
+    head = re.sub(r"^static ", "static inline ", "".join(h for h in helpers if h.strip()), flags=re.M)
+    return (head.strip() + "\n\n" if head.strip() else "") + "\n".join(parts)

@@ -39,6 +39,10 @@ LIB_VERSION = "0.1.0"
 #: Build-system files emitted next to the C (output path -> template in codegen/c/buildsys/).
 BUILD_FILES = {"CMakeLists.txt": "CMakeLists.txt.in", "wmr.pc.in": "wmr.pc.in",
                "cmake/arm-none-eabi-cortex-m4f.cmake": "arm-none-eabi-cortex-m4f.cmake.in"}
+#: The simulator's lane kernels (harness/c/wmr_loop.c): file, lanes per call, functions.
+LANES_FILE = "sim/wmr_lanes.h"
+LANES = 8
+LANE_FUNCTIONS = ("plant", "ref_circle", "ref_lemniscate", "ctrl_exact")
 #: ports whose entries are physical parameters or gains, checked before evaluation.
 CHECKED_PORTS = ("p", "k", "dt")
 #: entries of the checked ports of either sign (finite only; all others must be > 0): the
@@ -219,6 +223,7 @@ class GenerateContext:
             for real in PRECISIONS:
                 files[cf.filename(real)] = self._source(cf, real)
         files.update(self._build_files(sorted(files)))
+        files[LANES_FILE] = self._lanes()
         return dict(sorted(files.items()))
 
     def _build_files(self, names):
@@ -266,6 +271,29 @@ class GenerateContext:
                 path.write_text(text)
             written.append(path)
         return written
+
+    def _lanes(self):
+        """The simulator's lane kernels: the double kernels of :data:`LANE_FUNCTIONS`, each
+        evaluated for WMR_LANES cases per call (:func:`codegen.cpost.lane_kernels`)."""
+        by_name = {cf.name: cf for cf in self.functions}
+        out = [f"/* {banner()}\n *\n"
+               " * Lane kernels of the closed-loop simulator (harness/c/wmr_loop.c), not part of the\n"
+               " * library: the double CasADi kernels of " + ", ".join(LANE_FUNCTIONS) + ",\n"
+               " * each statement as in the library's file, for WMR_LANES cases per call (port i,\n"
+               " * entry j, lane l at arg[i][j * WMR_LANES + l]).  The lane loops vectorise with\n"
+               " * -fopenmp-simd; sin and cos are declared SIMD-callable (glibc libmvec, link\n"
+               " * -lmvec; build with -fno-builtin-sin -fno-builtin-cos so that they are not fused\n"
+               " * into a scalar sincos).\n */",
+               "#ifndef WMR_LANES_H", "#define WMR_LANES_H", "", "#include <math.h>", "",
+               f"#define WMR_LANES {LANES}", "",
+               "#pragma omp declare simd notinbranch", "double sin(double);",
+               "#pragma omp declare simd notinbranch", "double cos(double);", ""]
+        for name in LANE_FUNCTIONS:
+            cf = by_name[name]
+            kern = self._kernels(cf, "double")[0]
+            out += [f"/* ---- {name}: {cf.spec.doc.splitlines()[0]} Equations: "
+                    f"{cf.spec.equations}. */", cpost.lane_kernels(kern)]
+        return "\n".join(out) + "\n#endif\n"
 
     # ------------------------------------------------------------------ header
     def _controller_spec(self):

@@ -91,7 +91,7 @@ def build(cc=None):
     sources = sorted(gdir.glob("*.c"))
     cc = cc or os.environ.get("CC", "cc")
     h = hashlib.sha256()
-    for p in [*BATCH_SOURCES, *sorted(C_DIR.glob("*.h")), *sorted(gdir.glob("*.h")), *sources]:
+    for p in [*BATCH_SOURCES, *sorted(C_DIR.glob("*.h")), *csim.headers(gdir), *sources]:
         h.update(p.name.encode())
         h.update(p.read_bytes())
     h.update(" ".join((cc, *CFLAGS)).encode())
@@ -100,8 +100,8 @@ def build(cc=None):
     if lib.is_file():
         return lib
     tmp = lib.with_suffix(f".tmp{os.getpid()}")
-    cmd = [cc, *CFLAGS, f"-I{gdir}", f"-I{C_DIR}", *map(str, sources), *map(str, BATCH_SOURCES),
-           "-lm", "-o", str(tmp)]
+    cmd = [cc, *CFLAGS, *csim.includes(gdir), *map(str, sources), *map(str, BATCH_SOURCES),
+           *csim.LIBS, "-o", str(tmp)]
     import subprocess
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode != 0:

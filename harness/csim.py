@@ -23,7 +23,21 @@ SIM_SOURCE = ROOT / "harness" / "c" / "wmr_sim.c"
 LOOP_SOURCE = ROOT / "harness" / "c" / "wmr_loop.c"
 SIM_SOURCES = (SIM_SOURCE, LOOP_SOURCE)
 BUILD = ROOT / "build" / "harness"
-CFLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra")
+def _host_isa():
+    """``-mavx2`` when this machine has AVX2 (the loop's lane kernels then run 4 cases per
+    instruction instead of 2; the build is for the machine that runs it)."""
+    try:
+        flags = pathlib.Path("/proc/cpuinfo").read_text().split()
+    except OSError:
+        return ()
+    return ("-mavx2",) if "avx2" in flags else ()
+
+
+#: the loop's lane kernels vectorise with -fopenmp-simd; sin/cos stay separate SIMD calls
+#: (glibc libmvec) instead of a fused scalar sincos
+CFLAGS = ("-std=c99", "-O3", "-ffp-contract=off", "-Wall", "-Wextra", "-fopenmp-simd",
+          "-fno-builtin-sin", "-fno-builtin-cos", *_host_isa())
+LIBS = ("-lmvec", "-lm")
 
 
 class BuildError(RuntimeError):
@@ -37,6 +51,16 @@ class SimulationError(RuntimeError):
 def generated_dir():
     """Directory of the generated C (``WMR_GENERATED_C`` or ``generated_c/``)."""
     return pathlib.Path(os.environ.get("WMR_GENERATED_C", ROOT / "generated_c")).resolve()
+
+
+def headers(gdir):
+    """The generated headers the loop includes (the library's and the lane kernels)."""
+    return [*sorted(gdir.glob("*.h")), *sorted((gdir / "sim").glob("*.h"))]
+
+
+def includes(gdir):
+    """Include flags of the loop's build: the library, its lane kernels, harness/c."""
+    return [f"-I{gdir}", f"-I{gdir / 'sim'}", f"-I{SIM_SOURCE.parent}"]
 
 
 def build(cc=None):
@@ -57,8 +81,7 @@ def build(cc=None):
         raise BuildError(f"no generated C sources in {gdir}")
     cc = cc or os.environ.get("CC", "cc")
     h = hashlib.sha256()
-    for p in [*SIM_SOURCES, *sorted(SIM_SOURCE.parent.glob("*.h")), header, *sorted(gdir.glob("*.h")),
-              *sources]:
+    for p in [*SIM_SOURCES, *sorted(SIM_SOURCE.parent.glob("*.h")), *headers(gdir), *sources]:
         h.update(p.name.encode())
         h.update(p.read_bytes())
     h.update(" ".join((cc, *CFLAGS)).encode())
@@ -67,8 +90,8 @@ def build(cc=None):
     if exe.is_file():
         return exe
     tmp = exe.with_suffix(f".tmp{os.getpid()}")
-    cmd = [cc, *CFLAGS, f"-I{gdir}", f"-I{SIM_SOURCE.parent}", *map(str, sources),
-           *map(str, SIM_SOURCES), "-lm", "-o", str(tmp)]
+    cmd = [cc, *CFLAGS, *includes(gdir), *map(str, sources), *map(str, SIM_SOURCES), *LIBS,
+           "-o", str(tmp)]
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode != 0:
         raise BuildError("compiling the simulator failed:\n" + " ".join(cmd) + "\n" + res.stderr)

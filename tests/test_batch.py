@@ -153,3 +153,20 @@ def test_hostile_fields_are_refused_or_run_safely():
                 ran += 1
                 assert r["diverged"] or r["worst_status"] != 0 or np.isfinite(r["rmse_x"]), (name, j, v)
     assert refused > 20 and ran > 10
+
+
+def test_results_do_not_depend_on_the_group():
+    """Cases run in lockstep groups; each case's results are the same bit for bit whatever
+    its neighbours and its place in a group (and alone, as the CSV harness runs it)."""
+    scs = _cases()
+    arr = np.concatenate([batch.cases(sc) for sc in scs])
+    a = batch.run(arr)
+    perm = np.random.default_rng(3).permutation(len(arr))
+    b = batch.run(arr[perm])
+    alone = [batch.run(arr[i:i + 1])[0] for i in (0, 21, 33, 47)]
+    for name in batch.RESULT.names:
+        if name == "reason":
+            continue
+        np.testing.assert_array_equal(a[name][perm], b[name], err_msg=name)
+        for i, r in zip((0, 21, 33, 47), alone):
+            np.testing.assert_array_equal(a[name][i], r[name], err_msg=f"{name} {i}")

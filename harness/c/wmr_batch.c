@@ -2,7 +2,7 @@
  * wmr_batch.c -- many closed-loop cases per call, metrics into an array, no files.
  *
  * The loop is wmr_loop.c, the same code the CSV simulator wmr_sim.c runs, without the row
- * callback.  Built as a shared library and called from Python (harness/batch.py, ctypes);
+ * callback, on groups of WMR_LOOP_LANES cases in lockstep.  Built as a shared library and called from Python (harness/batch.py, ctypes);
  * wmr_batch_layout() describes the structs so that the caller can check its mirror of them.
  * Hand-written; no formulas of the paper here.
  */
@@ -20,8 +20,9 @@ int wmr_batch_run(const wmr_case *cases, long n, wmr_result *out, long *bad)
     *bad = -1;
     for (i = 0; i < n; i++)
         if (wmr_case_check(&cases[i])) { *bad = i; return 2; }
-    for (i = 0; i < n; i++)
-        wmr_loop_run(&cases[i], &out[i], NULL, NULL);
+    for (i = 0; i < n; i += WMR_LOOP_LANES)
+        wmr_loop_run_lanes(&cases[i], n - i < WMR_LOOP_LANES ? n - i : WMR_LOOP_LANES, &out[i],
+                           NULL, NULL);
     return 0;
 }
 

@@ -8,8 +8,8 @@
 #include <string.h>
 
 #include "wmr.h"
+#include "wmr_lanes.h"
 #include "wmr_loop.h"
-#include "wmr_rk4.h"
 
 #define WMR_LOOP_PI 3.14159265358979323846
 
@@ -247,6 +247,21 @@ int wmr_loop_ctrl_init(const wmr_case *c, wmr_loop_ctrl *cs)
     return wmr_state_init_f(&cs->cf, &cs->stf);
 }
 
+/* d_min > 0: an absolute threshold |D| < d_min on top of the library (zero torque, status
+ * WMR_E_SINGULAR, diag zero but D), outside the parked mode. */
+static int d_min_gate(const wmr_case *c, int st, int mode, double tau[2], double diag[WMR_NDIAG])
+{
+    int i;
+    if (c->d_min > 0 && st == WMR_OK && mode != WMR_MODE_PARKED && !(fabs(diag[WMR_DIAG_D]) >= c->d_min)) {
+        double D = diag[WMR_DIAG_D];
+        for (i = 0; i < WMR_NDIAG; i++) diag[i] = 0.0;
+        diag[WMR_DIAG_D] = D;
+        tau[0] = tau[1] = 0.0;
+        st = WMR_E_SINGULAR;
+    }
+    return st;
+}
+
 /* The backstepping controllers: tracking with the reference jet; posture either through the
  * library's posture mode (park_mode) or as the raw law (62)/(69) on the state in the goal
  * frame with the zero reference.  d_min > 0 emulates an absolute threshold |D| < d_min
@@ -293,14 +308,7 @@ static int backstepping(const wmr_case *c, wmr_loop_ctrl *cs, const double xm[WM
         for (i = 0; i < 2; i++) tau[i] = tf[i];
         for (i = 0; i < WMR_NDIAG; i++) diag[i] = df[i];
     }
-    if (c->d_min > 0 && st == WMR_OK && *mode != WMR_MODE_PARKED && !(fabs(diag[WMR_DIAG_D]) >= c->d_min)) {
-        double D = diag[WMR_DIAG_D];
-        for (i = 0; i < WMR_NDIAG; i++) diag[i] = 0.0;
-        diag[WMR_DIAG_D] = D;
-        tau[0] = tau[1] = 0.0;
-        st = WMR_E_SINGULAR;
-    }
-    return st;
+    return d_min_gate(c, st, *mode, tau, diag);
 }
 
 /* The robust variant (extension beyond the paper): its state (integrators, heading and b
@@ -385,129 +393,434 @@ static void acc_row(Acc *a, const wmr_case *c, double t, const double x[WMR_NX],
     a->ep = ep; a->eth = eth; a->last_t = t;
 }
 
-int wmr_loop_run(const wmr_case *c, wmr_result *res, wmr_row_fn row_fn, void *user)
-{
-    double x[WMR_NX], xm[WMR_NX] = {0}, ref[WMR_NREF] = {0}, tau[2] = {0, 0}, diag[WMR_NDIAG] = {0};
-    double cmd[2] = {0, 0}, noise[2] = {0, 0}, sigma[2], th_ref = 0.0, tau_sq_int = 0.0;
-    double tau_abs_max_win = 0.0, peak = 0.0, t = 0.0, t_stop = 0.0, nan = NAN;
-    long nsub, nsteps, i, ctrl_idx = 0, noise_idx = -1, rows = 0, sub = 0, row_ctr = 0;
-    int j, status = 0, status_worst_win = 0, worst = 0, diverged = 0, stop = 0, mode = -1;
-    long parked = 0, turning = 0;
-    wmr_loop_ctrl cs;
-    const char *reason = "";
+/* ---------------------------------------------------------------- lanes
+ * Up to WMR_LANES cases run in lockstep (step i of every case at once).  The plant, the
+ * references and the exact tracking law are evaluated for all lanes per call by the lane
+ * kernels of generated_c/sim/wmr_lanes.h (the library's CasADi statements, vectorised across
+ * the lanes), with the entry points' rules applied per lane below; every other controller
+ * is called per lane through wmr_loop_control.  A case alone runs in a group of one: the
+ * other lanes are padding, so its arithmetic does not depend on the group. */
+#define W WMR_LANES
+typedef char wmr_loop_lanes_match[(WMR_LOOP_LANES == WMR_LANES) ? 1 : -1];
+
+typedef struct {                 /* one case of a group */
+    const wmr_case *c;
+    wmr_result *res;
+    /* copies of the group's arrays, made where they are read one case at a time (rows,
+     * the per-case controllers, the end of a run) */
+    double x[WMR_NX], xm[WMR_NX], ref[WMR_NREF], tau[2], diag[WMR_NDIAG];
+    double cmd[2], noise[2], sigma[2], th_ref, tau_abs_max_win, peak, t, t_stop;
+    long nsub, nsteps, ctrl_idx, noise_idx, rows, sub, row_ctr, parked, turning;
+    int status, status_worst_win, worst, diverged, stop, mode, done, fast, sample;
+    const char *reason;
     Rng rng[2];
     Acc a;
-    wmr_row r;
+    wmr_loop_ctrl cs;
+} Lane;
 
+typedef struct {                 /* the group's state and the lane kernels' ports (entry j of
+                                    lane l at [j * W + l]) */
+    double x[WMR_NX * W], xn[WMR_NX * W], xm[WMR_NX * W], tau[2 * W], p[WMR_NP * W], h[W];
+    double tsq[W], noise[2 * W], bpos[W], bomega[W];
+    double t[W], rp[WMR_NRP * W], ref[WMR_NREF * W], rtmp[WMR_NREF * W];
+    double pc[WMR_NP * W], k[WMR_NK * W], tau_c[2 * W], diag_c[WMR_NDIAG * W], diag[WMR_NDIAG * W];
+    double samp[W], mask[W], commit[W];
+    int st[W];
+} Soa;
+
+/* 1 where every entry of the n rows is finite: v - v is 0 for a finite v, NaN otherwise */
+static void lanes_finite(const double *v, int n, double acc[W])
+{
+    int j, l;
+    for (l = 0; l < W; l++) acc[l] = 0.0;
+    for (j = 0; j < n; j++)
+#pragma omp simd
+        for (l = 0; l < W; l++) acc[l] += v[j * W + l] - v[j * W + l];
+}
+
+/* wmr_plant for every lane: the derivative, zero where an input or the result is not
+ * finite (the parameters are checked once per case) */
+static void plant_lanes(const double *x, const double *tau, const double *p, double *xdot)
+{
+    const double *arg[3];
+    double *res[1], acc[W];
+    int j, l;
+    arg[0] = x; arg[1] = tau; arg[2] = p; res[0] = xdot;
+    wmr_plant_kernel_lanes(arg, res);
+    lanes_finite(x, WMR_NX, acc);
+    {
+        double a2[W], a3[W];
+        lanes_finite(tau, 2, a2);
+        lanes_finite(xdot, WMR_NX, a3);
+#pragma omp simd
+        for (l = 0; l < W; l++) acc[l] += a2[l] + a3[l];
+    }
+    for (j = 0; j < WMR_NX; j++)
+#pragma omp simd
+        for (l = 0; l < W; l++) xdot[j * W + l] = acc[l] == 0.0 ? xdot[j * W + l] : 0.0;
+}
+
+/* One fixed-step RK4 step of the plant (13) per lane, the torques held (zero-order hold),
+ * step h[l]: the arithmetic of harness/c/wmr_rk4.h, lane by lane. */
+static void rk4_lanes(const double *x, const double *tau, const double *p, const double *h,
+                      double *xn)
+{
+    double k1[WMR_NX * W], k2[WMR_NX * W], k3[WMR_NX * W], k4[WMR_NX * W], xt[WMR_NX * W];
+    int j, l;
+    plant_lanes(x, tau, p, k1);
+    for (j = 0; j < WMR_NX; j++)
+#pragma omp simd
+        for (l = 0; l < W; l++) xt[j * W + l] = x[j * W + l] + 0.5 * h[l] * k1[j * W + l];
+    plant_lanes(xt, tau, p, k2);
+    for (j = 0; j < WMR_NX; j++)
+#pragma omp simd
+        for (l = 0; l < W; l++) xt[j * W + l] = x[j * W + l] + 0.5 * h[l] * k2[j * W + l];
+    plant_lanes(xt, tau, p, k3);
+    for (j = 0; j < WMR_NX; j++)
+#pragma omp simd
+        for (l = 0; l < W; l++) xt[j * W + l] = x[j * W + l] + h[l] * k3[j * W + l];
+    plant_lanes(xt, tau, p, k4);
+    for (j = 0; j < WMR_NX; j++)
+#pragma omp simd
+        for (l = 0; l < W; l++)
+            xn[j * W + l] = x[j * W + l] + h[l] / 6.0 * (k1[j * W + l] + 2.0 * k2[j * W + l]
+                                                         + 2.0 * k3[j * W + l] + k4[j * W + l]);
+}
+
+/* wmr_ref_circle / wmr_ref_lemniscate for every lane (zero where the result is not finite;
+ * t and rp are checked once per case) */
+static void ref_lanes(int which, const double *t, const double *rp, double *ref)
+{
+    const double *arg[2];
+    double *res[1], acc[W];
+    int j, l;
+    arg[0] = t; arg[1] = rp; res[0] = ref;
+    if (which == WMR_LOOP_CIRCLE) wmr_ref_circle_kernel_lanes(arg, res);
+    else wmr_ref_lemniscate_kernel_lanes(arg, res);
+    lanes_finite(ref, WMR_NREF, acc);
+    for (j = 0; j < WMR_NREF; j++)
+#pragma omp simd
+        for (l = 0; l < W; l++) ref[j * W + l] = acc[l] == 0.0 ? ref[j * W + l] : 0.0;
+}
+
+/* wmr_ctrl_exact_step for every lane (a context made by wmr_init: p and k checked): its
+ * rules, lane by lane -- non-finite x or ref: WMR_E_NONFINITE_INPUT; phi2 = -N/D undefined
+ * or beyond WMR_PHI2_MAX (D or N not finite, |N| > WMR_PHI2_MAX |D|, D = 0): WMR_E_SINGULAR;
+ * a non-finite result: WMR_E_NONFINITE_OUTPUT; on any error zero torque and diagnostics
+ * but diag[WMR_DIAG_D] = D (0 if not computed). */
+void wmr_loop_exact_lanes(const double *x, const double *ref, const double *p, const double *k,
+                          double *tau, double *diag, int *st)
+{
+    double dn[6 * W], in_ok[W], a2[W], out_ok[W], den[W];
+    const double *arg[5];
+    double *res[2];
+    int j, l;
+    arg[0] = x; arg[1] = ref; arg[2] = p; arg[3] = k; arg[4] = dn + 2 * W;
+    res[0] = dn; res[1] = 0;
+    wmr_ctrl_exact_kernel_den_lanes(arg, res);
+    lanes_finite(x, WMR_NX, in_ok);
+    lanes_finite(ref, WMR_NREF, a2);
+    for (l = 0; l < W; l++) {
+        double D = dn[l], N = dn[W + l];
+        if (!(in_ok[l] == 0.0 && a2[l] == 0.0)) { st[l] = WMR_E_NONFINITE_INPUT; den[l] = 0.0; continue; }
+        den[l] = isfinite(D) ? D : 0.0;
+        if (!isfinite(D) || !isfinite(N)) st[l] = WMR_E_SINGULAR;
+        else if (fabs(N) > (double)(WMR_PHI2_MAX) * fabs(D) || !(fabs(D) > 0)) st[l] = WMR_E_SINGULAR;
+        else st[l] = WMR_OK;
+    }
+    res[0] = tau; res[1] = diag;
+    wmr_ctrl_exact_kernel_lanes(arg, res);
+    lanes_finite(tau, 2, out_ok);
+    lanes_finite(diag, WMR_NDIAG, a2);
+    for (l = 0; l < W; l++)
+        if (st[l] == WMR_OK && !(out_ok[l] == 0.0 && a2[l] == 0.0)) st[l] = WMR_E_NONFINITE_OUTPUT;
+    for (l = 0; l < W; l++) {
+        if (st[l] == WMR_OK) continue;
+        for (j = 0; j < 2; j++) tau[j * W + l] = 0.0;
+        for (j = 0; j < WMR_NDIAG; j++) diag[j * W + l] = 0.0;
+        diag[WMR_DIAG_D * W + l] = den[l];
+    }
+}
+
+static void put_lane(double *soa, int l, const double *v, int n)
+{
+    int j;
+    for (j = 0; j < n; j++) soa[j * W + l] = v[j];
+}
+
+static void get_lane(const double *soa, int l, double *v, int n)
+{
+    int j;
+    for (j = 0; j < n; j++) v[j] = soa[j * W + l];
+}
+
+/* dst = mask ? src : dst, row by row */
+static void blend(double *dst, const double *src, const double mask[W], int rows)
+{
+    int j, l;
+    for (j = 0; j < rows; j++)
+#pragma omp simd
+        for (l = 0; l < W; l++) dst[j * W + l] = mask[l] != 0.0 ? src[j * W + l] : dst[j * W + l];
+}
+
+static int lane_init(Lane *L, const wmr_case *c, wmr_result *res)
+{
+    int j;
+    memset(L, 0, sizeof *L);
     memset(res, 0, sizeof *res);
-    memset(&a, 0, sizeof a);
-    a.first_band = a.first_tol = a.after_out_band = a.after_out_tol = nan;
-    if (wmr_loop_ctrl_init(c, &cs) != WMR_OK) return -1;
-    nsub = (long)floor(c->dt_ctrl / c->dt + 0.5);
-    nsteps = (long)floor(c->t_end / c->dt + 0.5);
+    L->c = c; L->res = res; L->reason = ""; L->mode = -1;
+    L->a.first_band = L->a.first_tol = L->a.after_out_band = L->a.after_out_tol = NAN;
+    L->noise_idx = -1;
+    L->nsub = (long)floor(c->dt_ctrl / c->dt + 0.5);
+    L->nsteps = (long)floor(c->t_end / c->dt + 0.5);
     for (j = 0; j < 2; j++) {
-        rng[j].s = c->seed * 2ULL + (uint64_t)j;   /* one independent stream per wheel */
-        rng[j].have = 0;
-        sigma[j] = c->noise_power[j] > 0 ? sqrt(c->noise_power[j] / c->noise_dt) : 0.0;
+        L->rng[j].s = c->seed * 2ULL + (uint64_t)j;   /* one independent stream per wheel */
+        L->rng[j].have = 0;
+        L->sigma[j] = c->noise_power[j] > 0 ? sqrt(c->noise_power[j] / c->noise_dt) : 0.0;
     }
-    for (j = 0; j < WMR_NX; j++) x[j] = c->x0[j];
-    r.x = x; r.ref = ref; r.tau = tau; r.diag = diag; r.xm = xm; r.cmd = cmd;
+    for (j = 0; j < WMR_NX; j++) L->x[j] = c->x0[j];
+    L->fast = c->controller == WMR_LOOP_EXACT && !c->precision_float && !c->park_mode
+              && c->reference != WMR_LOOP_POSTURE;
+    return wmr_loop_ctrl_init(c, &L->cs) == WMR_OK ? 0 : -1;
+}
 
-    for (i = 0; ; i++) {
-        t = (double)i * c->dt;
-        if (sub == 0) {   /* i % nsub == 0, counted instead of divided */
-            /* ---- control sample: measure, compute, hold */
-            if (sigma[0] > 0 || sigma[1] > 0) {
-                long idx = (long)floor(t / c->noise_dt + 1e-9);
-                if (idx != noise_idx) {
-                    noise_idx = idx;
-                    for (j = 0; j < 2; j++) noise[j] = sigma[j] * gauss(&rng[j]);
-                }
-            }
-            for (j = 0; j < WMR_NX; j++) xm[j] = x[j];
-            xm[3] += noise[0];
-            xm[4] += noise[1];
-            reference(c, t, ref);
-            status = wmr_loop_control(c, &cs, xm, ref, tau, diag, &th_ref, cmd, &mode);
-            if (status < 0 || status >= WMR_LOOP_NSTATUS) status = WMR_LOOP_NSTATUS;   /* unknown code */
-            res->status_count[status]++;
-            if (mode == WMR_MODE_PARKED) parked++;
-            if (mode == WMR_MODE_TURN) turning++;
-            if (status > worst) worst = status;
-            if (status > status_worst_win) status_worst_win = status;
-            if (c->tau_max > 0)
-                for (j = 0; j < 2; j++) {
-                    if (tau[j] > c->tau_max) tau[j] = c->tau_max;
-                    if (tau[j] < -c->tau_max) tau[j] = -c->tau_max;
-                }
-            for (j = 0; j < 2; j++)
-                if (fabs(tau[j]) > tau_abs_max_win) tau_abs_max_win = fabs(tau[j]);
-            if (row_ctr == 0 || i == nsteps) {   /* ctrl_idx % out_every == 0 */
-                acc_row(&a, c, t, x, ref, th_ref);
-                if (tau_abs_max_win > peak) peak = tau_abs_max_win;
-                if (row_fn) {
-                    r.t = t; r.th_ref = th_ref; r.status = status; r.tau_abs_max_win = tau_abs_max_win;
-                    r.status_worst_win = status_worst_win; r.tau_sq_int = tau_sq_int; r.mode = mode;
-                    if ((stop = row_fn(user, &r)) != 0) break;
-                }
-                rows++;
-                tau_abs_max_win = 0.0;
-                status_worst_win = 0;
-            }
-            ctrl_idx++;
-            if (++row_ctr == c->out_every) row_ctr = 0;
-        }
-        if (++sub == nsub) sub = 0;
-        if (i >= nsteps) { t_stop = t; break; }
-        {
-            double xn[WMR_NX];
-            for (j = 0; j < WMR_NX; j++) xn[j] = x[j];
-            rk4(xn, tau, c->p, c->dt);
-            for (j = 0; j < WMR_NX; j++) if (!isfinite(xn[j])) { diverged = 1; reason = "non-finite state"; }
-            if (!diverged && (fabs(xn[0]) > c->bound_pos || fabs(xn[1]) > c->bound_pos))
-                { diverged = 1; reason = "position beyond bound_pos"; }
-            if (!diverged && (fabs(xn[3]) > c->bound_omega || fabs(xn[4]) > c->bound_omega))
-                { diverged = 1; reason = "wheel speed beyond bound_omega"; }
-            if (diverged) { t_stop = t; break; }
-            for (j = 0; j < WMR_NX; j++) x[j] = xn[j];
-        }
-        tau_sq_int += (tau[0] * tau[0] + tau[1] * tau[1]) * c->dt;
+/* the case's copies of the group's arrays (x, measurement, reference, torque; the exact
+ * law's diagnostics) */
+static void lane_sync(Lane *L, const Soa *s, int l)
+{
+    get_lane(s->x, l, L->x, WMR_NX);
+    get_lane(s->xm, l, L->xm, WMR_NX);
+    get_lane(s->ref, l, L->ref, WMR_NREF);
+    get_lane(s->tau, l, L->tau, 2);
+    if (L->fast) get_lane(s->diag, l, L->diag, WMR_NDIAG);
+}
+
+/* one output row (metrics, callback); count: a regular row (resets the windows) */
+static void emit_row(Lane *L, const Soa *s, int lane, double t, wmr_row_fn row_fn, void *user,
+                     int count)
+{
+    const wmr_case *c = L->c;
+    wmr_row r;
+    lane_sync(L, s, lane);
+    acc_row(&L->a, c, t, L->x, L->ref, L->th_ref);
+    if (L->tau_abs_max_win > L->peak) L->peak = L->tau_abs_max_win;
+    if (row_fn) {
+        r.t = t; r.x = L->x; r.ref = L->ref; r.tau = L->tau; r.diag = L->diag; r.xm = L->xm;
+        r.cmd = L->cmd; r.th_ref = L->th_ref; r.status = L->status;
+        r.tau_abs_max_win = L->tau_abs_max_win; r.status_worst_win = L->status_worst_win;
+        r.tau_sq_int = s->tsq[lane]; r.mode = L->mode; r.lane = lane;
+        if ((L->stop = row_fn(user, &r)) != 0) return;
     }
-    res->steps = i;
-    if (diverged && !stop) {
+    if (count) {
+        L->rows++;
+        L->tau_abs_max_win = 0.0;
+        L->status_worst_win = 0;
+    }
+}
+
+static void lane_finish(Lane *L, const Soa *s, int lane, long steps, wmr_row_fn row_fn, void *user)
+{
+    wmr_result *res = L->res;
+    Acc *a = &L->a;
+    int j;
+    L->done = 1;
+    res->steps = steps;
+    if (L->diverged && !L->stop) {
         /* last row: the last finite state at t_stop */
-        acc_row(&a, c, t_stop, x, ref, th_ref);
-        if (tau_abs_max_win > peak) peak = tau_abs_max_win;
-        if (row_fn) {
-            r.t = t_stop; r.th_ref = th_ref; r.status = status; r.tau_abs_max_win = tau_abs_max_win;
-            r.status_worst_win = status_worst_win; r.tau_sq_int = tau_sq_int; r.mode = mode;
-            stop = row_fn(user, &r);
-        }
-        rows++;
+        emit_row(L, s, lane, L->t_stop, row_fn, user, 0);
+        L->rows++;
     }
-    res->diverged = diverged;
-    res->reason = reason;
-    res->t_stop = t_stop;
-    res->rows = rows;
-    res->control_samples = ctrl_idx;
-    res->parked_samples = parked;
-    res->turn_samples = turning;
-    res->worst_status = worst;
-    res->rmse_x = sqrt(a.sx / (double)a.n);
-    res->rmse_y = sqrt(a.sy / (double)a.n);
-    res->rmse_theta = sqrt(a.sth / (double)a.n);
-    res->max_position_error = a.maxe;
-    res->final_position_error = a.ep;
-    res->final_theta_error = fabs(a.eth);
-    res->peak_abs_tau = peak;
-    res->tau_sq_integral = tau_sq_int;
-    res->settling_time = (!diverged && a.last_in_band) ? (a.have_out_band ? a.after_out_band : 0.0) : nan;
-    res->first_time_band = a.first_band;
-    res->reached_at = a.first_tol;
-    res->ever_reached = a.ever;
-    res->max_error_after_reach = a.ever ? a.max_after : nan;
-    res->held_to_end = !diverged && a.last_in_tol;
-    res->held_since = res->held_to_end ? (a.have_out_tol ? a.after_out_tol : 0.0) : nan;
-    for (j = 0; j < WMR_NX; j++) res->x_final[j] = x[j];
-    return stop;
+    get_lane(s->x, lane, L->x, WMR_NX);
+    res->diverged = L->diverged;
+    res->reason = L->reason;
+    res->t_stop = L->t_stop;
+    res->rows = L->rows;
+    res->control_samples = L->ctrl_idx;
+    res->parked_samples = L->parked;
+    res->turn_samples = L->turning;
+    res->worst_status = L->worst;
+    res->rmse_x = sqrt(a->sx / (double)a->n);
+    res->rmse_y = sqrt(a->sy / (double)a->n);
+    res->rmse_theta = sqrt(a->sth / (double)a->n);
+    res->max_position_error = a->maxe;
+    res->final_position_error = a->ep;
+    res->final_theta_error = fabs(a->eth);
+    res->peak_abs_tau = L->peak;
+    res->tau_sq_integral = s->tsq[lane];
+    res->settling_time = (!L->diverged && a->last_in_band) ? (a->have_out_band ? a->after_out_band : 0.0) : NAN;
+    res->first_time_band = a->first_band;
+    res->reached_at = a->first_tol;
+    res->ever_reached = a->ever;
+    res->max_error_after_reach = a->ever ? a->max_after : NAN;
+    res->held_to_end = !L->diverged && a->last_in_tol;
+    res->held_since = res->held_to_end ? (a->have_out_tol ? a->after_out_tol : 0.0) : NAN;
+    for (j = 0; j < WMR_NX; j++) res->x_final[j] = L->x[j];
+}
+
+int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_fn row_fn, void *user)
+{
+    Lane lanes[W];
+    Soa s;
+    long i, active = 0;
+    int l, j, k, ret = 0, any[3];
+    if (n < 1 || n > W) return -2;
+    memset(&s, 0, sizeof s);
+    for (l = 0; l < W; l++) {
+        /* padding lanes (l >= n) repeat case 0's inputs and never report */
+        const wmr_case *c = &cases[l < n ? l : 0];
+        Lane *L = &lanes[l];
+        if (l < n && lane_init(L, c, &res[l]) == 0) {
+            active++;
+        } else {
+            if (l < n) ret = -1;
+            memset(L, 0, sizeof *L);
+            L->done = 1;
+        }
+        put_lane(s.x, l, c->x0, WMR_NX);
+        put_lane(s.p, l, c->p, WMR_NP);
+        put_lane(s.pc, l, c->p_ctrl, WMR_NP);
+        put_lane(s.k, l, c->k, WMR_NK);
+        put_lane(s.rp, l, c->rp, WMR_NRP);
+        s.h[l] = c->dt;
+        s.bpos[l] = c->bound_pos;
+        s.bomega[l] = c->bound_omega;
+    }
+    for (i = 0; active > 0; i++) {
+        /* ---- control samples: measurement (noise), references */
+        any[0] = any[1] = any[2] = 0;
+        for (l = 0; l < W; l++) {
+            Lane *L = &lanes[l];
+            const wmr_case *c = L->c;
+            s.samp[l] = 0.0;
+            if (L->done) continue;
+            L->t = (double)i * c->dt;
+            L->sample = L->sub == 0;   /* i % nsub == 0, counted instead of divided */
+            if (!L->sample) continue;
+            s.samp[l] = 1.0;
+            if (L->sigma[0] > 0 || L->sigma[1] > 0) {
+                long idx = (long)floor(L->t / c->noise_dt + 1e-9);
+                if (idx != L->noise_idx) {
+                    L->noise_idx = idx;
+                    for (j = 0; j < 2; j++) L->noise[j] = L->sigma[j] * gauss(&L->rng[j]);
+                    s.noise[l] = L->noise[0];
+                    s.noise[W + l] = L->noise[1];
+                }
+            }
+            if (c->reference == WMR_LOOP_POSTURE) {
+                reference(c, L->t, L->ref);
+                put_lane(s.ref, l, L->ref, WMR_NREF);
+            } else {
+                s.t[l] = L->t;
+                any[c->reference] = 1;
+            }
+            if (L->fast) any[2] = 1;
+        }
+#pragma omp simd
+        for (l = 0; l < W; l++) {   /* xm = x, the wheel speeds with their noise, at a sample */
+            if (s.samp[l] != 0.0) {
+                for (j = 0; j < 3; j++) s.xm[j * W + l] = s.x[j * W + l];
+                s.xm[3 * W + l] = s.x[3 * W + l] + s.noise[l];
+                s.xm[4 * W + l] = s.x[4 * W + l] + s.noise[W + l];
+            }
+        }
+        for (k = WMR_LOOP_CIRCLE; k <= WMR_LOOP_LEMNISCATE; k++) {
+            if (!any[k]) continue;
+            ref_lanes(k, s.t, s.rp, s.rtmp);
+            for (l = 0; l < W; l++)
+                s.mask[l] = (s.samp[l] != 0.0 && lanes[l].c->reference == k) ? 1.0 : 0.0;
+            blend(s.ref, s.rtmp, s.mask, WMR_NREF);
+        }
+        /* ---- controllers: the exact tracking law for the group at once, the others per case */
+        if (any[2]) {
+            wmr_loop_exact_lanes(s.xm, s.ref, s.pc, s.k, s.tau_c, s.diag_c, s.st);
+            for (l = 0; l < W; l++) s.mask[l] = (s.samp[l] != 0.0 && lanes[l].fast) ? 1.0 : 0.0;
+            blend(s.diag, s.diag_c, s.mask, WMR_NDIAG);
+        }
+        for (l = 0; l < W; l++) {
+            Lane *L = &lanes[l];
+            const wmr_case *c = L->c;
+            if (L->done) continue;
+            if (L->sample) {
+                if (L->fast) {
+                    L->tau[0] = s.tau_c[l];
+                    L->tau[1] = s.tau_c[W + l];
+                    L->cmd[0] = L->cmd[1] = 0.0;
+                    L->th_ref = s.ref[6 * W + l];
+                    L->mode = -1;
+                    L->status = s.st[l];
+                    if (c->d_min > 0) {
+                        get_lane(s.diag, l, L->diag, WMR_NDIAG);
+                        L->status = d_min_gate(c, L->status, L->mode, L->tau, L->diag);
+                        put_lane(s.diag, l, L->diag, WMR_NDIAG);
+                    }
+                } else {
+                    get_lane(s.xm, l, L->xm, WMR_NX);
+                    get_lane(s.ref, l, L->ref, WMR_NREF);
+                    L->status = wmr_loop_control(c, &L->cs, L->xm, L->ref, L->tau, L->diag,
+                                                 &L->th_ref, L->cmd, &L->mode);
+                }
+                if (L->status < 0 || L->status >= WMR_LOOP_NSTATUS) L->status = WMR_LOOP_NSTATUS;   /* unknown code */
+                L->res->status_count[L->status]++;
+                if (L->mode == WMR_MODE_PARKED) L->parked++;
+                if (L->mode == WMR_MODE_TURN) L->turning++;
+                if (L->status > L->worst) L->worst = L->status;
+                if (L->status > L->status_worst_win) L->status_worst_win = L->status;
+                if (c->tau_max > 0)
+                    for (j = 0; j < 2; j++) {
+                        if (L->tau[j] > c->tau_max) L->tau[j] = c->tau_max;
+                        if (L->tau[j] < -c->tau_max) L->tau[j] = -c->tau_max;
+                    }
+                for (j = 0; j < 2; j++)
+                    if (fabs(L->tau[j]) > L->tau_abs_max_win) L->tau_abs_max_win = fabs(L->tau[j]);
+                s.tau[l] = L->tau[0];
+                s.tau[W + l] = L->tau[1];
+                if (L->row_ctr == 0 || i == L->nsteps) {   /* ctrl_idx % out_every == 0 */
+                    emit_row(L, &s, l, L->t, row_fn, user, 1);
+                    if (L->stop) { ret = L->stop; lane_finish(L, &s, l, i, row_fn, user); active--; continue; }
+                }
+                L->ctrl_idx++;
+                if (++L->row_ctr == c->out_every) L->row_ctr = 0;
+            }
+            if (++L->sub == L->nsub) L->sub = 0;
+            if (i >= L->nsteps) { L->t_stop = L->t; lane_finish(L, &s, l, i, row_fn, user); active--; }
+        }
+        if (active == 0) break;
+        /* ---- plant: one RK4 step of every lane; a case whose next state is not finite or
+         * beyond the bounds stops at its last state */
+        rk4_lanes(s.x, s.tau, s.p, s.h, s.xn);
+        {
+            double fin[W], pos[W], om[W];
+            lanes_finite(s.xn, WMR_NX, fin);
+#pragma omp simd
+            for (l = 0; l < W; l++) {
+                pos[l] = (fabs(s.xn[l]) > s.bpos[l] || fabs(s.xn[W + l]) > s.bpos[l]) ? 1.0 : 0.0;
+                om[l] = (fabs(s.xn[3 * W + l]) > s.bomega[l] || fabs(s.xn[4 * W + l]) > s.bomega[l]) ? 1.0 : 0.0;
+            }
+            for (l = 0; l < W; l++) {
+                Lane *L = &lanes[l];
+                s.commit[l] = 0.0;
+                if (L->done) continue;
+                if (fin[l] != 0.0) L->reason = "non-finite state";
+                else if (pos[l] != 0.0) L->reason = "position beyond bound_pos";
+                else if (om[l] != 0.0) L->reason = "wheel speed beyond bound_omega";
+                else { s.commit[l] = 1.0; continue; }
+                L->diverged = 1;
+                L->t_stop = L->t;
+                lane_finish(L, &s, l, i, row_fn, user);
+                if (L->stop) ret = L->stop;
+                active--;
+            }
+        }
+        blend(s.x, s.xn, s.commit, WMR_NX);
+#pragma omp simd
+        for (l = 0; l < W; l++)
+            s.tsq[l] = s.commit[l] != 0.0 ? s.tsq[l] + (s.tau[l] * s.tau[l] + s.tau[W + l] * s.tau[W + l]) * s.h[l]
+                                          : s.tsq[l];
+    }
+    return ret;
+}
+
+int wmr_loop_run(const wmr_case *c, wmr_result *res, wmr_row_fn row_fn, void *user)
+{
+    return wmr_loop_run_lanes(c, 1, res, row_fn, user);
 }

@@ -64,6 +64,7 @@ typedef struct {                 /* one output row, as the CSV writes it */
     int status_worst_win;        /* worst status since the previous row */
     double tau_sq_int;           /* running integral of tau_r^2 + tau_l^2 */
     int mode;                    /* posture mode of the controller, -1 without */
+    long lane;                   /* index of the case in the group of wmr_loop_run_lanes */
 } wmr_row;
 
 typedef int (*wmr_row_fn)(void *user, const wmr_row *row);   /* non-zero return: stop */
@@ -112,8 +113,24 @@ int wmr_loop_control(const wmr_case *c, wmr_loop_ctrl *cs, const double xm[WMR_N
                      const double ref[WMR_NREF], double tau[2], double diag[WMR_NDIAG],
                      double *th_ref, double cmd[2], int *mode);
 
-/* Run one case (checked by the caller with wmr_case_check).  Returns 0, the callback's
- * non-zero value if it stopped the run, or -1 if the controller refused its parameters. */
+/* Cases simulated in lockstep per group (WMR_LANES of generated_c/sim/wmr_lanes.h). */
+#define WMR_LOOP_LANES 8
+
+/* Run n (1 <= n <= WMR_LOOP_LANES) cases, each checked by the caller with wmr_case_check,
+ * in lockstep: step i of every case at once, the plant, the references and the exact
+ * tracking law evaluated for the group per call.  A case's results do not depend on the
+ * group it runs in.  Returns 0, the callback's last non-zero value if it stopped a case
+ * (that case ends there, the others go on), -1 if a controller refused its parameters
+ * (that case's result stays zero), -2 for n out of range. */
+int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_fn row, void *user);
+
+/* One case: wmr_loop_run_lanes with n = 1. */
 int wmr_loop_run(const wmr_case *c, wmr_result *res, wmr_row_fn row, void *user);
+
+/* wmr_ctrl_exact_step of the library for WMR_LOOP_LANES lanes at once (structure of
+ * arrays: entry j of lane l at [j * WMR_LOOP_LANES + l]; p, k valid as after wmr_init):
+ * the same status rules, zero outputs on error with diag[WMR_DIAG_D] = D. */
+void wmr_loop_exact_lanes(const double *x, const double *ref, const double *p, const double *k,
+                          double *tau, double *diag, int *st);
 
 #endif

@@ -1,6 +1,6 @@
-/* One fixed-step RK4 step of the plant (13) with the torques held (zero-order hold).
- * Shared by the closed-loop simulator (harness/c/wmr_sim.c) and the batch sweep driver
- * (bench/c/sweep_mismatch.c), so both integrate with the very same arithmetic. */
+/* One fixed-step RK4 step of the plant (13) with the torques held (zero-order hold), on the
+ * library's wmr_plant: the host side of the processor-in-the-loop run (pil_host.c).  The
+ * closed loop (wmr_loop.c) performs the same arithmetic for a group of cases at once. */
 #ifndef WMR_RK4_H
 #define WMR_RK4_H
 
