@@ -111,7 +111,10 @@ def _posture(entries, lines, name="posture"):
                          f"{_f(float(np.median(c['peak_abs_tau'][s])))} | `{p.name}` |")
             if n <= figs.get(v, (0, None))[0]:
                 continue
-            rates[v] = (100 * held2.mean(), 100 * ever.mean(), hz)
+            samples = sum(c[f"status_count_{j}"][s].sum() for j in range(7))
+            rates[v] = (100 * held2.mean(), 100 * ever.mean(), hz,
+                        100 * (c["worst_status"][s] != 0).mean(),
+                        100 * c["status_count_2"][s].sum() / max(samples, 1))
             g = prov["study"]["samples"]
             nxy, nth = g["nxy"], g["nth"]
             err = c["final_position_error"][s].reshape(nth, nxy, nxy)
@@ -141,9 +144,10 @@ def _posture(entries, lines, name="posture"):
 
 
 def _posture_reading(rates):
-    """Sentences comparing the variants present (held within HOLD_TOL, ever reached)."""
+    """Sentences comparing the variants present (held within HOLD_TOL, ever reached, runs
+    with a non-zero status)."""
     out = []
-    for v, (h, e, hz) in rates.items():
+    for v, (h, e, hz, _, _) in rates.items():
         if "d_min=" in v:
             out.append(f"Behind an absolute threshold (`{v}`) the raw law holds the goal from "
                        f"{h:.1f} % of the starts although it reaches it from {e:.1f} %: near the "
@@ -153,7 +157,16 @@ def _posture_reading(rates):
         d, f = rates.get(f"exact:{mode}"), rates.get(f"exact:{mode}:float")
         if d and f and d[2] == f[2]:
             out.append(f"`exact:{mode}` holds from {d[0]:.1f} % of the starts in double and "
-                       f"{f[0]:.1f} % in float over {d[2]:g} s.")
+                       f"{f[0]:.1f} % in float over {d[2]:g} s (a non-zero status in "
+                       f"{d[3]:.1f} % / {f[3]:.1f} % of the runs).")
+    f = rates.get("exact:raw:float")
+    if f and f[3] > 0:
+        out.append(f"The raw law in float answers WMR_E_SINGULAR in {f[4]:.1f} % of its samples "
+                   f"over {f[2]:g} s: near the goal theta shrinks towards zero faster than "
+                   "eta in float, so phi2 = -N/D with D = -k1 theta (62) is undefined or beyond "
+                   "WMR_PHI2_MAX; the torque is zero and the "
+                   "robot, at rest at the goal, stays. The posture mode's terminal mode never "
+                   "gets there.")
     return [" ".join(out), ""] if out else []
 
 
