@@ -162,9 +162,9 @@ def _posture_reading(rates):
     f = rates.get("exact:raw:float")
     if f and f[3] > 0:
         out.append(f"The raw law in float answers WMR_E_SINGULAR in {f[4]:.1f} % of its samples "
-                   f"over {f[2]:g} s: near the goal theta shrinks towards zero faster than "
-                   "eta in float, so phi2 = -N/D with D = -k1 theta (62) is undefined or beyond "
-                   "WMR_PHI2_MAX; the torque is zero and the "
+                   f"over {f[2]:g} s: as theta and eta shrink near the goal, phi2 = -N/D of (62) "
+                   "(D = -k1 theta) becomes undefined or exceeds WMR_PHI2_MAX in float "
+                   "arithmetic; the torque is zero and the "
                    "robot, at rest at the goal, stays. The posture mode's terminal mode never "
                    "gets there.")
     return [" ".join(out), ""] if out else []
