@@ -170,7 +170,10 @@ def _throughput(t):
     c, cc, py, ivp = t["c_harness"], t["c_harness_csv10"], t["python_loop"], t["solve_ivp"]
     return ["## Closed-loop simulation throughput", "",
             "Scenario `circle`, `exact` controller (double), Table 1/2, no noise; RK4 step "
-            f"{c['dt']} s, controller every step with zero-order hold (the harness defaults).", "",
+            f"{c['dt']} s, controller every step with zero-order hold (the harness defaults). "
+            "The closed loop (`harness/c/wmr_loop.c`, groups of 8 cases in lockstep; a single "
+            "case runs in a group of one and pays for its padding lanes) is built with "
+            f"`{t.get('loop_cflags', '-std=c99 -O2 -ffp-contract=off')}`.", "",
             "| simulator | what is timed | steps/s | wall time | ratio C / this |",
             "|---|---|---|---|---|",
             f"| C harness (`wmr_sim`) | {c['steps']} RK4 steps ({c['t_end']:.1f} s), CSV reduced "

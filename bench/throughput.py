@@ -147,8 +147,9 @@ def measure(reps=5, py_steps=2000, ivp_horizon=10.0, log=print):
     ivp = scipy_ivp(ivp_horizon)
     bd = batch_driver(reps)
     c_wall_per_s = c["wall_median"] / c["t_end"]
+    from harness import csim
     res = {"c_harness": c, "c_harness_csv10": c_csv, "python_loop": py, "solve_ivp": ivp,
-           "batch_driver": bd,
+           "batch_driver": bd, "loop_cflags": " ".join((*csim.CFLAGS, *csim.LIBS)),
            "ratio_c_vs_python_steps": c["steps_per_s"] / py["steps_per_s"],
            "ratio_c_vs_python_steps_csv10": c_csv["steps_per_s"] / py["steps_per_s"],
            "ratio_c_vs_solve_ivp_wall_per_simulated_s": ivp["wall_per_simulated_s"] / c_wall_per_s,
