@@ -152,7 +152,7 @@ def _cycles(cy, m):
 def _pil(p):
     lines = ["## Processor-in-the-loop (`make pil`)", "",
              "The float step functions on QEMU `mps2-an386` (firmware `harness/c/pil_fw.c`, "
-             "UART0), in closed loop with the host plant (RK4 of `harness/c/wmr_rk4.h`, 1 ms, "
+             "UART0), in closed loop with the host plant (RK4 of the closed loop, `wmr_loop_rk4`, 1 ms, "
              "zero-order hold), against the same controller code compiled for the host "
              f"(float). Tolerance on the position deviation: {p['tol_m']:g} m.", "",
              "| scenario | periods | max position deviation [m] | max heading deviation [rad] "

@@ -4,7 +4,7 @@ The float step functions run on the emulated Cortex-M4F (QEMU ``mps2-an386``, fi
 ``harness/c/pil_fw.c`` with the start-up code and linker script of ``codegen/c/mcu/``);
 each control period the host sends the state (and the reference jet) over UART0 and
 receives the torques; the host integrates the plant with the closed-loop simulator's RK4
-(``harness/c/wmr_rk4.h``, double, zero-order hold).  The same loop runs a second time with
+(``wmr_loop_rk4`` of ``harness/c/wmr_loop.c``, double, zero-order hold).  The same loop runs a second time with
 the same controller code compiled for the host (float, ``harness/c/pil_ctrl.c``), and the
 two trajectories are compared: the largest position deviation must stay within ``--tol``.
 
@@ -28,6 +28,8 @@ import subprocess
 import sys
 
 import numpy as np
+
+from . import csim
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 HC = ROOT / "harness" / "c"
@@ -82,9 +84,9 @@ def build_host(outdir=OUT, cc="cc"):
     outdir = pathlib.Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     lib = outdir / "libwmr_pil_host.so"
-    _run([cc, "-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror",
-          "-I", GEN, "-I", HC, "-o", lib, *sorted(GEN.glob("wmr_*.c")), HC / "pil_ctrl.c",
-          HC / "pil_host.c", "-lm"])
+    _run([cc, *csim.CFLAGS, "-fPIC", "-shared", "-Werror", *csim.includes(GEN), "-o", lib,
+          *sorted(GEN.glob("wmr_*.c")), HC / "pil_ctrl.c", HC / "pil_host.c", csim.LOOP_SOURCE,
+          *csim.LIBS])
     return lib
 
 

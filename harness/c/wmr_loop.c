@@ -8,7 +8,6 @@
 #include <string.h>
 
 #include "wmr.h"
-#include "wmr_lanes.h"
 #include "wmr_loop.h"
 
 #define WMR_LOOP_PI 3.14159265358979323846
@@ -401,7 +400,6 @@ static void acc_row(Acc *a, const wmr_case *c, double t, const double x[WMR_NX],
  * is called per lane through wmr_loop_control.  A case alone runs in a group of one: the
  * other lanes are padding, so its arithmetic does not depend on the group. */
 #define W WMR_LANES
-typedef char wmr_loop_lanes_match[(WMR_LOOP_LANES == WMR_LANES) ? 1 : -1];
 
 typedef struct {                 /* one case of a group */
     const wmr_case *c;
@@ -461,7 +459,7 @@ static void plant_lanes(const double *x, const double *tau, const double *p, dou
 }
 
 /* One fixed-step RK4 step of the plant (13) per lane, the torques held (zero-order hold),
- * step h[l]: the arithmetic of harness/c/wmr_rk4.h, lane by lane. */
+ * step h[l]. */
 static void rk4_lanes(const double *x, const double *tau, const double *p, const double *h,
                       double *xn)
 {
@@ -542,6 +540,22 @@ void wmr_loop_exact_lanes(const double *x, const double *ref, const double *p, c
     }
 }
 
+static void put_lane(double *soa, int l, const double *v, int n);
+
+void wmr_loop_rk4(double x[WMR_NX], const double tau[2], const double p[WMR_NP], double h)
+{
+    double xs[WMR_NX * W], ts[2 * W], ps[WMR_NP * W], hs[W], xn[WMR_NX * W];
+    int l, j;
+    for (l = 0; l < W; l++) {
+        put_lane(xs, l, x, WMR_NX);
+        put_lane(ts, l, tau, 2);
+        put_lane(ps, l, p, WMR_NP);
+        hs[l] = h;
+    }
+    rk4_lanes(xs, ts, ps, hs, xn);
+    for (j = 0; j < WMR_NX; j++) x[j] = xn[j * W];
+}
+
 static void put_lane(double *soa, int l, const double *v, int n)
 {
     int j;
@@ -578,7 +592,6 @@ static int lane_init(Lane *L, const wmr_case *c, wmr_result *res)
         L->rng[j].have = 0;
         L->sigma[j] = c->noise_power[j] > 0 ? sqrt(c->noise_power[j] / c->noise_dt) : 0.0;
     }
-    for (j = 0; j < WMR_NX; j++) L->x[j] = c->x0[j];
     L->fast = c->controller == WMR_LOOP_EXACT && !c->precision_float && !c->park_mode
               && c->reference != WMR_LOOP_POSTURE;
     return wmr_loop_ctrl_init(c, &L->cs) == WMR_OK ? 0 : -1;

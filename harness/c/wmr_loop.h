@@ -14,6 +14,7 @@
 #include <stdint.h>
 
 #include "wmr.h"
+#include "wmr_lanes.h"
 
 #define WMR_LOOP_NSTATUS 6   /* status codes 0..5; index 6 counts unknown codes */
 
@@ -113,8 +114,8 @@ int wmr_loop_control(const wmr_case *c, wmr_loop_ctrl *cs, const double xm[WMR_N
                      const double ref[WMR_NREF], double tau[2], double diag[WMR_NDIAG],
                      double *th_ref, double cmd[2], int *mode);
 
-/* Cases simulated in lockstep per group (WMR_LANES of generated_c/sim/wmr_lanes.h). */
-#define WMR_LOOP_LANES 8
+/* Cases simulated in lockstep per group (the lanes of generated_c/sim/wmr_lanes.h). */
+#define WMR_LOOP_LANES WMR_LANES
 
 /* Run n (1 <= n <= WMR_LOOP_LANES) cases, each checked by the caller with wmr_case_check,
  * in lockstep: step i of every case at once, the plant, the references and the exact
@@ -126,6 +127,10 @@ int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_f
 
 /* One case: wmr_loop_run_lanes with n = 1. */
 int wmr_loop_run(const wmr_case *c, wmr_result *res, wmr_row_fn row, void *user);
+
+/* One RK4 step of one case with the torques held, on the loop's lane kernels (every lane
+ * holds the case): the arithmetic of a step of wmr_loop_run. */
+void wmr_loop_rk4(double x[WMR_NX], const double tau[2], const double p[WMR_NP], double h);
 
 /* wmr_ctrl_exact_step of the library for WMR_LOOP_LANES lanes at once (structure of
  * arrays: entry j of lane l at [j * WMR_LOOP_LANES + l]; p, k valid as after wmr_init):
