@@ -35,8 +35,8 @@ def _host_isa():
 
 #: the loop's lane kernels vectorise with -fopenmp-simd; sin/cos stay separate SIMD calls
 #: (glibc libmvec) instead of a fused scalar sincos
-CFLAGS = ("-std=c99", "-O3", "-ffp-contract=off", "-Wall", "-Wextra", "-fopenmp-simd",
-          "-fno-builtin-sin", "-fno-builtin-cos", *_host_isa())
+LOOP_FLAGS = ("-fopenmp-simd", "-fno-builtin-sin", "-fno-builtin-cos", *_host_isa())
+CFLAGS = ("-std=c99", "-O3", "-ffp-contract=off", "-Wall", "-Wextra", *LOOP_FLAGS)
 LIBS = ("-lmvec", "-lm")
 
 

@@ -131,15 +131,6 @@ def parse_variant(label):
     return ctrl, mode, fields, problems
 
 
-def variants(study):
-    """(label, controller, posture mode or None, scenario fields) per variant."""
-    out = []
-    for v in study.controllers:
-        ctrl, mode, fields, _ = parse_variant(v)
-        out.append((str(v), ctrl, mode, fields))
-    return out
-
-
 def level_list(study):
     """The crossed levels: list of dicts (field -> value)."""
     if not study.levels:
@@ -335,7 +326,7 @@ def case_block(study, indices):
     ``inputs`` is a dict of columns (the table's input columns).
     """
     idx = np.asarray(indices, dtype=np.int64)
-    vs, levels, ns = variants(study), level_list(study), n_samples(study)
+    vs, levels, ns = [str(v) for v in study.controllers], level_list(study), n_samples(study)
     nl = len(levels)
     v_i, rem = np.divmod(idx, nl * ns)
     l_i, s_i = np.divmod(rem, ns)
@@ -347,7 +338,7 @@ def case_block(study, indices):
     smp = study.samples
     for vl in sorted(set(zip(v_i.tolist(), l_i.tolist()))):
         sel = np.nonzero((v_i == vl[0]) & (l_i == vl[1]))[0]
-        sc = _base(study, vs[vl[0]][0])
+        sc = _base(study, vs[vl[0]])
         lev = levels[vl[1]]
         if lev:
             sc = sc.with_(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in lev.items()})
@@ -384,7 +375,7 @@ def case_block(study, indices):
             sd = (int(smp["seed"]) + s).astype(np.uint64)
         arr[sel] = batch.cases(sc, m, x0=xs, p_ctrl=np.array(sc.p, float) * f, seed=sd, goal=gl)
         x0[sel], fac[sel], seeds[sel], goals[sel] = xs, f, sd, gl
-    inputs = {"case": idx, "variant": [vs[v][0] for v in v_i], "level": l_i.astype(np.int32),
+    inputs = {"case": idx, "variant": [vs[v] for v in v_i], "level": l_i.astype(np.int32),
               "sample": s_i, "x0": x0[:, 0], "y0": x0[:, 1], "theta0": x0[:, 2],
               "tau_max": arr["tau_max"], "noise_power_r": arr["noise_power"][:, 0],
               "noise_power_l": arr["noise_power"][:, 1], "dt_ctrl": arr["dt_ctrl"], "seed": seeds,

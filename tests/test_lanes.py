@@ -90,8 +90,8 @@ def shim(tmp_path_factory):
     src.write_text(SHIM)
     lib = d / "libshim.so"
     gdir = csim.generated_dir()
-    strict = [f for f in csim.CFLAGS if f != "-O3"] + ["-O2", "-Werror", "-pedantic", "-fPIC",
-                                                      "-shared"]
+    strict = ["-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-Werror", "-pedantic",
+              *csim.LOOP_FLAGS, "-fPIC", "-shared"]
     res = subprocess.run(["cc", *strict, *csim.includes(gdir), str(src), str(csim.LOOP_SOURCE),
                           *map(str, sorted(gdir.glob("*.c"))), *csim.LIBS, "-o", str(lib)],
                          capture_output=True, text=True)

@@ -20,8 +20,8 @@ ENV = {**os.environ, "ASAN_OPTIONS": "abort_on_error=0:detect_leaks=0",
 def san_sim(tmp_path_factory):
     d = tmp_path_factory.mktemp("san")
     exe = d / "wmr_sim_san"
-    loop = [f for f in csim.CFLAGS if f.startswith(("-fopenmp", "-fno-builtin"))]
-    common.run([common.cc(), "-std=c99", "-O1", "-g", *SAN, *loop, *csim.includes(common.GENERATED),
+    common.run([common.cc(), "-std=c99", "-O1", "-g", *SAN, *csim.LOOP_FLAGS,
+                *csim.includes(common.GENERATED),
                 "-o", exe, *csim.SIM_SOURCES, *common.generated_sources(), *csim.LIBS])
     return exe
 
