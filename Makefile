@@ -27,9 +27,11 @@ derive: venv
 
 codegen: venv
 	$(PY) -m codegen --out generated_c
+	$(PY) -m robots --out robots
 
 check-generated: venv
 	$(PY) -m codegen --check generated_c
+	$(PY) -m robots --check robots
 
 sim: venv
 	$(PY) -m harness sim

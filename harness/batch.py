@@ -33,13 +33,14 @@ from .scenarios import Scenario
 
 ROOT = csim.ROOT
 C_DIR = ROOT / "harness" / "c"
-BATCH_SOURCES = (C_DIR / "wmr_loop.c", C_DIR / "wmr_batch.c")
+BATCH_SOURCES = (*csim.LOOP_SOURCES, C_DIR / "wmr_batch.c")
 #: the harness's flags (the results are those of ``wmr_sim``) plus a shared library
 CFLAGS = (*csim.CFLAGS, "-fPIC", "-shared")
 
 #: WMR_LOOP_* of harness/c/wmr_loop.h (``robust``: the extension beyond the paper)
-CONTROLLERS = {"paper": 0, "exact": 1, "kanayama": 2, "aicardi": 3, "robust": 4}
+CONTROLLERS = {"paper": 0, "exact": 1, "kanayama": 2, "aicardi": 3, "robust": 4, "open": 5}
 REFERENCES = {"circle": 0, "lemniscate": 1, "posture": 2}
+PLANTS = {"derived": 0, "mujoco": 1}
 NX, NP, NK, NRP, NPARK = 5, 5, 5, 4, 10  # WMR_NPARK of generated_c/wmr.h (checked at load)
 NSTATUS = 6                          # status codes 0..5 (WMR_OK .. WMR_E_BAD_CTX)
 
@@ -54,7 +55,11 @@ CASE = np.dtype([
     ("kx", "f8"), ("ky", "f8"), ("kth", "f8"), ("gamma", "f8"), ("ak", "f8"), ("ah", "f8"),
     ("kw", "f8"), ("bound_pos", "f8"), ("bound_omega", "f8"), ("pos_tol", "f8"),
     ("th_tol", "f8"), ("settle_band", "f8"),
-    ("robust_g", "f8", 4), ("chi_max", "f8", 2), ("b_range", "f8", 2)], align=True)
+    ("robust_g", "f8", 4), ("chi_max", "f8", 2), ("b_range", "f8", 2),
+    ("plant", "i4"), ("mj_model", "S256"), ("mu", "f8"), ("cone_elliptic", "i4"),
+    ("ideal_contact", "i4"), ("rotor_J", "f8"), ("wheel_J", "f8"), ("tau_stall", "f8"),
+    ("omega_free", "f8"), ("enc_cpr", "i8"), ("heading_wrap", "i4"), ("delay", "i4"),
+    ("slip_tol", "f8"), ("open_tau", "f8", 6)], align=True)
 
 RESULT = np.dtype([
     ("diverged", "i4"), ("reason", "u8"), ("t_stop", "f8"), ("rows", "i8"),
@@ -66,7 +71,8 @@ RESULT = np.dtype([
     ("tau_sq_integral", "f8"), ("settling_time", "f8"), ("first_time_band", "f8"),
     ("reached_at", "f8"), ("held_since", "f8"), ("ever_reached", "i4"), ("held_to_end", "i4"),
     ("max_error_after_reach", "f8"),
-    ("x_final", "f8", NX)], align=True)
+    ("x_final", "f8", NX), ("peak_slip", "f8"), ("last_slip_t", "f8"), ("slip_samples", "i8"),
+    ("peak_cone", "f8"), ("peak_abs_tau_applied", "f8")], align=True)
 
 #: scalar metrics of :data:`RESULT` (``reason`` is a C pointer and is not reported)
 METRICS = tuple(n for n in RESULT.names if n not in ("reason", "status_count", "x_final"))
@@ -94,14 +100,14 @@ def build(cc=None):
     for p in [*BATCH_SOURCES, *sorted(C_DIR.glob("*.h")), *csim.headers(gdir), *sources]:
         h.update(p.name.encode())
         h.update(p.read_bytes())
-    h.update(" ".join((cc, *CFLAGS)).encode())
+    h.update(" ".join((cc, *CFLAGS, *csim.includes(gdir), *csim.LIBS)).encode())
     csim.BUILD.mkdir(parents=True, exist_ok=True)
     lib = csim.BUILD / f"libwmr_batch-{h.hexdigest()[:12]}.so"
     if lib.is_file():
         return lib
     tmp = lib.with_suffix(f".tmp{os.getpid()}")
-    cmd = [cc, *CFLAGS, *csim.includes(gdir), *map(str, sources), *map(str, BATCH_SOURCES),
-           *csim.LIBS, "-o", str(tmp)]
+    cmd = [cc, *CFLAGS, *csim.includes(gdir), *map(str, sources),
+           *map(str, BATCH_SOURCES), *csim.LIBS, "-o", str(tmp)]
     import subprocess
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode != 0:
@@ -198,7 +204,15 @@ def cases(sc: Scenario, n=1, **columns):
             "speed_pose": int(sc.speed_estimate == "pose"),
             "bound_pos": sc.bound_pos, "bound_omega": sc.bound_omega, "pos_tol": POS_TOL,
             "th_tol": TH_TOL, "settle_band": SETTLE_BAND,
-            "robust_g": sc.robust_g, "chi_max": sc.chi_max, "b_range": sc.b_range}
+            "robust_g": sc.robust_g, "chi_max": sc.chi_max, "b_range": sc.b_range,
+            "plant": PLANTS[sc.plant],
+            "mj_model": sc.mj_model.encode() if sc.plant == "mujoco" else b"",
+            "mu": sc.mu, "cone_elliptic": int(sc.cone == "elliptic"),
+            "ideal_contact": int(sc.contact == "ideal"), "rotor_J": sc.rotor_J,
+            "wheel_J": sc.wheel_J, "tau_stall": sc.motor[0] if sc.motor else 0.0,
+            "omega_free": sc.motor[1] if sc.motor else 0.0, "enc_cpr": sc.encoder,
+            "heading_wrap": int(sc.heading_sensor == "wrapped"), "delay": sc.delay,
+            "slip_tol": sc.slip_tol, "open_tau": sc.open_tau}
     if "p" in columns and "p_ctrl" not in columns:
         columns["p_ctrl"] = columns["p"]
     for name in columns:

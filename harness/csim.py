@@ -6,6 +6,7 @@ with the environment variable ``WMR_GENERATED_C``); the binary lives in
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -21,7 +22,9 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 SIM_SOURCE = ROOT / "harness" / "c" / "wmr_sim.c"
 #: the closed loop of one case, shared by the simulator and the batch driver
 LOOP_SOURCE = ROOT / "harness" / "c" / "wmr_loop.c"
-SIM_SOURCES = (SIM_SOURCE, LOOP_SOURCE)
+#: the robot on MuJoCo (the loop's second plant)
+MJ_SOURCE = ROOT / "harness" / "c" / "wmr_mj.c"
+SIM_SOURCES = (SIM_SOURCE, LOOP_SOURCE, MJ_SOURCE)
 BUILD = ROOT / "build" / "harness"
 def _host_isa():
     """``-mavx2`` when this machine has AVX2 (the loop's lane kernels then run 4 cases per
@@ -37,11 +40,36 @@ def _host_isa():
 #: (glibc libmvec) instead of a fused scalar sincos
 LOOP_FLAGS = ("-fopenmp-simd", "-fno-builtin-sin", "-fno-builtin-cos", *_host_isa())
 CFLAGS = ("-std=c99", "-O3", "-ffp-contract=off", "-Wall", "-Wextra", *LOOP_FLAGS)
-LIBS = ("-lmvec", "-lm")
 
 
 class BuildError(RuntimeError):
     """The generated C is missing or the simulator does not compile."""
+
+
+@functools.lru_cache(maxsize=None)
+def mujoco_dir():
+    """The ``mujoco`` package's folder: its wheel ships ``libmujoco`` and the C headers."""
+    import importlib.util
+    spec = importlib.util.find_spec("mujoco")
+    if spec is None or not spec.submodule_search_locations:
+        raise BuildError("the mujoco package (pinned in requirements.txt) is not installed: "
+                         "run `make venv`")
+    return pathlib.Path(list(spec.submodule_search_locations)[0])
+
+
+@functools.lru_cache(maxsize=None)
+def mujoco_flags():
+    """Include and link flags for MuJoCo's C API from the installed wheel."""
+    d = mujoco_dir()
+    libs = sorted(d.glob("libmujoco.so*"))
+    if not libs or not (d / "include" / "mujoco" / "mujoco.h").is_file():
+        raise BuildError(f"{d} has no libmujoco / include/mujoco/mujoco.h")
+    return ("-isystem", str(d / "include")), (str(libs[0]), f"-Wl,-rpath,{d}", "-lpthread")
+
+
+#: the loop's sources: the loop and its MuJoCo plant
+LOOP_SOURCES = (LOOP_SOURCE, MJ_SOURCE)
+LIBS = ("-lmvec", "-lm", *mujoco_flags()[1])
 
 
 class SimulationError(RuntimeError):
@@ -60,7 +88,7 @@ def headers(gdir):
 
 def includes(gdir):
     """Include flags of the loop's build: the library, its lane kernels, harness/c."""
-    return [f"-I{gdir}", f"-I{gdir / 'sim'}", f"-I{SIM_SOURCE.parent}"]
+    return [f"-I{gdir}", f"-I{gdir / 'sim'}", f"-I{SIM_SOURCE.parent}", *mujoco_flags()[0]]
 
 
 def build(cc=None):
@@ -84,7 +112,7 @@ def build(cc=None):
     for p in [*SIM_SOURCES, *sorted(SIM_SOURCE.parent.glob("*.h")), *headers(gdir), *sources]:
         h.update(p.name.encode())
         h.update(p.read_bytes())
-    h.update(" ".join((cc, *CFLAGS)).encode())
+    h.update(" ".join((cc, *CFLAGS, *includes(gdir), *LIBS)).encode())
     BUILD.mkdir(parents=True, exist_ok=True)
     exe = BUILD / f"wmr_sim-{h.hexdigest()[:12]}"
     if exe.is_file():

@@ -85,7 +85,7 @@ def build_host(outdir=OUT, cc="cc"):
     outdir.mkdir(parents=True, exist_ok=True)
     lib = outdir / "libwmr_pil_host.so"
     _run([cc, *csim.CFLAGS, "-fPIC", "-shared", "-Werror", *csim.includes(GEN), "-o", lib,
-          *sorted(GEN.glob("wmr_*.c")), HC / "pil_ctrl.c", HC / "pil_host.c", csim.LOOP_SOURCE,
+          *sorted(GEN.glob("wmr_*.c")), HC / "pil_ctrl.c", HC / "pil_host.c", *csim.LOOP_SOURCES,
           *csim.LIBS])
     return lib
 

@@ -49,7 +49,8 @@ from dataclasses import dataclass, field, replace
 from derive import params as P
 
 SCENARIOS = ("circle", "lemniscate", "forward_parking", "parallel_parking")
-CONTROLLERS = ("paper", "exact", "robust", "kanayama", "aicardi")
+#: ``open``: open loop, tau_i = A_i + B_i sin(w_i t) (``open_tau``), for checking the plants
+CONTROLLERS = ("paper", "exact", "robust", "kanayama", "aicardi", "open")
 #: the variants generated from the derivation (``robust`` is an extension beyond the paper)
 BACKSTEPPING = ("paper", "exact", "robust")
 HEADINGS = ("rate", "tangent")
@@ -58,14 +59,26 @@ BASELINE = {"circle": "kanayama", "lemniscate": "kanayama",
 PRECISIONS = ("double", "float")
 POSTURE_MODES = ("park", "raw")
 SPEED_ESTIMATES = ("pose", "measured")
+PLANTS = ("derived", "mujoco")
+ROBOTS = ("paper", "burger")
+CONES = ("elliptic", "pyramidal")
+WHEELS = ("sphere", "cylinder")
+CONTACTS = ("soft", "ideal")
+#: how the controller receives the heading: as the plant integrates it, or wrapped to
+#: (-pi, pi] as an IMU or odometry gives it
+HEADING_SENSORS = ("continuous", "wrapped")
+SLIP_TOL = 0.01                 # m/s: a wheel whose contact point slides faster slips
 
 POSTURE_HORIZON = 30.0          # s
 DT = 1e-3                       # s, RK4 step
 DT_CTRL = 1e-3                  # s, controller period
 OUT_EVERY = 10                  # control samples per CSV row (10 ms)
 NOISE_SEED = 20240607
-#: the per-wheel torque limit of the limited runs (make sim, the studies): 1.5 N m, 30 N of
-#: traction per wheel with Table 1's 5 cm wheels
+#: the per-wheel torque limit of the limited runs (make sim, the studies): 1.5 N m, the
+#: lowest limit under which the robust variant recovers from the Sec. 6 start on the derived
+#: plant.  It is no traction figure: the Table 1 robot's drive wheels carry about 15 N each,
+#: so a floor with mu = 1 passes at most about 0.74 N m per wheel at rest and less under
+#: acceleration (docs/results.md, "Traction"); on MuJoCo these runs slip.
 TAU_MAX_LIMITED = 1.5
 BOUND_POS = 100.0               # m
 BOUND_OMEGA = 1e4               # rad/s
@@ -165,6 +178,31 @@ class Scenario:
     #: heading reference: ``rate`` (theta_r0 + theta_r' t, Table 2) or ``tangent`` (circle only:
     #: the path's tangent, a feasible reference)
     heading: str = "rate"
+    #: the plant: ``derived`` (RK4 of the generated wmr_plant, eq. (13)) or ``mujoco`` (the
+    #: robot's MJCF on MuJoCo: contact, friction, load transfer; ``dt`` is its timestep)
+    plant: str = "derived"
+    #: the robot description (robots/): None = Table 1 as the paper has it (on MuJoCo: the
+    #: ``paper`` robot); ``paper`` or ``burger`` set p, the wheels' and rotors' inertia, the
+    #: motor and the encoder from the description
+    robot: str | None = None
+    mu: float = 1.0             # MuJoCo: friction of the wheels on the floor
+    cone: str = "elliptic"      # MuJoCo: friction cone
+    wheel: str = "sphere"       # MuJoCo: wheel geometry
+    contact: str = "soft"       # MuJoCo: ``ideal``: contact that cannot slip (model check)
+    rotor_J: float = 0.0        # motor rotor inertia reflected to each wheel [kg m^2]
+    wheel_J: float = 0.0        # derived plant: each wheel's spin inertia [kg m^2]
+    motor: tuple = ()           # (tau_stall [N m], omega_free [rad/s]); (): no motor line
+    encoder: int = 0            # counts per wheel revolution; 0: exact wheel speeds
+    heading_sensor: str = "continuous"
+    delay: int = 0              # 1: one control period of compute delay
+    slip_tol: float = SLIP_TOL
+    open_tau: tuple = (0.0,) * 6   # open loop: (A_r, B_r, w_r, A_l, B_l, w_l)
+
+    @property
+    def mj_model(self):
+        """The MJCF file the MuJoCo plant loads (robot ``paper`` unless another is set)."""
+        from robots.mjcf import path
+        return str(path(self.robot or "paper", self.wheel))
 
     @property
     def task(self):
@@ -199,6 +237,15 @@ class Scenario:
             lines += [f"robust_g={vec(self.robust_g)}", f"chi_max={vec(self.chi_max)}",
                       f"b_range={vec(self.b_range)}"]
         lines += [f"{k}={float(v)!r}" for k, v in sorted(self.baseline_gains.items())]
+        lines += [f"plant={self.plant}", f"rotor_J={self.rotor_J!r}", f"wheel_J={self.wheel_J!r}",
+                  f"encoder={int(self.encoder)}", f"heading_wrap={int(self.heading_sensor == 'wrapped')}",
+                  f"delay={int(self.delay)}", f"slip_tol={self.slip_tol!r}",
+                  f"motor={vec(self.motor) if self.motor else '0,0'}"]
+        if self.controller == "open":
+            lines.append(f"open_tau={vec(self.open_tau)}")
+        if self.plant == "mujoco":
+            lines += [f"mj_model={self.mj_model}", f"mu={self.mu!r}", f"cone={self.cone}",
+                      f"ideal_contact={int(self.contact == 'ideal')}"]
         lines.append(f"out={out}")
         return lines
 
@@ -233,7 +280,7 @@ def scenario(name, controller, precision="double", **overrides):
     """
     if name not in SCENARIOS:
         raise InvalidScenario(f"unknown scenario {name!r}; expected one of {', '.join(SCENARIOS)}")
-    allowed = ("paper", "exact", BASELINE[name]) + (("robust",) if BASELINE[name] == "kanayama" else ())
+    allowed = ("paper", "exact", BASELINE[name], "open") + (("robust",) if BASELINE[name] == "kanayama" else ())
     if controller not in allowed:
         raise InvalidScenario(f"controller {controller!r} does not apply to {name}; expected "
                               f"{', '.join(allowed)}")
@@ -368,7 +415,66 @@ def problems(sc: Scenario):
     out.extend(park_problems(sc.park))
     if not finite(sc.d_min) or sc.d_min < 0:
         out.append(f"d_min={sc.d_min!r} must be >= 0 (0 = off)")
+    out.extend(plant_problems(sc))
     return out
+
+
+def plant_problems(sc: Scenario):
+    """Why the plant, robot, actuator and sensor settings of ``sc`` are invalid."""
+    out = []
+
+    def finite(v):
+        return isinstance(v, (int, float)) and math.isfinite(v)
+
+    for key, allowed in (("plant", PLANTS), ("cone", CONES), ("wheel", WHEELS),
+                         ("contact", CONTACTS), ("heading_sensor", HEADING_SENSORS)):
+        if getattr(sc, key) not in allowed:
+            out.append(f"{key}={getattr(sc, key)!r} (expected {', '.join(allowed)})")
+    if sc.robot is not None and sc.robot not in ROBOTS:
+        out.append(f"robot={sc.robot!r} (expected {', '.join(ROBOTS)})")
+    if not finite(sc.mu) or sc.mu < 0:
+        out.append(f"mu={sc.mu!r} must be a finite number >= 0")
+    for key in ("rotor_J", "wheel_J"):
+        if not finite(getattr(sc, key)) or getattr(sc, key) < 0:
+            out.append(f"{key}={getattr(sc, key)!r} must be a finite number >= 0")
+    if sc.motor and (len(sc.motor) != 2 or not all(finite(v) and v > 0 for v in sc.motor)):
+        out.append(f"motor={sc.motor!r} needs tau_stall,omega_free > 0 (or off)")
+    if not (isinstance(sc.encoder, int) and 0 <= sc.encoder <= 10 ** 8):
+        out.append(f"encoder={sc.encoder!r} must be an integer count per revolution in [0, 1e8]")
+    if sc.delay not in (0, 1):
+        out.append(f"delay={sc.delay!r} must be 0 or 1 (control periods)")
+    if not finite(sc.slip_tol) or sc.slip_tol <= 0:
+        out.append(f"slip_tol={sc.slip_tol!r} must be > 0")
+    if sc.plant == "mujoco" and sc.wheel in WHEELS and (sc.robot is None or sc.robot in ROBOTS):
+        if not pathlib.Path(sc.mj_model).is_file():
+            out.append(f"MuJoCo model {sc.mj_model} not found: run `make codegen`")
+        if sc.controller in ("kanayama", "aicardi"):
+            out.append("the baselines' inner loop is inverse dynamics of the derived plant; "
+                       "they run on plant=derived")
+    if sc.plant == "derived" and sc.contact == "ideal":
+        out.append("contact=ideal is a MuJoCo setting (the derived plant never slips)")
+    return out
+
+
+def with_robot(sc: Scenario, name):
+    """``sc`` for the robot ``name`` of ``robots/``: its p (the controller's too unless
+    ``p_ctrl`` is set), the wheels' spin and the motors' rotor inertia, its motor line and
+    encoder.
+
+    Notes
+    -----
+    The derived plant gets the wheels' own spin inertia as ``wheel_J`` (MuJoCo has it in
+    the wheel bodies), both plants the reflected rotor inertia as ``rotor_J``.
+    """
+    from robots import InvalidRobot, load
+    try:
+        rob = load(name)
+    except InvalidRobot as exc:
+        raise InvalidScenario(str(exc)) from None
+    a = rob.actuator
+    motor = (a["tau_stall"], a["omega_free"]) if a["tau_stall"] > 0 else ()
+    return sc.with_(robot=name, p=rob.p(), wheel_J=rob.wheel_spin_inertia(),
+                    rotor_J=float(a["rotor_inertia"]), motor=motor, encoder=int(a["encoder_cpr"]))
 
 
 def park_names():
@@ -430,11 +536,14 @@ def check(sc: Scenario, force=False):
 
 
 _VEC_KEYS = {"x0": 5, "p": 5, "k": 5, "rp": 4, "goal": 3, "park": None,   # park: park_names()
-             "p_ctrl": 5, "robust_g": 4, "chi_max": 2, "b_range": 2}
+             "p_ctrl": 5, "robust_g": 4, "chi_max": 2, "b_range": 2, "open_tau": 6}
 _FLOAT_KEYS = ("dt", "dt_ctrl", "t_end", "tau_max", "noise_dt", "bound_pos", "bound_omega",
                "inner_kw", "d_min")
 _INT_KEYS = ("seed", "out_every")
-_STR_KEYS = ("controller", "reference", "precision", "name", "posture_mode", "speed_estimate")
+_STR_KEYS = ("controller", "reference", "precision", "name", "posture_mode", "speed_estimate",
+             "plant", "cone", "wheel", "contact", "heading_sensor")
+_FLOAT_KEYS += ("mu", "rotor_J", "wheel_J", "slip_tol")
+_INT_KEYS += ("encoder", "delay")
 
 
 def parse_assignments(lines, base: Scenario | None = None, where="<command line>"):
@@ -460,12 +569,18 @@ def parse_assignments(lines, base: Scenario | None = None, where="<command line>
             sc = scenario(v, ctrl or (sc.controller if sc else "exact"))
     if sc is None:
         raise InvalidScenario(f"{where}: no base scenario; give scenario=<{'|'.join(SCENARIOS)}>")
+    for k, v, n in kv:   # the robot first: the other keys may override what it sets
+        if k == "robot":
+            if v not in ROBOTS:
+                raise InvalidScenario(f"{where}:{n}: bad value for robot: {v!r} (expected "
+                                      f"{', '.join(ROBOTS)})")
+            sc = with_robot(sc, v)
     upd = {}
     bg = dict(sc.baseline_gains)
     noise = list(sc.noise_power)
     for k, v, n in kv:
         try:
-            if k == "scenario" or k == "out":
+            if k in ("scenario", "out", "robot"):
                 continue
             if k in _VEC_KEYS:
                 vals = tuple(float(a) for a in v.split(","))
@@ -483,9 +598,24 @@ def parse_assignments(lines, base: Scenario | None = None, where="<command line>
             elif k in _STR_KEYS:
                 upd[k] = v
             elif k == "heading":
-                if v not in HEADINGS:
-                    raise ValueError(f"expected one of {', '.join(HEADINGS)}")
-                upd[k] = v
+                # the reference heading (rate, tangent) and/or how it is measured
+                # (continuous, wrapped), comma separated: heading=tangent,wrapped
+                for tok in v.split(","):
+                    tok = tok.strip()
+                    if tok in HEADINGS:
+                        upd["heading"] = tok
+                    elif tok in HEADING_SENSORS:
+                        upd["heading_sensor"] = tok
+                    else:
+                        raise ValueError(f"expected {', '.join(HEADINGS + HEADING_SENSORS)}")
+            elif k == "motor":
+                if v.strip() in ("off", "0", "0,0"):
+                    upd[k] = ()
+                else:
+                    vals = tuple(float(a) for a in v.split(","))
+                    if len(vals) != 2:
+                        raise ValueError("needs tau_stall,omega_free (or off)")
+                    upd[k] = vals
             elif k == "forced":
                 upd[k] = bool(int(v))
             elif k == "theta0_deg":

@@ -92,7 +92,7 @@ def shim(tmp_path_factory):
     gdir = csim.generated_dir()
     strict = ["-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-Werror", "-pedantic",
               *csim.LOOP_FLAGS, "-fPIC", "-shared"]
-    res = subprocess.run(["cc", *strict, *csim.includes(gdir), str(src), str(csim.LOOP_SOURCE),
+    res = subprocess.run(["cc", *strict, *csim.includes(gdir), str(src), *map(str, csim.LOOP_SOURCES),
                           *map(str, sorted(gdir.glob("*.c"))), *csim.LIBS, "-o", str(lib)],
                          capture_output=True, text=True)
     assert res.returncode == 0, res.stderr

@@ -70,6 +70,20 @@ const char *wmr_batch_check(const wmr_case *c)
     X(wmr_case, robust_g) \
     X(wmr_case, chi_max) \
     X(wmr_case, b_range) \
+    X(wmr_case, plant) \
+    X(wmr_case, mj_model) \
+    X(wmr_case, mu) \
+    X(wmr_case, cone_elliptic) \
+    X(wmr_case, ideal_contact) \
+    X(wmr_case, rotor_J) \
+    X(wmr_case, wheel_J) \
+    X(wmr_case, tau_stall) \
+    X(wmr_case, omega_free) \
+    X(wmr_case, enc_cpr) \
+    X(wmr_case, heading_wrap) \
+    X(wmr_case, delay) \
+    X(wmr_case, slip_tol) \
+    X(wmr_case, open_tau) \
 
 #define WMR_BATCH_RESULT_FIELDS(X) \
     X(wmr_result, diverged) \
@@ -98,6 +112,11 @@ const char *wmr_batch_check(const wmr_case *c)
     X(wmr_result, held_to_end) \
     X(wmr_result, max_error_after_reach) \
     X(wmr_result, x_final) \
+    X(wmr_result, peak_slip) \
+    X(wmr_result, last_slip_t) \
+    X(wmr_result, slip_samples) \
+    X(wmr_result, peak_cone) \
+    X(wmr_result, peak_abs_tau_applied) \
 
 #define WMR_BATCH_PUT(s, f) \
     if (len >= 0 && (size_t)len < n) \

@@ -19,6 +19,35 @@ void wmr_case_defaults(wmr_case *c)
     c->noise_dt = 0.0; c->seed = 1; c->kw = 50.0;
     c->bound_pos = 100.0; c->bound_omega = 1e4;
     c->pos_tol = 0.01; c->th_tol = WMR_LOOP_PI / 180.0; c->settle_band = 0.02;
+    c->mu = 1.0; c->cone_elliptic = 1; c->slip_tol = 0.01;
+}
+
+/* the plant, actuator and sensor fields; NULL or the problem */
+static const char *plant_problem(const wmr_case *c)
+{
+    if (c->plant != WMR_LOOP_DERIVED && c->plant != WMR_LOOP_MUJOCO) return "unknown plant";
+    if (c->controller == WMR_LOOP_OPEN) {
+        int i;
+        for (i = 0; i < 6; i++)
+            if (!isfinite(c->open_tau[i])) return "open_tau must be 6 finite numbers";
+    }
+    if (c->plant == WMR_LOOP_MUJOCO) {
+        if (c->mj_model[0] == '\0' || memchr(c->mj_model, '\0', WMR_LOOP_PATH) == NULL)
+            return "plant=mujoco needs the model file (mj_model)";
+        if (!(c->mu >= 0) || !isfinite(c->mu)) return "mu must be a finite number >= 0";
+        if (c->cone_elliptic != 0 && c->cone_elliptic != 1) return "cone must be elliptic or pyramidal";
+        if (c->ideal_contact != 0 && c->ideal_contact != 1) return "ideal_contact must be 0 or 1";
+    }
+    if (!(c->rotor_J >= 0) || !isfinite(c->rotor_J) || !(c->wheel_J >= 0) || !isfinite(c->wheel_J))
+        return "rotor and wheel inertias must be finite and >= 0";
+    if (!(c->tau_stall >= 0) || !isfinite(c->tau_stall) || !(c->omega_free >= 0)
+        || !isfinite(c->omega_free) || ((c->tau_stall > 0) != (c->omega_free > 0)))
+        return "motor needs tau_stall > 0 and omega_free > 0 (both 0: no motor line)";
+    if (c->enc_cpr < 0 || c->enc_cpr > 100000000L) return "encoder counts per revolution must be in [0, 1e8]";
+    if ((c->heading_wrap != 0 && c->heading_wrap != 1) || (c->delay != 0 && c->delay != 1))
+        return "heading_wrap and delay are 0 or 1";
+    if (!(c->slip_tol > 0)) return "slip_tol must be > 0";
+    return NULL;
 }
 
 /* r, L, m, I (p = r, L, m, I, d) must be > 0, d finite of either sign, I >= m d^2 (I is
@@ -41,7 +70,7 @@ const char *wmr_case_check(const wmr_case *c)
 {
     int i;
     double ratio;
-    if (c->controller < WMR_LOOP_PAPER || c->controller > WMR_LOOP_ROBUST) return "unknown controller";
+    if (c->controller < WMR_LOOP_PAPER || c->controller > WMR_LOOP_OPEN) return "unknown controller";
     if (c->reference < WMR_LOOP_CIRCLE || c->reference > WMR_LOOP_POSTURE) return "unknown reference";
     if (!(c->dt > 0)) return "dt must be > 0";
     if (!(c->dt_ctrl > 0)) return "dt_ctrl must be > 0";
@@ -50,6 +79,10 @@ const char *wmr_case_check(const wmr_case *c)
     if (ratio < 1.0 - 1e-9 || fabs(ratio - floor(ratio + 0.5)) > 1e-9)
         return "dt_ctrl must be an integer multiple of dt";
     if (c->t_end / c->dt > 1e9) return "t_end/dt exceeds 1e9 steps";
+    {
+        const char *pm = plant_problem(c);
+        if (pm) return pm;
+    }
     if (!(c->tau_max >= 0)) return "tau_max must be >= 0 (0 = no saturation)";
     if (c->out_every < 1) return "out_every must be a positive integer";
     for (i = 0; i < 2; i++)
@@ -346,7 +379,7 @@ static int robust(const wmr_case *c, wmr_loop_ctrl *inst, const double xm[WMR_NX
     return st;
 }
 
-int wmr_loop_control(const wmr_case *c, wmr_loop_ctrl *cs, const double xm[WMR_NX],
+int wmr_loop_control(const wmr_case *c, wmr_loop_ctrl *cs, double t, const double xm[WMR_NX],
                      const double ref[WMR_NREF], double tau[2], double diag[WMR_NDIAG],
                      double *th_ref, double cmd[2], int *mode)
 {
@@ -358,6 +391,10 @@ int wmr_loop_control(const wmr_case *c, wmr_loop_ctrl *cs, const double xm[WMR_N
     switch (c->controller) {
     case WMR_LOOP_PAPER: case WMR_LOOP_EXACT: return backstepping(c, cs, xm, ref, tau, diag, mode);
     case WMR_LOOP_ROBUST: return robust(c, cs, xm, ref, tau, diag);
+    case WMR_LOOP_OPEN:
+        for (j = 0; j < 2; j++)
+            tau[j] = c->open_tau[3 * j] + c->open_tau[3 * j + 1] * sin(c->open_tau[3 * j + 2] * t);
+        return WMR_OK;
     case WMR_LOOP_KANAYAMA: return kanayama(c, xm, ref, tau, th_ref, cmd);
     default: return aicardi(c, xm, tau, cmd);
     }
@@ -414,6 +451,14 @@ typedef struct {                 /* one case of a group */
     Rng rng[2];
     Acc a;
     wmr_loop_ctrl cs;
+    /* plant, actuators, sensors */
+    wmr_mj *mj;                  /* MuJoCo lanes: the robot */
+    double ang[2];               /* wheel angles (encoders) */
+    double cnt_prev[2];          /* encoder counts at the previous sample */
+    double tau_prev[2];          /* delay: the torque computed at the previous sample */
+    double slip[2], cone[2];     /* latest per-wheel slip speed, cone use */
+    double peak_applied;
+    int have_cnt;
 } Lane;
 
 typedef struct {                 /* the group's state and the lane kernels' ports (entry j of
@@ -423,6 +468,7 @@ typedef struct {                 /* the group's state and the lane kernels' port
     double t[W], rp[WMR_NRP * W], ref[WMR_NREF * W], rtmp[WMR_NREF * W];
     double pc[WMR_NP * W], k[WMR_NK * W], tau_c[2 * W], diag_c[WMR_NDIAG * W], diag[WMR_NDIAG * W];
     double samp[W], mask[W], commit[W];
+    double tau_a[2 * W];         /* the torques reaching the wheels (motor line applied) */
     int st[W];
 } Soa;
 
@@ -542,6 +588,78 @@ void wmr_loop_exact_lanes(const double *x, const double *ref, const double *p, c
 
 static void put_lane(double *soa, int l, const double *v, int n);
 
+/* ---------------------------------------------------------------- actuators and sensors */
+/* The DC-motor line at wheel speed om: tau = tau_stall (u - om / omega_free) for a drive
+ * u in [-1, 1], and |tau| <= tau_stall (the current limit). */
+static double motor_clip(const wmr_case *c, double tau, double om)
+{
+    double hi, lo;
+    if (!(c->tau_stall > 0)) return tau;
+    hi = c->tau_stall * fmin(1.0, 1.0 - om / c->omega_free);
+    lo = -c->tau_stall * fmin(1.0, 1.0 + om / c->omega_free);
+    return tau > hi ? hi : (tau < lo ? lo : tau);
+}
+
+/* The derived plant with an inertia J on each wheel's axle beyond the model (13) (the
+ * wheel's spin, the motor's rotor): (13) is affine in tau, omega' = f0 + G tau with
+ * G = M_w^-1, and the axle inertia turns M_w into M_w + J, so omega' = (1 + G J)^-1 (f0 +
+ * G tau); the kinematic rows are unchanged. */
+static void plant_axle(const double x[WMR_NX], const double tau[2], const double p[WMR_NP],
+                       double J, double xd[WMR_NX])
+{
+    double f0[WMR_NX], fj[WMR_NX], G[2][2], A[2][2], b[2], det, zero[2] = {0.0, 0.0}, u[2];
+    int i, j;
+    wmr_plant(x, zero, p, f0);
+    for (j = 0; j < 2; j++) {
+        u[0] = j == 0; u[1] = j == 1;
+        wmr_plant(x, u, p, fj);
+        for (i = 0; i < 2; i++) G[i][j] = fj[3 + i] - f0[3 + i];
+    }
+    for (i = 0; i < 2; i++) {
+        b[i] = f0[3 + i] + G[i][0] * tau[0] + G[i][1] * tau[1];
+        for (j = 0; j < 2; j++) A[i][j] = (i == j) + J * G[i][j];
+    }
+    det = A[0][0] * A[1][1] - A[0][1] * A[1][0];
+    for (i = 0; i < 3; i++) xd[i] = f0[i];
+    xd[3] = (A[1][1] * b[0] - A[0][1] * b[1]) / det;
+    xd[4] = (-A[1][0] * b[0] + A[0][0] * b[1]) / det;
+}
+
+/* One RK4 step of plant_axle (the lanes' RK4 with the axle inertia) */
+static void rk4_axle(const double x[WMR_NX], const double tau[2], const double p[WMR_NP],
+                     double J, double h, double xn[WMR_NX])
+{
+    double k1[WMR_NX], k2[WMR_NX], k3[WMR_NX], k4[WMR_NX], xt[WMR_NX];
+    int j;
+    plant_axle(x, tau, p, J, k1);
+    for (j = 0; j < WMR_NX; j++) xt[j] = x[j] + 0.5 * h * k1[j];
+    plant_axle(xt, tau, p, J, k2);
+    for (j = 0; j < WMR_NX; j++) xt[j] = x[j] + 0.5 * h * k2[j];
+    plant_axle(xt, tau, p, J, k3);
+    for (j = 0; j < WMR_NX; j++) xt[j] = x[j] + h * k3[j];
+    plant_axle(xt, tau, p, J, k4);
+    for (j = 0; j < WMR_NX; j++) xn[j] = x[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+}
+
+/* What the controller sees at a sample: the heading wrapped as an IMU gives it (if asked),
+ * the wheel speeds from encoder count differences over the period (if cpr > 0; the first
+ * sample reads the speeds exactly); xm holds the true state on entry, noise comes after. */
+static void sense(Lane *L, double xm[WMR_NX])
+{
+    const wmr_case *c = L->c;
+    int j;
+    if (c->heading_wrap) xm[2] = atan2(sin(xm[2]), cos(xm[2]));
+    if (c->enc_cpr > 0) {
+        double per = (double)c->enc_cpr / (2.0 * WMR_LOOP_PI);
+        for (j = 0; j < 2; j++) {
+            double cnt = floor(L->ang[j] * per);
+            if (L->have_cnt) xm[3 + j] = (cnt - L->cnt_prev[j]) / per / c->dt_ctrl;
+            L->cnt_prev[j] = cnt;
+        }
+        L->have_cnt = 1;
+    }
+}
+
 void wmr_loop_rk4(double x[WMR_NX], const double tau[2], const double p[WMR_NP], double h)
 {
     double xs[WMR_NX * W], ts[2 * W], ps[WMR_NP * W], hs[W], xn[WMR_NX * W];
@@ -583,6 +701,7 @@ static int lane_init(Lane *L, const wmr_case *c, wmr_result *res)
     memset(L, 0, sizeof *L);
     memset(res, 0, sizeof *res);
     L->c = c; L->res = res; L->reason = ""; L->mode = -1;
+    res->last_slip_t = NAN;
     L->a.first_band = L->a.first_tol = L->a.after_out_band = L->a.after_out_tol = NAN;
     L->noise_idx = -1;
     L->nsub = (long)floor(c->dt_ctrl / c->dt + 0.5);
@@ -594,6 +713,14 @@ static int lane_init(Lane *L, const wmr_case *c, wmr_result *res)
     }
     L->fast = c->controller == WMR_LOOP_EXACT && !c->precision_float && !c->park_mode
               && c->reference != WMR_LOOP_POSTURE;
+    if (c->plant == WMR_LOOP_MUJOCO) {
+        wmr_mj_opts o;
+        char err[256];
+        o.dt = c->dt; o.mu = c->mu; o.cone_elliptic = c->cone_elliptic;
+        o.ideal = c->ideal_contact; o.armature = c->rotor_J;
+        if ((L->mj = wmr_mj_open(c->mj_model, &o, err, sizeof err)) == NULL) return -1;
+        wmr_mj_reset(L->mj, c->x0, c->p);
+    }
     return wmr_loop_ctrl_init(c, &L->cs) == WMR_OK ? 0 : -1;
 }
 
@@ -622,6 +749,7 @@ static void emit_row(Lane *L, const Soa *s, int lane, double t, wmr_row_fn row_f
         r.cmd = L->cmd; r.th_ref = L->th_ref; r.status = L->status;
         r.tau_abs_max_win = L->tau_abs_max_win; r.status_worst_win = L->status_worst_win;
         r.tau_sq_int = s->tsq[lane]; r.mode = L->mode; r.lane = lane;
+        r.slip = L->slip; r.cone = L->cone;
         if ((L->stop = row_fn(user, &r)) != 0) return;
     }
     if (count) {
@@ -668,6 +796,9 @@ static void lane_finish(Lane *L, const Soa *s, int lane, long steps, wmr_row_fn 
     res->held_to_end = !L->diverged && a->last_in_tol;
     res->held_since = res->held_to_end ? (a->have_out_tol ? a->after_out_tol : 0.0) : NAN;
     for (j = 0; j < WMR_NX; j++) res->x_final[j] = L->x[j];
+    res->peak_abs_tau_applied = L->peak_applied;
+    wmr_mj_close(L->mj);
+    L->mj = NULL;
 }
 
 int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_fn row_fn, void *user)
@@ -686,10 +817,16 @@ int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_f
             active++;
         } else {
             if (l < n) ret = -1;
+            if (l < n) wmr_mj_close(L->mj);
             memset(L, 0, sizeof *L);
             L->done = 1;
         }
         put_lane(s.x, l, c->x0, WMR_NX);
+        if (L->mj) {
+            double x[WMR_NX];
+            wmr_mj_read(L->mj, x, L->ang, L->slip, L->cone);
+            put_lane(s.x, l, x, WMR_NX);
+        }
         put_lane(s.p, l, c->p, WMR_NP);
         put_lane(s.pc, l, c->p_ctrl, WMR_NP);
         put_lane(s.k, l, c->k, WMR_NK);
@@ -736,6 +873,16 @@ int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_f
                 s.xm[4 * W + l] = s.x[4 * W + l] + s.noise[W + l];
             }
         }
+        for (l = 0; l < W; l++) {   /* sensors as a robot has them: wrapped heading, encoders */
+            Lane *L = &lanes[l];
+            double xm[WMR_NX];
+            if (s.samp[l] == 0.0 || !(L->c->heading_wrap || L->c->enc_cpr > 0)) continue;
+            get_lane(s.x, l, xm, WMR_NX);
+            sense(L, xm);
+            xm[3] += s.noise[l];
+            xm[4] += s.noise[W + l];
+            put_lane(s.xm, l, xm, WMR_NX);
+        }
         for (k = WMR_LOOP_CIRCLE; k <= WMR_LOOP_LEMNISCATE; k++) {
             if (!any[k]) continue;
             ref_lanes(k, s.t, s.rp, s.rtmp);
@@ -769,7 +916,7 @@ int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_f
                 } else {
                     get_lane(s.xm, l, L->xm, WMR_NX);
                     get_lane(s.ref, l, L->ref, WMR_NREF);
-                    L->status = wmr_loop_control(c, &L->cs, L->xm, L->ref, L->tau, L->diag,
+                    L->status = wmr_loop_control(c, &L->cs, L->t, L->xm, L->ref, L->tau, L->diag,
                                                  &L->th_ref, L->cmd, &L->mode);
                 }
                 if (L->status < 0 || L->status >= WMR_LOOP_NSTATUS) L->status = WMR_LOOP_NSTATUS;   /* unknown code */
@@ -783,8 +930,19 @@ int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_f
                         if (L->tau[j] > c->tau_max) L->tau[j] = c->tau_max;
                         if (L->tau[j] < -c->tau_max) L->tau[j] = -c->tau_max;
                     }
+                if (c->delay) {   /* the torque computed now reaches the wheels next sample */
+                    for (j = 0; j < 2; j++) {
+                        double t_now = L->tau[j];
+                        L->tau[j] = L->tau_prev[j];
+                        L->tau_prev[j] = t_now;
+                    }
+                }
                 for (j = 0; j < 2; j++)
                     if (fabs(L->tau[j]) > L->tau_abs_max_win) L->tau_abs_max_win = fabs(L->tau[j]);
+                if (fmax(L->slip[0], L->slip[1]) > c->slip_tol) {
+                    L->res->slip_samples++;
+                    L->res->last_slip_t = L->t;
+                }
                 s.tau[l] = L->tau[0];
                 s.tau[W + l] = L->tau[1];
                 if (L->row_ctr == 0 || i == L->nsteps) {   /* ctrl_idx % out_every == 0 */
@@ -800,7 +958,40 @@ int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_f
         if (active == 0) break;
         /* ---- plant: one RK4 step of every lane; a case whose next state is not finite or
          * beyond the bounds stops at its last state */
-        rk4_lanes(s.x, s.tau, s.p, s.h, s.xn);
+        for (l = 0; l < W; l++) {   /* the motor line at the wheels' present speeds */
+            const wmr_case *c = lanes[l].c;
+            for (j = 0; j < 2; j++)
+                s.tau_a[j * W + l] = lanes[l].done ? 0.0 : motor_clip(c, s.tau[j * W + l], s.x[(3 + j) * W + l]);
+        }
+        rk4_lanes(s.x, s.tau_a, s.p, s.h, s.xn);
+        for (l = 0; l < W; l++) {   /* lanes with an axle inertia, lanes on MuJoCo */
+            Lane *L = &lanes[l];
+            const wmr_case *c = L->c;
+            double x[WMR_NX], xn[WMR_NX], ta[2];
+            if (L->done) continue;
+            get_lane(s.tau_a, l, ta, 2);
+            for (j = 0; j < 2; j++)
+                if (fabs(ta[j]) > L->peak_applied) L->peak_applied = fabs(ta[j]);
+            if (L->mj) {
+                int bad = wmr_mj_step(L->mj, ta);
+                wmr_mj_read(L->mj, xn, L->ang, L->slip, L->cone);
+                for (j = 0; j < 2; j++) {
+                    if (L->slip[j] > L->res->peak_slip) L->res->peak_slip = L->slip[j];
+                    if (L->cone[j] > L->res->peak_cone) L->res->peak_cone = L->cone[j];
+                }
+                if (bad) xn[0] = NAN;   /* MuJoCo found the state unstable: a divergence */
+                put_lane(s.xn, l, xn, WMR_NX);
+                continue;
+            }
+            if (c->rotor_J + c->wheel_J > 0) {
+                get_lane(s.x, l, x, WMR_NX);
+                rk4_axle(x, ta, c->p, c->rotor_J + c->wheel_J, c->dt, xn);
+                put_lane(s.xn, l, xn, WMR_NX);
+            }
+            if (c->enc_cpr > 0)   /* the wheel angles the encoders count (trapezoid) */
+                for (j = 0; j < 2; j++)
+                    L->ang[j] += 0.5 * c->dt * (s.x[(3 + j) * W + l] + s.xn[(3 + j) * W + l]);
+        }
         {
             double fin[W], pos[W], om[W];
             lanes_finite(s.xn, WMR_NX, fin);
@@ -827,7 +1018,7 @@ int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_f
         blend(s.x, s.xn, s.commit, WMR_NX);
 #pragma omp simd
         for (l = 0; l < W; l++)
-            s.tsq[l] = s.commit[l] != 0.0 ? s.tsq[l] + (s.tau[l] * s.tau[l] + s.tau[W + l] * s.tau[W + l]) * s.h[l]
+            s.tsq[l] = s.commit[l] != 0.0 ? s.tsq[l] + (s.tau_a[l] * s.tau_a[l] + s.tau_a[W + l] * s.tau_a[W + l]) * s.h[l]
                                           : s.tsq[l];
     }
     return ret;

@@ -15,12 +15,18 @@
 
 #include "wmr.h"
 #include "wmr_lanes.h"
+#include "wmr_mj.h"
 
 #define WMR_LOOP_NSTATUS 6   /* status codes 0..5; index 6 counts unknown codes */
 
 /* WMR_LOOP_ROBUST: the robust variant, an extension beyond the paper (derive/ext_robust.py) */
-enum { WMR_LOOP_PAPER, WMR_LOOP_EXACT, WMR_LOOP_KANAYAMA, WMR_LOOP_AICARDI, WMR_LOOP_ROBUST };
+/* WMR_LOOP_OPEN: open loop, tau_i = A_i + B_i sin(w_i t) (open_tau), for the plants' check */
+enum { WMR_LOOP_PAPER, WMR_LOOP_EXACT, WMR_LOOP_KANAYAMA, WMR_LOOP_AICARDI, WMR_LOOP_ROBUST,
+       WMR_LOOP_OPEN };
 enum { WMR_LOOP_CIRCLE, WMR_LOOP_LEMNISCATE, WMR_LOOP_POSTURE };
+/* the plant: the RK4 of the generated wmr_plant (eq. (13)) or the robot on MuJoCo */
+enum { WMR_LOOP_DERIVED, WMR_LOOP_MUJOCO };
+#define WMR_LOOP_PATH 256
 
 typedef struct {
     int controller;              /* WMR_LOOP_PAPER ... WMR_LOOP_ROBUST */
@@ -54,6 +60,22 @@ typedef struct {
     double robust_g[4];
     double chi_max[2];
     double b_range[2];
+    /* plant (derived RK4 or MuJoCo), actuators and sensors, in both plants */
+    int plant;                   /* WMR_LOOP_DERIVED, WMR_LOOP_MUJOCO */
+    char mj_model[WMR_LOOP_PATH];/* MuJoCo: the MJCF file (robots/, python -m robots) */
+    double mu;                   /* MuJoCo: friction of the wheels on the floor */
+    int cone_elliptic;           /* MuJoCo: 1 elliptic friction cone, 0 pyramidal */
+    int ideal_contact;           /* MuJoCo: contact that cannot slip (the model check) */
+    double rotor_J;              /* motor rotor inertia reflected to each wheel [kg m^2] */
+    double wheel_J;              /* derived plant: each wheel's own spin inertia (MuJoCo
+                                    has it in the wheel body) [kg m^2] */
+    double tau_stall, omega_free;/* DC-motor line: |tau| within tau_stall (1 -+ omega /
+                                    omega_free), at most tau_stall; 0 = off */
+    long enc_cpr;                /* encoder counts per wheel revolution; 0 = exact speeds */
+    int heading_wrap;            /* 1: the controller sees theta wrapped to (-pi, pi] */
+    int delay;                   /* 1: one control period of compute delay */
+    double slip_tol;             /* slip speed counted as slipping [m/s] */
+    double open_tau[6];          /* open loop: (A_r, B_r, w_r, A_l, B_l, w_l) */
 } wmr_case;
 
 typedef struct {                 /* one output row, as the CSV writes it */
@@ -66,6 +88,7 @@ typedef struct {                 /* one output row, as the CSV writes it */
     double tau_sq_int;           /* running integral of tau_r^2 + tau_l^2 */
     int mode;                    /* posture mode of the controller, -1 without */
     long lane;                   /* index of the case in the group of wmr_loop_run_lanes */
+    const double *slip, *cone;   /* per wheel: slip speed [m/s], friction-cone use (MuJoCo) */
 } wmr_row;
 
 typedef int (*wmr_row_fn)(void *user, const wmr_row *row);   /* non-zero return: stop */
@@ -89,6 +112,11 @@ typedef struct {
     double max_error_after_reach; /* max position error from reached_at (inclusive) to the end,
                                      NaN if never reached */
     double x_final[WMR_NX];
+    double peak_slip;            /* largest slip speed of a wheel [m/s] (0 on the derived plant) */
+    double last_slip_t;          /* last time a wheel slipped beyond slip_tol, NaN if never */
+    long slip_samples;           /* control samples with a wheel beyond slip_tol */
+    double peak_cone;            /* largest friction-cone use of a wheel */
+    double peak_abs_tau_applied; /* largest |tau| reaching the wheels (after limits) */
 } wmr_result;
 
 /* Defaults of the harness (harness/scenarios.py): dt 1 ms, ... ; fields not listed are 0. */
@@ -110,7 +138,7 @@ int wmr_loop_ctrl_init(const wmr_case *c, wmr_loop_ctrl *cs);
  * Writes tau (before saturation), diag (WMR_NDIAG, zero for the baselines), the heading
  * reference th_ref, the (v, w) command of the baselines and the posture mode (-1 if the
  * controller has none); returns the status code. */
-int wmr_loop_control(const wmr_case *c, wmr_loop_ctrl *cs, const double xm[WMR_NX],
+int wmr_loop_control(const wmr_case *c, wmr_loop_ctrl *cs, double t, const double xm[WMR_NX],
                      const double ref[WMR_NREF], double tau[2], double diag[WMR_NDIAG],
                      double *th_ref, double cmd[2], int *mode);
 

@@ -6,7 +6,14 @@
  * held constant in between (zero-order hold), optional symmetric saturation |tau| <= tau_max.
  * Measurement: the controller sees the true posture and the wheel speeds plus white noise
  * (band-limited reading: a new Gaussian sample every `noise_dt`, held, variance
- * power / noise_dt; deterministic PRNG splitmix64 + Box-Muller, seed `seed`).
+ * power / noise_dt; deterministic PRNG splitmix64 + Box-Muller, seed `seed`); as a robot
+ * has them if asked: the heading wrapped to (-pi, pi] (heading_wrap=1), the wheel speeds
+ * from encoder count differences (encoder=counts per revolution).
+ * Plant `plant=derived` (above; rotor_J + wheel_J add an inertia on each wheel's axle) or
+ * `plant=mujoco` (the robot's MJCF mj_model on MuJoCo, timestep dt: contact, friction mu,
+ * load transfer; wmr_mj.c).  Actuators: the torque limit tau_max, the DC-motor line
+ * motor=tau_stall,omega_free, a compute delay of one control period (delay=1).
+ * Controller `open`: tau_i = A_i + B_i sin(w_i t) (open_tau), for checking the plants.
  *
  * Controllers:
  *   robust        EXTENSION beyond the paper (derive/ext_robust.py): the generated
@@ -126,7 +133,8 @@ static void set_key(Scenario *sc, char *key, char *val)
         else if (!strcmp(val, "kanayama")) sc->c.controller = WMR_LOOP_KANAYAMA;
         else if (!strcmp(val, "aicardi")) sc->c.controller = WMR_LOOP_AICARDI;
         else if (!strcmp(val, "robust")) sc->c.controller = WMR_LOOP_ROBUST;
-        else die("unknown controller (paper, exact, robust, kanayama, aicardi)", val);
+        else if (!strcmp(val, "open")) sc->c.controller = WMR_LOOP_OPEN;
+        else die("unknown controller (paper, exact, robust, kanayama, aicardi, open)", val);
     } else if (!strcmp(key, "precision")) {
         if (!strcmp(val, "double")) sc->c.precision_float = 0;
         else if (!strcmp(val, "float")) sc->c.precision_float = 1;
@@ -185,6 +193,39 @@ static void set_key(Scenario *sc, char *key, char *val)
     else if (!strcmp(key, "bound_pos")) sc->c.bound_pos = parse_num(key, val);
     else if (!strcmp(key, "bound_omega")) sc->c.bound_omega = parse_num(key, val);
     else if (!strcmp(key, "forced")) sc->forced = parse_num(key, val) != 0.0;
+    else if (!strcmp(key, "plant")) {
+        if (!strcmp(val, "derived")) sc->c.plant = WMR_LOOP_DERIVED;
+        else if (!strcmp(val, "mujoco")) sc->c.plant = WMR_LOOP_MUJOCO;
+        else die("unknown plant (derived, mujoco)", val);
+    }
+    else if (!strcmp(key, "mj_model")) {
+        if (strlen(val) == 0 || strlen(val) >= WMR_LOOP_PATH) die("bad MuJoCo model path", val);
+        strcpy(sc->c.mj_model, val);
+    }
+    else if (!strcmp(key, "mu")) sc->c.mu = parse_num(key, val);
+    else if (!strcmp(key, "cone")) {
+        if (!strcmp(val, "elliptic")) sc->c.cone_elliptic = 1;
+        else if (!strcmp(val, "pyramidal")) sc->c.cone_elliptic = 0;
+        else die("unknown cone (elliptic, pyramidal)", val);
+    }
+    else if (!strcmp(key, "ideal_contact")) sc->c.ideal_contact = (int)parse_num(key, val);
+    else if (!strcmp(key, "rotor_J")) sc->c.rotor_J = parse_num(key, val);
+    else if (!strcmp(key, "wheel_J")) sc->c.wheel_J = parse_num(key, val);
+    else if (!strcmp(key, "motor")) {
+        double m2[2];
+        parse_vec(key, val, m2, 2);
+        sc->c.tau_stall = m2[0];
+        sc->c.omega_free = m2[1];
+    }
+    else if (!strcmp(key, "encoder")) {
+        double v = parse_num(key, val);
+        if (v < 0 || v != floor(v) || v > 1e8) die("encoder must be an integer count in [0, 1e8]", val);
+        sc->c.enc_cpr = (long)v;
+    }
+    else if (!strcmp(key, "heading_wrap")) sc->c.heading_wrap = (int)parse_num(key, val);
+    else if (!strcmp(key, "delay")) sc->c.delay = (int)parse_num(key, val);
+    else if (!strcmp(key, "slip_tol")) sc->c.slip_tol = parse_num(key, val);
+    else if (!strcmp(key, "open_tau")) parse_vec(key, val, sc->c.open_tau, 6);
     else if (!strcmp(key, "out")) {
         if (strlen(val) == 0 || strlen(val) >= MAXPATH - 16) die("bad output path", val);
         strcpy(sc->out, val);
@@ -238,7 +279,7 @@ static double wrap(double a) { return atan2(sin(a), cos(a)); }
 static const char *CSV_HEADER =
     "t,x0,y0,theta,omega_r,omega_l,x_r,y_r,theta_r,x_e,y_e,theta_e,tau_r,tau_l,"
     "D,xi1e,z1,z2,z3,eta_e,V,status,v,omega,omega_r_meas,omega_l_meas,v_cmd,omega_cmd,"
-    "tau_abs_max_win,status_worst_win,tau_sq_int,mode\n";
+    "tau_abs_max_win,status_worst_win,tau_sq_int,mode,slip_r,slip_l,cone_r,cone_l,theta_meas\n";
 
 typedef struct { FILE *out; const Scenario *sc; } Writer;
 
@@ -257,8 +298,10 @@ static int write_row(void *user, const wmr_row *r)
     for (j = 0; j < WMR_NDIAG; j++) fprintf(out, ",%.17g", r->diag[j]);
     fprintf(out, ",%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", r->status, vw[0], vw[1],
             r->xm[3], r->xm[4], r->cmd[0], r->cmd[1]);
-    fprintf(out, ",%.17g,%d,%.17g,%d\n", r->tau_abs_max_win, r->status_worst_win, r->tau_sq_int,
+    fprintf(out, ",%.17g,%d,%.17g,%d", r->tau_abs_max_win, r->status_worst_win, r->tau_sq_int,
             r->mode);
+    fprintf(out, ",%.17g,%.17g,%.17g,%.17g,%.17g\n", r->slip[0], r->slip[1], r->cone[0], r->cone[1],
+            r->xm[2]);
     return 0;
 }
 
@@ -266,7 +309,7 @@ int main(int argc, char **argv)
 {
     Scenario sc;
     FILE *meta;
-    char meta_path[MAXPATH + 16];
+    char meta_path[MAXPATH + 16], slip_t[40];
     wmr_result res;
     Writer w;
     const long *n;
@@ -292,9 +335,12 @@ int main(int argc, char **argv)
     if (!w.out) die("cannot write", sc.out);
     fputs(CSV_HEADER, w.out);
     if (wmr_loop_run(&sc.c, &res, write_row, &w) < 0)
-        die("the controller refused its parameters (wmr_init)", NULL);
+        die(sc.c.plant == WMR_LOOP_MUJOCO ? "the controller refused its parameters (wmr_init), "
+            "or MuJoCo could not load the model" : "the controller refused its parameters (wmr_init)", NULL);
     if (fclose(w.out) != 0) die("error writing", sc.out);
 
+    if (res.last_slip_t == res.last_slip_t) snprintf(slip_t, sizeof slip_t, "%.17g", res.last_slip_t);
+    else strcpy(slip_t, "null");
     snprintf(meta_path, sizeof meta_path, "%s.meta.json", sc.out);
     meta = fopen(meta_path, "w");
     if (!meta) die("cannot write", meta_path);
@@ -303,11 +349,14 @@ int main(int argc, char **argv)
             "\"forced\": %s, \"rows\": %ld, \"control_samples\": %ld, \"worst_status\": %d, "
             "\"status_counts\": [%ld, %ld, %ld, %ld, %ld, %ld, %ld], \"bound_pos\": %.17g, "
             "\"bound_omega\": %.17g, \"posture_mode\": \"%s\", \"parked_samples\": %ld, "
-            "\"turn_samples\": %ld}\n",
+            "\"turn_samples\": %ld, \"plant\": \"%s\", \"peak_slip\": %.17g, \"last_slip_t\": %s, "
+            "\"slip_samples\": %ld, \"peak_cone\": %.17g, \"peak_abs_tau_applied\": %.17g}\n",
             res.diverged ? "true" : "false", res.reason, res.t_stop, sc.c.t_end,
             sc.forced ? "true" : "false", res.rows, res.control_samples, res.worst_status,
             n[0], n[1], n[2], n[3], n[4], n[5], n[6], sc.c.bound_pos, sc.c.bound_omega,
-            sc.c.park_mode ? "park" : "raw", res.parked_samples, res.turn_samples);
+            sc.c.park_mode ? "park" : "raw", res.parked_samples, res.turn_samples,
+            sc.c.plant == WMR_LOOP_MUJOCO ? "mujoco" : "derived", res.peak_slip, slip_t,
+            res.slip_samples, res.peak_cone, res.peak_abs_tau_applied);
     fclose(meta);
     if (res.diverged) {
         fprintf(stderr, "wmr_sim: diverged at t=%.6g s (%s); output stops at the last finite state\n",
