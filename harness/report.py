@@ -97,6 +97,100 @@ def crosscheck(horizon=2.0):
     return rows
 
 
+def _two_plants(w, summary, smj, trac):
+    """The traction findings and Table 3 / the summary on both plants."""
+    from robots import load
+    rob = load("paper")
+    r, L, m, I, d = rob.p()
+    w("## Traction: the torque a floor passes")
+    w("")
+    w("The derived plant (13) has infinite traction and ideal torque sources. A wheel can "
+      "only pass the torque its contact carries: mu N_wheel r at rest, less or more under "
+      "acceleration as the load moves between the drive wheels and the caster. Measured on "
+      "MuJoCo (`harness/traction.py`, `build/sim/traction.json`): the largest constant torque "
+      "per wheel, applied from rest for 0.1 s in open loop, under which no wheel's contact "
+      "point slides faster than 1 cm/s. Robots of `robots/` (the paper robot: Table 1 with "
+      "the geometry chosen in `robots/paper/robot.toml`; the TurtleBot3 Burger from ROBOTIS' "
+      "URDF, with the XL430's rotor inertia reflected through its 258.5:1 gear).")
+    w("")
+    w("| robot | weight | load per drive wheel | mu | static mu N r | both forward | both "
+      "backward | turn in place |")
+    w("|---|---|---|---|---|---|---|---|")
+    for robot, row in trac.items():
+        for mu in ("1.0", "0.3"):
+            t = row[mu]
+            w(f"| {robot} | {row['weight_N']:.1f} N | {row['wheel_load_N']:.2f} N | {float(mu):g} "
+              f"| {t['static']:.3f} N m | {t['forward']:.3f} N m | {t['backward']:.3f} N m | "
+              f"{t['turn']:.3f} N m |")
+    w("")
+    pt = trac["paper"]["1.0"]
+    bt = trac["burger"]["1.0"]
+    w(f"Paper robot: pushing both wheels forward pitches it back onto its caster and the wheels "
+      f"slip from {pt['forward']:.2f} N m at mu = 1 ({trac['paper']['0.3']['forward']:.2f} N m at "
+      f"mu = 0.3), below the static {pt['static']:.2f} N m; braking loads the wheels "
+      f"({pt['backward']:.2f} N m). Burger: the reflected rotor inertia "
+      f"({load('burger').actuator['rotor_inertia']:.2g} kg m^2 per wheel, against "
+      f"{load('burger').wheel_spin_inertia():.2g} kg m^2 of the wheel itself) takes most of a "
+      f"forward torque, so the wheels pass {bt['forward']:.2f} N m forward, above mu N r; "
+      f"pushing backward beyond {bt['backward']:.3f} N m (at either mu) tips it forward off its "
+      "caster, which carries only "
+      f"{load('burger').mass() * 9.81 - 2 * load('burger').static_wheel_load():.2f} N of its "
+      "weight (the model has no front support). Its 1.4 N m stall torque can spin its wheels "
+      "out on any floor.")
+    w("")
+    asks = {n: summary[n]["exact"]["first_abs_tau"] for n in SCENARIOS}
+    w("What the Sec. 6 starts ask of the paper robot (first control sample, `exact`, derived "
+      "plant): " + ", ".join(f"{n} {v:.3g} N m" for n, v in asks.items()) + "; every one is "
+      f"tens to hundreds of times the {pt['forward']:.2f} N m a floor with mu = 1 passes. The "
+      f"1.5 N m limit of the limited runs (`robust_sat`, the saturation studies) is "
+      "not a traction figure: it is twice what the wheels pass at rest.")
+    w("")
+    w(f"Table 1's inertia: I = {I:g} kg m^2 for a robot of m = {m:g} kg with a {2 * L:g} m track "
+      f"is a radius of gyration sqrt(I/m) = {math.sqrt(I / m):.2f} m, about six times the half "
+      "track: no robot of that size has it (a uniform 0.4 m x 0.3 m plate of the same mass has "
+      f"{m * (0.4 ** 2 + 0.3 ** 2) / 12:.2f} kg m^2). The MuJoCo model realises it by giving the chassis that yaw inertia (a flat "
+      "ring's Ixx = Iyy = Izz/2); the paper's simulations use it as printed, and so does "
+      "everything here.")
+    w("")
+    w("## Both plants side by side")
+    w("")
+    w("Every run of `make sim` again on MuJoCo 4.0 (`plant=mujoco`: the paper robot of "
+      "`robots/`, sphere wheels, floor friction 1, elliptic friction cone, 1 ms timestep, the "
+      "controller sees the state as MuJoCo's sensors give it; `build/sim/summary_mujoco.json`). "
+      "With contact that cannot slip (`contact=ideal`) MuJoCo agrees with the derived plant "
+      "(open loop within 1 mm over 2 s, closed loop from a start on the reference within 5 mm, "
+      "`tests/test_mujoco.py`); with a real floor every Sec. 6 start spins the wheels out:")
+    w("")
+    w("| trajectory | quantity | paper's Table 3 | exact, derived | exact, MuJoCo | robust "
+      f"{TAU_MAX_SIM:g} N m, derived | robust {TAU_MAX_SIM:g} N m, MuJoCo |")
+    w("|---|---|---|---|---|---|---|")
+    for name in ("circle", "lemniscate"):
+        for q, key in (("x (m)", "x"), ("y (m)", "y"), ("theta (rad)", "theta")):
+            w(f"| {name} | {q} | {t3_value(name, key):g} | {_fmt(summary[name]['exact']['rmse_' + key])} "
+              f"| {_fmt(smj[name]['exact']['rmse_' + key])} | "
+              f"{_fmt(summary[name]['robust_sat']['rmse_' + key])} | "
+              f"{_fmt(smj[name]['robust_sat']['rmse_' + key])} |")
+    w("")
+    w("RMSE over the run until it stops (a diverged MuJoCo run stops early, so its RMSE "
+      "covers only the first fraction of a second).")
+    w("")
+    w("| scenario | controller | derived: final pos err | derived: diverged | MuJoCo: final pos "
+      "err | MuJoCo: peak slip | MuJoCo: slipping samples | MuJoCo: diverged |")
+    w("|---|---|---|---|---|---|---|---|")
+    for name in SCENARIOS:
+        for ctrl in summary[name]:
+            a, b = summary[name][ctrl], smj[name][ctrl]
+            div = lambda m_: "yes (t = %.3g s)" % m_["t_stop"] if m_["diverged"] else "no"  # noqa: E731
+            w(f"| {name} | {_ctrl_name(name, ctrl)} | {_fmt(a['final_position_error'])} | {div(a)} | "
+              f"{_fmt(b['final_position_error'])} | {b['peak_slip']:.3g} m/s | "
+              f"{b['slip_samples']} | {div(b)} |")
+    w("")
+
+
+def t3_value(name, key):
+    return P.table3()[name][key]
+
+
 def write(out):
     """Write docs/results.md from the runs in ``out``."""
     summary = json.loads((out / "summary.json").read_text())
@@ -178,6 +272,9 @@ def write(out):
       f"{_limited_text(summary['circle']['robust_sat'])}; lemniscate (with the paper's noise) "
       f"{_limited_text(summary['lemniscate']['robust_sat'])}.")
     w("")
+
+    _two_plants(w, summary, json.loads((out / "summary_mujoco.json").read_text()),
+                json.loads((out / "traction.json").read_text()))
 
     # ---------------------------------------------------------------- full summary
     w("## All scenarios and controllers (`build/sim/summary.json`)")

@@ -448,9 +448,6 @@ def plant_problems(sc: Scenario):
     if sc.plant == "mujoco" and sc.wheel in WHEELS and (sc.robot is None or sc.robot in ROBOTS):
         if not pathlib.Path(sc.mj_model).is_file():
             out.append(f"MuJoCo model {sc.mj_model} not found: run `make codegen`")
-        if sc.controller in ("kanayama", "aicardi"):
-            out.append("the baselines' inner loop is inverse dynamics of the derived plant; "
-                       "they run on plant=derived")
     if sc.plant == "derived" and sc.contact == "ideal":
         out.append("contact=ideal is a MuJoCo setting (the derived plant never slips)")
     return out

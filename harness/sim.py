@@ -6,8 +6,10 @@ library's singularity test (``exact_raw``) and with the former |D| < 1e-6 thresh
 (``exact_dmin``), and the scenario's baseline, in double; and the same without the baseline
 with the float controller (for the float-vs-double check, ``build/sim/float_check.json``).
 On the tracking scenarios also the ``robust`` extension (our design, not the paper's),
-unlimited and with 1.5 N m per wheel (``robust_sat``).  Runs go two at a time (one per
-core); each writes ``build/sim/<scenario>_<controller>[_float].csv``.
+unlimited and with 1.5 N m per wheel (``robust_sat``).  Every double run again on MuJoCo
+(:data:`MUJOCO`: the paper robot of ``robots/``, floor friction 1; ``summary_mujoco.json``).
+Runs go two at a time (one per core); each writes
+``build/sim/<scenario>_<controller>[_float|_mujoco].csv``.
 """
 from __future__ import annotations
 
@@ -65,12 +67,18 @@ def scenario_of(name, label, **kw):
     return scenario(name, label, **kw)
 
 
+#: the second plant of ``make sim``: the Table 1 robot on MuJoCo, floor friction 1
+MUJOCO = {"plant": "mujoco", "mu": 1.0}
+
+
 def run_list():
-    """(scenario, label, precision) of every run of ``make sim``."""
+    """(scenario, label, precision) of every run of ``make sim`` (precision ``mujoco``: the
+    double run on the second plant)."""
     runs = []
     for name in SCENARIOS:
         for lab in labels(name):
             runs.append((name, lab, "double"))
+            runs.append((name, lab, "mujoco"))
         for lab in labels(name):
             if lab not in (BASELINE[name],):
                 runs.append((name, lab, "float"))
@@ -79,7 +87,7 @@ def run_list():
 
 def csv_path(name, ctrl, precision="double", out=OUT):
     """Where the CSV of one run goes."""
-    suffix = "" if precision == "double" else "_float"
+    suffix = "" if precision == "double" else f"_{precision}"
     return pathlib.Path(out) / f"{name}_{ctrl}{suffix}.csv"
 
 
@@ -126,18 +134,24 @@ def main(out=OUT, jobs=None, horizon=None):
     def one(item):
         name, ctrl, prec = item
         kw = {"t_end": horizon} if horizon else {}
-        sc = scenario_of(name, ctrl, precision=prec, **kw)
+        if prec == "mujoco":
+            kw.update(MUJOCO)
+        sc = scenario_of(name, ctrl, precision="float" if prec == "float" else "double", **kw)
         return item, csim.run(sc, csv_path(name, ctrl, prec, out), exe=exe)
 
     jobs = jobs or min(4, os.cpu_count() or 1)
     with ThreadPoolExecutor(max_workers=jobs) as pool:
         metas = dict(pool.map(one, runs))
-    summary, fcheck = {}, {}
+    summary, fcheck, smj = {}, {}, {}
     for (name, ctrl, prec), meta in metas.items():
-        if prec != "double":
+        if prec == "float":
             continue
         data = csim.load_csv(meta["csv"])
-        summary.setdefault(name, {})[ctrl] = metrics.compute(data, meta)
+        m = metrics.compute(data, meta)
+        m.update(first_abs_tau=float(max(abs(data["tau_r"][0]), abs(data["tau_l"][0]))),
+                 peak_slip=meta["peak_slip"], last_slip_t=meta["last_slip_t"],
+                 slip_samples=meta["slip_samples"], peak_cone=meta["peak_cone"])
+        (smj if prec == "mujoco" else summary).setdefault(name, {})[ctrl] = m
     for (name, ctrl, prec), meta in metas.items():
         if prec != "float":
             continue
@@ -147,7 +161,11 @@ def main(out=OUT, jobs=None, horizon=None):
             **float_deviation(dd, df),
             "float_metrics": metrics.compute(df, meta)}
     summary = {n: {c: summary[n][c] for c in labels(n)} for n in SCENARIOS}
+    smj = {n: {c: smj[n][c] for c in labels(n)} for n in SCENARIOS}
     (out / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=False) + "\n")
+    (out / "summary_mujoco.json").write_text(json.dumps(smj, indent=2, sort_keys=False) + "\n")
+    from . import traction
+    (out / "traction.json").write_text(json.dumps(traction.table(), indent=2) + "\n")
     (out / "float_check.json").write_text(json.dumps(fcheck, indent=2) + "\n")
     return summary
 

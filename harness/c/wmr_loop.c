@@ -963,7 +963,11 @@ int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_f
             for (j = 0; j < 2; j++)
                 s.tau_a[j * W + l] = lanes[l].done ? 0.0 : motor_clip(c, s.tau[j * W + l], s.x[(3 + j) * W + l]);
         }
-        rk4_lanes(s.x, s.tau_a, s.p, s.h, s.xn);
+        {
+            int derived = 0;   /* a group all on MuJoCo skips the lanes' RK4 */
+            for (l = 0; l < W && !derived; l++) derived = !lanes[l].done && !lanes[l].mj;
+            if (derived) rk4_lanes(s.x, s.tau_a, s.p, s.h, s.xn);
+        }
         for (l = 0; l < W; l++) {   /* lanes with an axle inertia, lanes on MuJoCo */
             Lane *L = &lanes[l];
             const wmr_case *c = L->c;
