@@ -68,6 +68,8 @@ studies: venv
 	$(PY) -m studies run mismatch_tangent --cases 500
 	$(PY) -m studies run saturation
 	$(PY) -m studies run noise
+	$(PY) -m studies run posture_mujoco
+	$(PY) -m studies run mismatch_mujoco
 	$(PY) -m studies report
 
 # libFuzzer + ASan + UBSan over every generated entry point, bounded time; corpus bench/corpus.

@@ -41,10 +41,13 @@ class StudyError(RuntimeError):
 
 
 def code_hash():
-    """Hash of what decides the results: generated C, the loop sources and the module that
-    turns a study into its cases (studies/spec.py: how starts, goals and draws are made)."""
+    """Hash of what decides the results: generated C, the loop sources, the module that
+    turns a study into its cases (studies/spec.py: how starts, goals and draws are made) and
+    the robots (descriptions and their MuJoCo models)."""
+    from robots.description import ROOT as ROBOTS
     h = hashlib.sha256(batch.generated_hash().encode())
-    for p in sorted([*batch.BATCH_SOURCES, *batch.C_DIR.glob("*.h")]) + [pathlib.Path(S.__file__)]:
+    robots = sorted(p for p in ROBOTS.rglob("*") if p.suffix in (".xml", ".toml", ".urdf", ".yaml"))
+    for p in sorted([*batch.BATCH_SOURCES, *batch.C_DIR.glob("*.h")]) + [pathlib.Path(S.__file__)] + robots:
         h.update(p.name.encode())
         h.update(p.read_bytes())
     h.update(" ".join(batch.CFLAGS).encode())

@@ -61,7 +61,9 @@ def _run_record(p):
 
 
 POSTURE_TITLES = {"posture": "Posture: region of attraction",
-                  "posture_hold": "Posture over minutes: parked and staying parked"}
+                  "posture_hold": "Posture over minutes: parked and staying parked",
+                  "posture_mujoco": "Posture on MuJoCo: the paper robot on a floor with "
+                                    "friction 1 (contact, slip, load transfer)"}
 
 
 def _posture(entries, lines, name="posture"):
@@ -197,9 +199,10 @@ def _posture_goals(entries, lines):
 
 def _reference(st):
     """The reference of a mismatch study, in the words of the table."""
+    where = ", MuJoCo" if st["overrides"].get("plant") == "mujoco" else ""
     if st["overrides"].get("heading") == "tangent":
-        return f"{st['scenario']}, tangent"
-    return st["scenario"]
+        return f"{st['scenario']}, tangent{where}"
+    return st["scenario"] + where
 
 
 def _mismatch(entries, lines):

@@ -18,6 +18,11 @@
                 limits from none to 0.5 N m.
 ``noise``       lemniscate tracking with wheel-speed noise of power 0 .. 0.05 per wheel,
                 20 seeds per level.
+``posture_mujoco``   the posture grid on MuJoCo (the paper robot of robots/ on a floor
+                with friction 1): the shipped posture mode and the paper's law, 30 s.
+``mismatch_mujoco``  circle tracking under +-rel parameter mismatch on MuJoCo, without a
+                limit and at the paper robot's traction-limited torque under
+                acceleration (0.5 N m at friction 1, docs/results.md "Traction").
 """
 from __future__ import annotations
 
@@ -42,13 +47,32 @@ GOALS_SEED = 20261213
 TAU_MAX_SAT = hs.TAU_MAX_LIMITED   # N m per wheel
 
 
+#: the second plant of the MuJoCo studies (the Table 1 robot, floor friction 1)
+MUJOCO = {"plant": "mujoco", "mu": 1.0}
+#: N m per wheel: below the paper robot's traction-limited torque under acceleration
+#: (0.54 N m at mu = 1, harness/traction.py)
+TAU_MAX_TRACTION = 0.5
+
+
 def posture(cases=100_000, controllers=POSTURE_VARIANTS, horizon=30.0, chunk=500,
-            name="posture"):
+            name="posture", overrides=None):
     """Posture grid with about ``cases`` starts per variant (nxy^2 x 10 headings)."""
     nxy = max(2, int(round(math.sqrt(cases / POSTURE_NTH))))
     return Study(name, "forward_parking", tuple(controllers),
                  {"kind": "posture_grid", "nxy": nxy, "nth": POSTURE_NTH, "half_width": 5.0},
-                 horizon=horizon, chunk=chunk)
+                 horizon=horizon, chunk=chunk, overrides=overrides or {})
+
+
+def posture_mujoco(cases=1000, controllers=("exact:park", "paper"), horizon=30.0, chunk=50):
+    """The posture grid on MuJoCo (about ``cases`` starts per variant)."""
+    return posture(cases, controllers, horizon, chunk, name="posture_mujoco", overrides=dict(MUJOCO))
+
+
+def mismatch_mujoco(cases=200, rel=0.2, controllers=("exact", "robust"), horizon=20.0, chunk=25,
+                    tau_max=(0.0, TAU_MAX_TRACTION)):
+    """``cases`` mismatch draws per variant and limit on the circle, on MuJoCo."""
+    return _mismatch_study("mismatch_mujoco", "circle", cases, rel, controllers, horizon, chunk,
+                           tau_max, {"noise_power": [0.0, 0.0], **MUJOCO})
 
 
 def posture_hold(cases=2000, controllers=HOLD_VARIANTS, horizon=300.0, chunk=50):
@@ -127,4 +151,5 @@ def mismatch_tangent(cases=500, rel=0.2, controllers=BACKSTEPPING_VARIANTS, hori
 
 SHIPPED = {"posture": posture, "posture_hold": posture_hold, "posture_goals": posture_goals, "mismatch": mismatch,
            "mismatch_period": mismatch_period, "mismatch_lemniscate": mismatch_lemniscate,
-           "mismatch_tangent": mismatch_tangent, "saturation": saturation, "noise": noise}
+           "mismatch_tangent": mismatch_tangent, "saturation": saturation, "noise": noise,
+           "posture_mujoco": posture_mujoco, "mismatch_mujoco": mismatch_mujoco}
