@@ -187,6 +187,14 @@ def _throughput(t):
                f"{t['batch_driver']['wall_median']:.3f} s | "
                f"{c['steps_per_s'] / t['batch_driver']['steps_per_s']:.2f} |"]
               if "batch_driver" in t else []),
+            *([f"| MuJoCo closed loop (batch driver, the paper robot on MuJoCo 4.0, 1 ms, the "
+               f"exact law every step; target >= 2e5: "
+               f"{_met(t['mujoco_driver']['steps_per_s'] >= 2e5)}) | {t['mujoco_driver']['cases']} "
+               f"cases x {t['mujoco_driver']['t_end']:.1f} s (circle, tangent heading, from the "
+               f"reference), one core, median of {len(t['mujoco_driver']['wall_runs'])} | "
+               f"{t['mujoco_driver']['steps_per_s']:.3g} | {t['mujoco_driver']['wall_median']:.3f} s | "
+               f"{c['steps_per_s'] / t['mujoco_driver']['steps_per_s']:.2f} |"]
+              if "mujoco_driver" in t else []),
             f"| C harness, default CSV (`out_every` 10) | same, 1 row per 10 ms | "
             f"{cc['steps_per_s']:.3g} | {cc['wall_median']:.3f} s | "
             f"{c['steps_per_s'] / cc['steps_per_s']:.2f} |",

@@ -139,6 +139,31 @@ def batch_driver(reps=5, cases=64, t_end=None):
             "target_steps_per_s": 1e7}
 
 
+def mujoco_driver(reps=5, cases=8, t_end=20.0):
+    """Median MuJoCo closed-loop steps/s of the batch driver on one core (target >= 2e5).
+
+    The paper robot of ``robots/`` on MuJoCo (floor friction 1, 1 ms timestep), the exact
+    tracking law every step, ``cases`` copies of the circle with its tangent heading started
+    on the reference (the robot stays within traction, nothing diverges early).
+    """
+    from harness import batch
+    from harness.scenarios import parse_assignments
+    sc = parse_assignments(["scenario=circle", "controller=exact", "plant=mujoco",
+                            "heading=tangent", f"t_end={t_end}", "x0=1,0,1.5707963267948966,0,0"])
+    arr = batch.cases(sc, cases)
+    batch.run(arr[:1])
+    walls, steps = [], 0
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        res = batch.run(arr)
+        walls.append(time.perf_counter() - t0)
+        steps = int(res["steps"].sum())
+        assert not res["diverged"].any()
+    wall = statistics.median(walls)
+    return {"t_end": t_end, "cases": cases, "steps": steps, "wall_runs": walls,
+            "wall_median": wall, "steps_per_s": steps / wall, "target_steps_per_s": 2e5}
+
+
 def measure(reps=5, py_steps=2000, ivp_horizon=10.0, log=print):
     """The ``throughput`` section of bench.json, with the ratios."""
     c = c_harness(reps)
@@ -146,15 +171,17 @@ def measure(reps=5, py_steps=2000, ivp_horizon=10.0, log=print):
     py = python_loop(py_steps)
     ivp = scipy_ivp(ivp_horizon)
     bd = batch_driver(reps)
+    mj = mujoco_driver(reps)
     c_wall_per_s = c["wall_median"] / c["t_end"]
     from harness import csim
     res = {"c_harness": c, "c_harness_csv10": c_csv, "python_loop": py, "solve_ivp": ivp,
-           "batch_driver": bd, "loop_cflags": " ".join((*csim.CFLAGS, *csim.LIBS)),
+           "batch_driver": bd, "mujoco_driver": mj, "loop_cflags": " ".join((*csim.CFLAGS, *csim.LIBS)),
            "ratio_c_vs_python_steps": c["steps_per_s"] / py["steps_per_s"],
            "ratio_c_vs_python_steps_csv10": c_csv["steps_per_s"] / py["steps_per_s"],
            "ratio_c_vs_solve_ivp_wall_per_simulated_s": ivp["wall_per_simulated_s"] / c_wall_per_s,
            "ratio_c_vs_solve_ivp_steps": c["steps_per_s"] / ivp["steps_per_s"]}
     log(f"bench: batch driver {bd['steps_per_s']:.3g} RK4 steps/s (target 1e7)")
+    log(f"bench: MuJoCo closed loop {mj['steps_per_s']:.3g} steps/s per core (target 2e5)")
     log(f"bench: C harness {c['steps_per_s']:.3g} RK4 steps/s; Python loop "
         f"{py['steps_per_s']:.3g} steps/s (x{res['ratio_c_vs_python_steps']:.0f}); solve_ivp "
         f"{ivp['steps_per_s']:.3g} steps/s, wall/sim-s ratio x"
