@@ -238,14 +238,16 @@ class Scenario:
                       f"b_range={vec(self.b_range)}"]
         lines += [f"{k}={float(v)!r}" for k, v in sorted(self.baseline_gains.items())]
         lines += [f"plant={self.plant}", f"rotor_J={self.rotor_J!r}", f"wheel_J={self.wheel_J!r}",
-                  f"encoder={int(self.encoder)}", f"heading_wrap={int(self.heading_sensor == 'wrapped')}",
+                  f"encoder={int(self.encoder)}", f"heading_sensor={self.heading_sensor}",
                   f"delay={int(self.delay)}", f"slip_tol={self.slip_tol!r}",
-                  f"motor={vec(self.motor) if self.motor else '0,0'}"]
+                  f"motor={vec(self.motor) if self.motor else 'off'}", f"mu={self.mu!r}",
+                  f"cone={self.cone}", f"contact={self.contact}", f"wheel={self.wheel}"]
+        if self.robot is not None:
+            lines.append(f"robot={self.robot}")
         if self.controller == "open":
             lines.append(f"open_tau={vec(self.open_tau)}")
         if self.plant == "mujoco":
-            lines += [f"mj_model={self.mj_model}", f"mu={self.mu!r}", f"cone={self.cone}",
-                      f"ideal_contact={int(self.contact == 'ideal')}"]
+            lines.append(f"mj_model={self.mj_model}")
         lines.append(f"out={out}")
         return lines
 
@@ -578,6 +580,8 @@ def parse_assignments(lines, base: Scenario | None = None, where="<command line>
     for k, v, n in kv:
         try:
             if k in ("scenario", "out", "robot"):
+                continue
+            if k == "mj_model":   # what the simulator loads: follows from robot and wheel
                 continue
             if k in _VEC_KEYS:
                 vals = tuple(float(a) for a in v.split(","))

@@ -16,11 +16,11 @@ METRIC_COLUMNS = (*batch.METRICS, *(f"status_count_{i}" for i in range(batch.NST
 
 
 #: version of the table layout (part of every chunk's cache key)
-FORMAT = 3
+FORMAT = 4
 
 #: times that may not exist (not settled, never reached): null in the table, NaN in C
 NULL_IF_NAN = ("settling_time", "first_time_band", "reached_at", "held_since",
-               "max_error_after_reach")
+               "max_error_after_reach", "last_slip_t")
 
 
 def chunk_table(inputs, res):

@@ -208,9 +208,18 @@ static void set_key(Scenario *sc, char *key, char *val)
         else if (!strcmp(val, "pyramidal")) sc->c.cone_elliptic = 0;
         else die("unknown cone (elliptic, pyramidal)", val);
     }
-    else if (!strcmp(key, "ideal_contact")) sc->c.ideal_contact = (int)parse_num(key, val);
+    else if (!strcmp(key, "contact")) {
+        if (!strcmp(val, "soft")) sc->c.ideal_contact = 0;
+        else if (!strcmp(val, "ideal")) sc->c.ideal_contact = 1;
+        else die("unknown contact (soft, ideal)", val);
+    }
+    else if (!strcmp(key, "robot") || !strcmp(key, "wheel")) {
+        /* informational: the model file mj_model is that robot's with that wheel */
+        if (strlen(val) == 0) die("empty value", key);
+    }
     else if (!strcmp(key, "rotor_J")) sc->c.rotor_J = parse_num(key, val);
     else if (!strcmp(key, "wheel_J")) sc->c.wheel_J = parse_num(key, val);
+    else if (!strcmp(key, "motor") && !strcmp(val, "off")) sc->c.tau_stall = sc->c.omega_free = 0.0;
     else if (!strcmp(key, "motor")) {
         double m2[2];
         parse_vec(key, val, m2, 2);
@@ -222,7 +231,11 @@ static void set_key(Scenario *sc, char *key, char *val)
         if (v < 0 || v != floor(v) || v > 1e8) die("encoder must be an integer count in [0, 1e8]", val);
         sc->c.enc_cpr = (long)v;
     }
-    else if (!strcmp(key, "heading_wrap")) sc->c.heading_wrap = (int)parse_num(key, val);
+    else if (!strcmp(key, "heading_sensor")) {
+        if (!strcmp(val, "continuous")) sc->c.heading_wrap = 0;
+        else if (!strcmp(val, "wrapped")) sc->c.heading_wrap = 1;
+        else die("unknown heading_sensor (continuous, wrapped)", val);
+    }
     else if (!strcmp(key, "delay")) sc->c.delay = (int)parse_num(key, val);
     else if (!strcmp(key, "slip_tol")) sc->c.slip_tol = parse_num(key, val);
     else if (!strcmp(key, "open_tau")) parse_vec(key, val, sc->c.open_tau, 6);
