@@ -24,7 +24,11 @@ SIM_SOURCE = ROOT / "harness" / "c" / "wmr_sim.c"
 LOOP_SOURCE = ROOT / "harness" / "c" / "wmr_loop.c"
 #: the robot on MuJoCo (the loop's second plant)
 MJ_SOURCE = ROOT / "harness" / "c" / "wmr_mj.c"
-SIM_SOURCES = (SIM_SOURCE, LOOP_SOURCE, MJ_SOURCE)
+#: the loop's sources by role: the loop, a case's validation, the controllers, the actuators
+#: of the derived plant, the MuJoCo plant
+LOOP_SOURCES = (LOOP_SOURCE, *(ROOT / "harness" / "c" / f for f in
+                               ("wmr_case.c", "wmr_control.c", "wmr_actuate.c")), MJ_SOURCE)
+SIM_SOURCES = (SIM_SOURCE, *LOOP_SOURCES)
 BUILD = ROOT / "build" / "harness"
 def _host_isa():
     """``-mavx2`` when this machine has AVX2 (the loop's lane kernels then run 4 cases per
@@ -67,8 +71,6 @@ def mujoco_flags():
     return ("-isystem", str(d / "include")), (str(libs[0]), f"-Wl,-rpath,{d}", "-lpthread")
 
 
-#: the loop's sources: the loop and its MuJoCo plant
-LOOP_SOURCES = (LOOP_SOURCE, MJ_SOURCE)
 LIBS = ("-lmvec", "-lm", *mujoco_flags()[1])
 
 

@@ -1,7 +1,10 @@
 /*
  * wmr_loop.c -- the closed loop of one case (see wmr_loop.h and the description of the
- * simulator at the top of wmr_sim.c: RK4 plant, zero-order hold, saturation, noise,
- * controllers and baselines).  Hand-written; no formulas of the paper here.
+ * simulator at the top of wmr_sim.c): the groups of cases in lockstep, measurement and
+ * sensors, zero-order hold, saturation, the plant step (the lanes' RK4 of the generated
+ * plant, the axle-inertia RK4 of wmr_actuate.c, or MuJoCo through wmr_mj.c), divergence and
+ * the metrics over the rows.  Validation is in wmr_case.c, the controllers in
+ * wmr_control.c.  Hand-written; no formulas of the paper here.
  */
 #include <math.h>
 #include <stdint.h>
@@ -9,138 +12,7 @@
 
 #include "wmr.h"
 #include "wmr_loop.h"
-
-#define WMR_LOOP_PI 3.14159265358979323846
-
-void wmr_case_defaults(wmr_case *c)
-{
-    memset(c, 0, sizeof *c);
-    c->dt = 1e-3; c->dt_ctrl = 1e-3; c->t_end = 10.0; c->out_every = 10;
-    c->noise_dt = 0.0; c->seed = 1; c->kw = 50.0;
-    c->bound_pos = 100.0; c->bound_omega = 1e4;
-    c->pos_tol = 0.01; c->th_tol = WMR_LOOP_PI / 180.0; c->settle_band = 0.02;
-    c->mu = 1.0; c->cone_elliptic = 1; c->slip_tol = 0.01;
-}
-
-/* the plant, actuator and sensor fields; NULL or the problem */
-static const char *plant_problem(const wmr_case *c)
-{
-    if (c->plant != WMR_LOOP_DERIVED && c->plant != WMR_LOOP_MUJOCO) return "unknown plant";
-    if (c->controller == WMR_LOOP_OPEN) {
-        int i;
-        for (i = 0; i < 6; i++)
-            if (!isfinite(c->open_tau[i])) return "open_tau must be 6 finite numbers";
-    }
-    if (c->plant == WMR_LOOP_MUJOCO) {
-        if (c->mj_model[0] == '\0' || memchr(c->mj_model, '\0', WMR_LOOP_PATH) == NULL)
-            return "plant=mujoco needs the model file (mj_model)";
-        if (!(c->mu >= 0) || !isfinite(c->mu)) return "mu must be a finite number >= 0";
-        if (c->cone_elliptic != 0 && c->cone_elliptic != 1) return "cone must be elliptic or pyramidal";
-        if (c->ideal_contact != 0 && c->ideal_contact != 1) return "ideal_contact must be 0 or 1";
-    }
-    if (!(c->rotor_J >= 0) || !isfinite(c->rotor_J) || !(c->wheel_J >= 0) || !isfinite(c->wheel_J))
-        return "rotor and wheel inertias must be finite and >= 0";
-    if (!(c->tau_stall >= 0) || !isfinite(c->tau_stall) || !(c->omega_free >= 0)
-        || !isfinite(c->omega_free) || ((c->tau_stall > 0) != (c->omega_free > 0)))
-        return "motor needs tau_stall > 0 and omega_free > 0 (both 0: no motor line)";
-    if (c->enc_cpr < 0 || c->enc_cpr > 100000000L) return "encoder counts per revolution must be in [0, 1e8]";
-    if ((c->heading_wrap != 0 && c->heading_wrap != 1) || (c->delay != 0 && c->delay != 1))
-        return "heading_wrap and delay are 0 or 1";
-    if (!(c->slip_tol > 0)) return "slip_tol must be > 0";
-    return NULL;
-}
-
-/* r, L, m, I (p = r, L, m, I, d) must be > 0, d finite of either sign, I >= m d^2 (I is
- * about p0); 0 = valid, 1 = a range, 2 = the inertia */
-static int param_problem(const double p[WMR_NP])
-{
-    int i;
-    for (i = 0; i < WMR_NP; i++)
-        if (i == 4 ? !isfinite(p[i]) : !(p[i] > 0)) return 1;
-    return p[3] >= p[2] * p[4] * p[4] ? 0 : 2;
-}
-
-static const char *const PARAM_MSG[2][2] = {
-    {"physical parameters must be > 0 (d finite, of either sign)",
-     "physical parameters: I < m d^2 (I is about p0: I = I_c + m d^2)"},
-    {"controller parameters must be > 0 (d finite, of either sign)",
-     "controller parameters: I < m d^2 (I is about p0: I = I_c + m d^2)"}};
-
-const char *wmr_case_check(const wmr_case *c)
-{
-    int i;
-    double ratio;
-    if (c->controller < WMR_LOOP_PAPER || c->controller > WMR_LOOP_OPEN) return "unknown controller";
-    if (c->reference < WMR_LOOP_CIRCLE || c->reference > WMR_LOOP_POSTURE) return "unknown reference";
-    if (!(c->dt > 0)) return "dt must be > 0";
-    if (!(c->dt_ctrl > 0)) return "dt_ctrl must be > 0";
-    if (!(c->t_end > 0)) return "t_end must be > 0";
-    ratio = c->dt_ctrl / c->dt;
-    if (ratio < 1.0 - 1e-9 || fabs(ratio - floor(ratio + 0.5)) > 1e-9)
-        return "dt_ctrl must be an integer multiple of dt";
-    if (c->t_end / c->dt > 1e9) return "t_end/dt exceeds 1e9 steps";
-    {
-        const char *pm = plant_problem(c);
-        if (pm) return pm;
-    }
-    if (!(c->tau_max >= 0)) return "tau_max must be >= 0 (0 = no saturation)";
-    if (c->out_every < 1) return "out_every must be a positive integer";
-    for (i = 0; i < 2; i++)
-        if (!(c->noise_power[i] >= 0)) return "noise power must be >= 0";
-    if ((c->noise_power[0] > 0 || c->noise_power[1] > 0) && !(c->noise_dt > 0))
-        return "noise_dt must be > 0 when noise is on";
-    if ((i = param_problem(c->p)) != 0) return PARAM_MSG[0][i - 1];
-    if ((i = param_problem(c->p_ctrl)) != 0) return PARAM_MSG[1][i - 1];
-    for (i = 0; i < WMR_NX; i++)
-        if (!isfinite(c->x0[i])) return "x0 must be finite";
-    for (i = 0; i < WMR_NRP; i++)
-        if (!isfinite(c->rp[i])) return "rp must be finite";
-    if (c->controller == WMR_LOOP_PAPER || c->controller == WMR_LOOP_EXACT
-        || c->controller == WMR_LOOP_ROBUST)
-        for (i = 0; i < WMR_NK; i++)
-            if (!(c->k[i] > 0)) return "gains k1..k5 must be > 0";
-    if (c->controller == WMR_LOOP_ROBUST) {
-        const double *g = c->robust_g;
-        if (c->reference == WMR_LOOP_POSTURE) return "robust is a tracking controller; reference must be circle or lemniscate";
-        if (!(isfinite(g[0]) && isfinite(g[1]) && isfinite(g[2]) && isfinite(g[3])
-              && g[0] >= 0 && g[1] >= 0 && g[2] > 0 && g[3] >= 0))
-            return "robust_g = (c1, c2, l_o, gamma_b) needs c1, c2, gamma_b >= 0 and l_o > 0";
-        if (!(c->chi_max[0] > 0 && c->chi_max[1] > 0)) return "chi_max must be > 0";
-        if (!(isfinite(c->b_range[0]) && isfinite(c->b_range[1])
-              && c->b_range[0] > 0 && c->b_range[0] < c->b_range[1]))
-            return "b_range = (lo, hi) needs 0 < lo < hi";
-    }
-    if (c->controller == WMR_LOOP_KANAYAMA) {
-        if (c->reference == WMR_LOOP_POSTURE) return "kanayama is a tracking controller; reference must be circle or lemniscate";
-        if (!(c->kx > 0 && c->ky > 0 && c->kth > 0)) return "kanayama gains must be > 0";
-    }
-    if (c->controller == WMR_LOOP_AICARDI) {
-        if (c->reference != WMR_LOOP_POSTURE) return "aicardi is a posture regulator; reference must be posture";
-        if (!(c->gamma > 0 && c->ak > 0 && c->ah > 0)) return "aicardi gains must be > 0";
-    }
-    if (c->controller == WMR_LOOP_KANAYAMA || c->controller == WMR_LOOP_AICARDI) {
-        if (!(c->kw > 0)) return "inner_kw must be > 0";
-        if (c->precision_float) return "the baselines run in double only";
-    }
-    if (!(c->bound_pos > 0) || !(c->bound_omega > 0)) return "divergence bounds must be > 0";
-    if (!(c->pos_tol > 0) || !(c->th_tol > 0) || !(c->settle_band > 0)) return "tolerances must be > 0";
-    for (i = 0; i < 3; i++)
-        if (!isfinite(c->goal[i])) return "goal must be finite";
-    if (!(c->d_min >= 0)) return "d_min must be >= 0 (0 = off)";
-    if (c->park_mode && !(c->controller == WMR_LOOP_EXACT && c->reference == WMR_LOOP_POSTURE))
-        return "posture_mode=park needs controller=exact and reference=posture";
-    if (c->speed_pose && !c->park_mode)
-        return "speed_estimate=pose needs posture_mode=park (the posture mode estimates them)";
-    if (c->have_park) {
-        /* the library validates the tolerances; ask it before anything runs */
-        wmr_ctx cx;
-        if (wmr_init(&cx, c->p_ctrl, c->k) != WMR_OK || wmr_set_park(&cx, c->park) != WMR_OK)
-            return "park needs 8 numbers pos_in,pos_out,th_in,th_out,w_in,k_d,k_p,phi2_park with "
-                   "0 <= pos_in < pos_out, 0 <= th_in < th_out, w_in >= 0, k_d > 0, k_p >= 0, "
-                   "phi2_park > 0";
-    }
-    return NULL;
-}
+#include "wmr_loop_int.h"
 
 /* ---------------------------------------------------------------- noise: splitmix64 + Box-Muller */
 typedef struct { uint64_t s; int have; double spare; } Rng;
@@ -170,236 +42,6 @@ static double gauss(Rng *r)
     return rad * cos(2.0 * WMR_LOOP_PI * u2);
 }
 
-/* ---------------------------------------------------------------- helpers */
-static double wrap(double a) { return atan2(sin(a), cos(a)); }
-
-static void reference(const wmr_case *c, double t, double ref[WMR_NREF])
-{
-    int i;
-    if (c->reference == WMR_LOOP_POSTURE) {
-        /* the goal pose in the reference's slots (for the errors); the law itself gets
-         * the state in the goal frame and the zero reference, see backstepping() */
-        for (i = 0; i < WMR_NREF; i++) ref[i] = 0.0;
-        ref[0] = c->goal[0]; ref[3] = c->goal[1]; ref[6] = c->goal[2];
-        return;
-    }
-    if (c->reference == WMR_LOOP_CIRCLE) wmr_ref_circle(&t, c->rp, ref);
-    else wmr_ref_lemniscate(&t, c->rp, ref);
-}
-
-/* ---------------------------------------------------------------- controllers */
-/* Inner loop of the baselines: (v, w) command -> wheel torques by inverse dynamics. */
-static int inner_loop(const wmr_case *c, const double xm[WMR_NX], double v, double w,
-                      double tau[2])
-{
-    double e[WMR_NX], vw_r[2], vw_l[2], det, od[2], acc[2], f0[WMR_NX], fj[WMR_NX];
-    double G[2][2], zero[2] = {0.0, 0.0}, unit[2], rhs[2];
-    int i, j;
-    /* wheel -> body map of eq. (7), column by column from the generated body_vel */
-    for (i = 0; i < WMR_NX; i++) e[i] = 0.0;
-    e[3] = 1.0; wmr_body_vel(e, c->p_ctrl, vw_r);
-    e[3] = 0.0; e[4] = 1.0; wmr_body_vel(e, c->p_ctrl, vw_l);
-    det = vw_r[0] * vw_l[1] - vw_l[0] * vw_r[1];
-    od[0] = (vw_l[1] * v - vw_l[0] * w) / det;
-    od[1] = (-vw_r[1] * v + vw_r[0] * w) / det;
-    for (i = 0; i < 2; i++) acc[i] = c->kw * (od[i] - xm[3 + i]);
-    /* plant is affine in tau: omega_dot = f0 + G tau */
-    wmr_plant(xm, zero, c->p_ctrl, f0);
-    for (j = 0; j < 2; j++) {
-        unit[0] = j == 0; unit[1] = j == 1;
-        wmr_plant(xm, unit, c->p_ctrl, fj);
-        for (i = 0; i < 2; i++) G[i][j] = fj[3 + i] - f0[3 + i];
-    }
-    det = G[0][0] * G[1][1] - G[0][1] * G[1][0];
-    rhs[0] = acc[0] - f0[3];
-    rhs[1] = acc[1] - f0[4];
-    tau[0] = (G[1][1] * rhs[0] - G[0][1] * rhs[1]) / det;
-    tau[1] = (-G[1][0] * rhs[0] + G[0][0] * rhs[1]) / det;
-    if (!isfinite(tau[0]) || !isfinite(tau[1])) { tau[0] = tau[1] = 0.0; return WMR_E_NONFINITE_OUTPUT; }
-    return WMR_OK;
-}
-
-static int kanayama(const wmr_case *c, const double xm[WMR_NX], const double ref[WMR_NREF],
-                    double tau[2], double *th_ref, double cmd[2])
-{
-    double xr = ref[0], dxr = ref[1], ddxr = ref[2], yr = ref[3], dyr = ref[4], ddyr = ref[5];
-    double vr = hypot(dxr, dyr), thr, wr, cs, sn, ex, ey, eth;
-    if (!(vr > 1e-9)) { tau[0] = tau[1] = 0.0; *th_ref = 0.0; cmd[0] = cmd[1] = 0.0; return WMR_E_SINGULAR; }
-    thr = atan2(dyr, dxr);
-    wr = (dxr * ddyr - dyr * ddxr) / (vr * vr);
-    cs = cos(xm[2]); sn = sin(xm[2]);
-    ex = cs * (xr - xm[0]) + sn * (yr - xm[1]);
-    ey = -sn * (xr - xm[0]) + cs * (yr - xm[1]);
-    eth = wrap(thr - xm[2]);
-    cmd[0] = vr * cos(eth) + c->kx * ex;
-    cmd[1] = wr + vr * (c->ky * ey + c->kth * sin(eth));
-    *th_ref = thr;
-    return inner_loop(c, xm, cmd[0], cmd[1], tau);
-}
-
-static int aicardi(const wmr_case *c, const double xm[WMR_NX], double tau[2], double cmd[2])
-{
-    double e = hypot(xm[0], xm[1]), tha, al, sinc;
-    tha = (e > 0.0) ? atan2(-xm[1], -xm[0]) : 0.0;
-    al = wrap(tha - xm[2]);
-    sinc = (fabs(al) > 1e-8) ? sin(al) / al : 1.0 - al * al / 6.0;
-    cmd[0] = c->gamma * cos(al) * e;
-    cmd[1] = c->ak * al + c->gamma * cos(al) * sinc * (al + c->ah * tha);
-    return inner_loop(c, xm, cmd[0], cmd[1], tau);
-}
-
-int wmr_loop_ctrl_init(const wmr_case *c, wmr_loop_ctrl *cs)
-{
-    int i, st;
-    float pf[WMR_NP], kf[WMR_NK], gf[3], parkf[WMR_NPARK];
-    memset(cs, 0, sizeof *cs);
-    if (c->controller == WMR_LOOP_ROBUST) {
-        cs->robust_cs[2] = c->x0[2];                              /* theta_hat(0) = theta(0) */
-        cs->robust_cs[3] = c->p_ctrl[0] / (2.0 * c->p_ctrl[1]);   /* b_hat(0): r/(2L) believed */
-        return WMR_OK;
-    }
-    if (c->controller != WMR_LOOP_PAPER && c->controller != WMR_LOOP_EXACT) return WMR_OK;
-    for (i = 0; i < WMR_NP; i++) pf[i] = (float)c->p_ctrl[i];
-    for (i = 0; i < WMR_NK; i++) kf[i] = (float)c->k[i];
-    for (i = 0; i < 3; i++) gf[i] = (float)c->goal[i];
-    for (i = 0; i < WMR_NPARK; i++) parkf[i] = (float)c->park[i];
-    if ((st = wmr_init(&cs->c, c->p_ctrl, c->k)) != WMR_OK) return st;
-    if ((st = wmr_init_f(&cs->cf, pf, kf)) != WMR_OK) return st;
-    if ((st = wmr_set_goal(&cs->c, c->goal)) != WMR_OK) return st;
-    if ((st = wmr_set_goal_f(&cs->cf, gf)) != WMR_OK) return st;
-    if (c->have_park) {
-        if ((st = wmr_set_park(&cs->c, c->park)) != WMR_OK) return st;
-        if ((st = wmr_set_park_f(&cs->cf, parkf)) != WMR_OK) return st;
-    }
-    if (c->speed_pose) {
-        if ((st = wmr_set_period(&cs->c, c->dt_ctrl)) != WMR_OK) return st;
-        if ((st = wmr_set_period_f(&cs->cf, (float)c->dt_ctrl)) != WMR_OK) return st;
-    }
-    if ((st = wmr_state_init(&cs->c, &cs->st)) != WMR_OK) return st;
-    return wmr_state_init_f(&cs->cf, &cs->stf);
-}
-
-/* d_min > 0: an absolute threshold |D| < d_min on top of the library (zero torque, status
- * WMR_E_SINGULAR, diag zero but D), outside the parked mode. */
-static int d_min_gate(const wmr_case *c, int st, int mode, double tau[2], double diag[WMR_NDIAG])
-{
-    int i;
-    if (c->d_min > 0 && st == WMR_OK && mode != WMR_MODE_PARKED && !(fabs(diag[WMR_DIAG_D]) >= c->d_min)) {
-        double D = diag[WMR_DIAG_D];
-        for (i = 0; i < WMR_NDIAG; i++) diag[i] = 0.0;
-        diag[WMR_DIAG_D] = D;
-        tau[0] = tau[1] = 0.0;
-        st = WMR_E_SINGULAR;
-    }
-    return st;
-}
-
-/* The backstepping controllers: tracking with the reference jet; posture either through the
- * library's posture mode (park_mode) or as the raw law (62)/(69) on the state in the goal
- * frame with the zero reference.  d_min > 0 emulates an absolute threshold |D| < d_min
- * (zero torque, status WMR_E_SINGULAR) on top of the library. */
-static int backstepping(const wmr_case *c, wmr_loop_ctrl *cs, const double xm[WMR_NX],
-                        const double ref_in[WMR_NREF], double tau[2], double diag[WMR_NDIAG],
-                        int *mode)
-{
-    static const double zero_ref[WMR_NREF] = {0};
-    double xg[WMR_NX], dp[WMR_NDIAG_POSTURE];
-    const double *xin = xm, *ref = ref_in;
-    int i, st;
-    *mode = -1;
-    if (c->reference == WMR_LOOP_POSTURE && !c->park_mode
-        && (c->goal[0] != 0.0 || c->goal[1] != 0.0 || c->goal[2] != 0.0)) {
-        /* goal at the origin (the paper's setting): the state as it is, bit for bit */
-        if (wmr_goal_frame(xm, c->goal, xg) != WMR_OK) {
-            tau[0] = tau[1] = 0.0;
-            return WMR_E_NONFINITE_OUTPUT;
-        }
-        xin = xg;
-        ref = zero_ref;
-    }
-    if (!c->precision_float) {
-        if (c->park_mode) {
-            st = wmr_posture_step(&cs->c, &cs->st, xm, tau, dp);
-            for (i = 0; i < WMR_NDIAG; i++) diag[i] = dp[i];
-            *mode = (int)dp[WMR_DIAG_MODE];
-        } else {
-            st = c->controller == WMR_LOOP_PAPER ? wmr_ctrl_paper_step(&cs->c, xin, ref, tau, diag)
-                                                 : wmr_ctrl_exact_step(&cs->c, xin, ref, tau, diag);
-        }
-    } else {
-        float xf[WMR_NX], rf[WMR_NREF], tf[2], df[WMR_NDIAG_POSTURE];
-        for (i = 0; i < WMR_NX; i++) xf[i] = (float)(c->park_mode ? xm[i] : xin[i]);
-        for (i = 0; i < WMR_NREF; i++) rf[i] = (float)ref[i];
-        if (c->park_mode) {
-            st = wmr_posture_step_f(&cs->cf, &cs->stf, xf, tf, df);
-            *mode = (int)df[WMR_DIAG_MODE];
-        } else {
-            st = c->controller == WMR_LOOP_PAPER ? wmr_ctrl_paper_step_f(&cs->cf, xf, rf, tf, df)
-                                                 : wmr_ctrl_exact_step_f(&cs->cf, xf, rf, tf, df);
-        }
-        for (i = 0; i < 2; i++) tau[i] = tf[i];
-        for (i = 0; i < WMR_NDIAG; i++) diag[i] = df[i];
-    }
-    return d_min_gate(c, st, *mode, tau, diag);
-}
-
-/* The robust variant (extension beyond the paper): its state (integrators, heading and b
- * estimates) lives in the controller instance and is advanced by the generated function;
- * limits from the case (tau_max = 0 -> +inf: not limited), the b_hat range relative to
- * r/(2L) of p_ctrl. */
-static int robust(const wmr_case *c, wmr_loop_ctrl *inst, const double xm[WMR_NX],
-                  const double ref[WMR_NREF], double tau[2], double diag[WMR_NDIAG])
-{
-    double lim[6], d8[WMR_NDIAG + 1], b0, *cs = inst->robust_cs;
-    float xf[WMR_NX], rf[WMR_NREF], pf[WMR_NP], kf[WMR_NK], gf[4], cf[4], lf[6], tf[2],
-          df[WMR_NDIAG + 1], cfn[4];
-    int i, st;
-    b0 = c->p_ctrl[0] / (2.0 * c->p_ctrl[1]);
-    lim[0] = c->tau_max > 0 ? c->tau_max : HUGE_VAL;
-    lim[1] = c->dt_ctrl;
-    lim[2] = c->chi_max[0];
-    lim[3] = c->chi_max[1];
-    lim[4] = c->b_range[0] * b0;
-    lim[5] = c->b_range[1] * b0;
-    if (!c->precision_float) {
-        st = wmr_ctrl_robust(xm, ref, c->p_ctrl, c->k, c->robust_g, cs, lim, tau, d8, cs);
-        for (i = 0; i < WMR_NDIAG; i++) diag[i] = d8[i];
-        return st;
-    }
-    for (i = 0; i < WMR_NX; i++) xf[i] = (float)xm[i];
-    for (i = 0; i < WMR_NREF; i++) rf[i] = (float)ref[i];
-    for (i = 0; i < WMR_NP; i++) pf[i] = (float)c->p_ctrl[i];
-    for (i = 0; i < WMR_NK; i++) kf[i] = (float)c->k[i];
-    for (i = 0; i < 4; i++) { gf[i] = (float)c->robust_g[i]; cf[i] = (float)cs[i]; }
-    for (i = 0; i < 6; i++) lf[i] = (float)lim[i];
-    st = wmr_ctrl_robust_f(xf, rf, pf, kf, gf, cf, lf, tf, df, cfn);
-    for (i = 0; i < 2; i++) tau[i] = tf[i];
-    for (i = 0; i < WMR_NDIAG; i++) diag[i] = df[i];
-    for (i = 0; i < 4; i++) cs[i] = cfn[i];
-    return st;
-}
-
-int wmr_loop_control(const wmr_case *c, wmr_loop_ctrl *cs, double t, const double xm[WMR_NX],
-                     const double ref[WMR_NREF], double tau[2], double diag[WMR_NDIAG],
-                     double *th_ref, double cmd[2], int *mode)
-{
-    int j;
-    for (j = 0; j < WMR_NDIAG; j++) diag[j] = 0.0;
-    cmd[0] = cmd[1] = 0.0;
-    *th_ref = ref[6];
-    *mode = -1;
-    switch (c->controller) {
-    case WMR_LOOP_PAPER: case WMR_LOOP_EXACT: return backstepping(c, cs, xm, ref, tau, diag, mode);
-    case WMR_LOOP_ROBUST: return robust(c, cs, xm, ref, tau, diag);
-    case WMR_LOOP_OPEN:
-        for (j = 0; j < 2; j++)
-            tau[j] = c->open_tau[3 * j] + c->open_tau[3 * j + 1] * sin(c->open_tau[3 * j + 2] * t);
-        return WMR_OK;
-    case WMR_LOOP_KANAYAMA: return kanayama(c, xm, ref, tau, th_ref, cmd);
-    default: return aicardi(c, xm, tau, cmd);
-    }
-}
-
 /* ---------------------------------------------------------------- metrics over the rows */
 typedef struct {
     double sx, sy, sth, maxe, ep, eth, last_t;
@@ -411,7 +53,7 @@ typedef struct {
 static void acc_row(Acc *a, const wmr_case *c, double t, const double x[WMR_NX],
                     const double ref[WMR_NREF], double th_ref)
 {
-    double ex = x[0] - ref[0], ey = x[1] - ref[3], eth = wrap(x[2] - th_ref);
+    double ex = x[0] - ref[0], ey = x[1] - ref[3], eth = wmr_loop_wrap(x[2] - th_ref);
     double ep = hypot(ex, ey);
     int in_band = ep <= c->settle_band, in_tol = ep <= c->pos_tol && fabs(eth) <= c->th_tol;
     a->sx += ex * ex; a->sy += ey * ey; a->sth += eth * eth; a->n++;
@@ -587,59 +229,6 @@ void wmr_loop_exact_lanes(const double *x, const double *ref, const double *p, c
 }
 
 static void put_lane(double *soa, int l, const double *v, int n);
-
-/* ---------------------------------------------------------------- actuators and sensors */
-/* The DC-motor line at wheel speed om: tau = tau_stall (u - om / omega_free) for a drive
- * u in [-1, 1], and |tau| <= tau_stall (the current limit). */
-static double motor_clip(const wmr_case *c, double tau, double om)
-{
-    double hi, lo;
-    if (!(c->tau_stall > 0)) return tau;
-    hi = c->tau_stall * fmin(1.0, 1.0 - om / c->omega_free);
-    lo = -c->tau_stall * fmin(1.0, 1.0 + om / c->omega_free);
-    return tau > hi ? hi : (tau < lo ? lo : tau);
-}
-
-/* The derived plant with an inertia J on each wheel's axle beyond the model (13) (the
- * wheel's spin, the motor's rotor): (13) is affine in tau, omega' = f0 + G tau with
- * G = M_w^-1, and the axle inertia turns M_w into M_w + J, so omega' = (1 + G J)^-1 (f0 +
- * G tau); the kinematic rows are unchanged. */
-static void plant_axle(const double x[WMR_NX], const double tau[2], const double p[WMR_NP],
-                       double J, double xd[WMR_NX])
-{
-    double f0[WMR_NX], fj[WMR_NX], G[2][2], A[2][2], b[2], det, zero[2] = {0.0, 0.0}, u[2];
-    int i, j;
-    wmr_plant(x, zero, p, f0);
-    for (j = 0; j < 2; j++) {
-        u[0] = j == 0; u[1] = j == 1;
-        wmr_plant(x, u, p, fj);
-        for (i = 0; i < 2; i++) G[i][j] = fj[3 + i] - f0[3 + i];
-    }
-    for (i = 0; i < 2; i++) {
-        b[i] = f0[3 + i] + G[i][0] * tau[0] + G[i][1] * tau[1];
-        for (j = 0; j < 2; j++) A[i][j] = (i == j) + J * G[i][j];
-    }
-    det = A[0][0] * A[1][1] - A[0][1] * A[1][0];
-    for (i = 0; i < 3; i++) xd[i] = f0[i];
-    xd[3] = (A[1][1] * b[0] - A[0][1] * b[1]) / det;
-    xd[4] = (-A[1][0] * b[0] + A[0][0] * b[1]) / det;
-}
-
-/* One RK4 step of plant_axle (the lanes' RK4 with the axle inertia) */
-static void rk4_axle(const double x[WMR_NX], const double tau[2], const double p[WMR_NP],
-                     double J, double h, double xn[WMR_NX])
-{
-    double k1[WMR_NX], k2[WMR_NX], k3[WMR_NX], k4[WMR_NX], xt[WMR_NX];
-    int j;
-    plant_axle(x, tau, p, J, k1);
-    for (j = 0; j < WMR_NX; j++) xt[j] = x[j] + 0.5 * h * k1[j];
-    plant_axle(xt, tau, p, J, k2);
-    for (j = 0; j < WMR_NX; j++) xt[j] = x[j] + 0.5 * h * k2[j];
-    plant_axle(xt, tau, p, J, k3);
-    for (j = 0; j < WMR_NX; j++) xt[j] = x[j] + h * k3[j];
-    plant_axle(xt, tau, p, J, k4);
-    for (j = 0; j < WMR_NX; j++) xn[j] = x[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
-}
 
 /* What the controller sees at a sample: the heading wrapped as an IMU gives it (if asked),
  * the wheel speeds from encoder count differences over the period (if cpr > 0; the first
@@ -857,7 +446,7 @@ int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_f
                 }
             }
             if (c->reference == WMR_LOOP_POSTURE) {
-                reference(c, L->t, L->ref);
+                wmr_loop_reference(c, L->t, L->ref);
                 put_lane(s.ref, l, L->ref, WMR_NREF);
             } else {
                 s.t[l] = L->t;
@@ -910,7 +499,7 @@ int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_f
                     L->status = s.st[l];
                     if (c->d_min > 0) {
                         get_lane(s.diag, l, L->diag, WMR_NDIAG);
-                        L->status = d_min_gate(c, L->status, L->mode, L->tau, L->diag);
+                        L->status = wmr_loop_d_min_gate(c, L->status, L->mode, L->tau, L->diag);
                         put_lane(s.diag, l, L->diag, WMR_NDIAG);
                     }
                 } else {
@@ -961,7 +550,7 @@ int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_f
         for (l = 0; l < W; l++) {   /* the motor line at the wheels' present speeds */
             const wmr_case *c = lanes[l].c;
             for (j = 0; j < 2; j++)
-                s.tau_a[j * W + l] = lanes[l].done ? 0.0 : motor_clip(c, s.tau[j * W + l], s.x[(3 + j) * W + l]);
+                s.tau_a[j * W + l] = lanes[l].done ? 0.0 : wmr_loop_motor_clip(c, s.tau[j * W + l], s.x[(3 + j) * W + l]);
         }
         {
             int derived = 0;   /* a group all on MuJoCo skips the lanes' RK4 */
@@ -989,7 +578,7 @@ int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_f
             }
             if (c->rotor_J + c->wheel_J > 0) {
                 get_lane(s.x, l, x, WMR_NX);
-                rk4_axle(x, ta, c->p, c->rotor_J + c->wheel_J, c->dt, xn);
+                wmr_loop_rk4_axle(x, ta, c->p, c->rotor_J + c->wheel_J, c->dt, xn);
                 put_lane(s.xn, l, xn, WMR_NX);
             }
             if (c->enc_cpr > 0)   /* the wheel angles the encoders count (trapezoid) */
