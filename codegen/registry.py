@@ -192,6 +192,16 @@ def _den_position(spec):
     return j, i
 
 
+def _heading_fields(real):
+    """Where theta and theta_r sit in x and ref, and the float spelling of the shift by 2 pi
+    that puts theta_r in the representation nearest theta (records P4, P5 of the
+    derivation)."""
+    from derive.symbols import REF, STATE, theta, thr
+    f = "" if real == "double" else "f"
+    return {"X_TH": STATE.index(theta), "REF_TH": REF.index(thr), "ceil": "ceil" + f,
+            "TWO_PI": "6.283185307179586" + f}
+
+
 class GenerateContext:
     """Collects :class:`CFunction` objects and renders every generated file.
 
@@ -441,7 +451,7 @@ class GenerateContext:
                           out_tau=tau.name, out_diag=diag.name, DIAG_DEN=cf.den_index,
                           fabs="fabs" if real == "double" else "fabsf",
                           step_proto=cf.step_prototype(real), NX=spec.inputs[0].size,
-                          NREF=spec.inputs[1].size)
+                          NREF=spec.inputs[1].size, **_heading_fields(real))
             fields["arg_rest"] = fields["arg_rest"].replace("    arg", "  arg")
             entry = _template("ctrl.c.in").substitute(fields)
         else:

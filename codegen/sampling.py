@@ -7,6 +7,7 @@ Domain (uniform unless noted; every entry is drawn by its port and entry name):
 
 * state: x0, y0 in [-2, 2] m; theta in [-pi, pi]; omega_r, omega_l in [-10, 10] rad/s;
 * reference jet: x_r, y_r in [-2, 2] m, their derivatives in [-1, 1]; theta_r in [-pi, pi],
+  (with a state: theta_r = theta + a heading error uniform in (-pi, pi)),
   theta_r' in [-5, 5] rad/s, theta_r'', theta_r''' in [-1, 1];
 * parameters: r in [0.02, 0.1] m, L in [0.1, 0.3] m, m in [1, 10] kg, I in [0.5, 5] kg m^2,
   d in [-0.1, 0.1] m (both signs: centre of mass behind and ahead of the axle);
@@ -108,6 +109,20 @@ def denominator(spec, inputs, numerator=False):
     return (out[0].ravel(), out[1].ravel()) if numerator else out[0].ravel()
 
 
+def _draw_all(rng, spec, n):
+    """One draw of every input port; with a state x and a reference jet ref (the tracking
+    laws), theta_r = theta + a heading error uniform in (-pi, pi): the representation the
+    step functions use (records P4, P5 of the derivation), so the draws cover every heading
+    and every heading error."""
+    ins = [_draw(rng, p, n) for p in spec.inputs]
+    names = [p.name for p in spec.inputs]
+    if "x" in names and "ref" in names:
+        from derive.symbols import REF, STATE, theta, thr
+        x, ref = ins[names.index("x")], ins[names.index("ref")]
+        ref[:, REF.index(thr)] = x[:, STATE.index(theta)] + rng.uniform(-math.pi, math.pi, n)
+    return ins
+
+
 def sample_inputs(spec, n, seed, d_floor=D_FLOOR):
     """``n`` random valid input rows for ``spec``, one ``(n, size)`` array per input port.
 
@@ -121,7 +136,7 @@ def sample_inputs(spec, n, seed, d_floor=D_FLOOR):
         For guarded functions, the lower bound of ``|D|`` (rows below are redrawn).
     """
     rng = np.random.default_rng(seed)
-    ins = [_draw(rng, p, n) for p in spec.inputs]
+    ins = _draw_all(rng, spec, n)
     if spec.singular_denominator is None:
         return ins
     for _ in range(100):
@@ -129,7 +144,7 @@ def sample_inputs(spec, n, seed, d_floor=D_FLOOR):
         bad = (np.abs(D) < d_floor) | (np.abs(N) > PHI2_CEIL * np.abs(D))
         if not bad.any():
             return ins
-        fresh = [_draw(rng, p, int(bad.sum())) for p in spec.inputs]
+        fresh = _draw_all(rng, spec, int(bad.sum()))
         for a, b in zip(ins, fresh):
             a[bad] = b
     raise RuntimeError("could not draw points away from the singular denominator")

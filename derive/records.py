@@ -671,6 +671,57 @@ def section6():
 
 
 # ============================================================================ extensions
+#: what the step functions make of the heading form (P4, P5)
+HEADING_USE = ("The step functions therefore take theta_r in the representation nearest theta "
+               "(heading error in (-pi, pi]): the torques are the same for a heading wrapped "
+               "as a sensor gives it and for a continuous one, and a continuous heading more "
+               "than half a turn off its reference turns the short way.")
+
+
+def _heading_record(eq, what, expr, sec, seed, points=200, use=HEADING_USE):
+    """The heading representation of ``expr`` (see
+    :func:`derive.sec4_tracking.heading_form`): proven by the structure of F (theta only
+    inside sin and cos at fixed theta - theta_r), confirmed numerically at random points and
+    random shifts of 2 pi n."""
+    from .symbols import PARAMS, REF, thr
+    F, (S, C, e) = s4.heading_form(expr)
+    expr = sp.Matrix(expr)
+    others = sorted((expr.free_symbols | {theta, thr}) - set(), key=str)
+    rest = [q for q in others if q not in (theta, thr)]
+    f_ex = sp.lambdify(others, expr, "numpy")
+    f_F = sp.lambdify([S, C, e, *rest], F, "numpy")
+    signed = {*STATE, *REF}
+    rng = np.random.default_rng([4, seed])
+    worst = 0.0
+    for _ in range(points):
+        vals = {q: (rng.uniform(-2, 2) if q in signed else rng.uniform(0.05, 3.0)) for q in others}
+        vals[PARAMS[3]] = vals[PARAMS[2]] * vals[PARAMS[4]] ** 2 + rng.uniform(0.1, 3.0)
+        n, k = rng.integers(-5, 6, 2)
+        base = np.array(f_ex(*[vals[q] for q in others]), float).ravel()
+        shifted = {**vals, theta: vals[theta] + 2 * np.pi * n, thr: vals[thr] + 2 * np.pi * n}
+        a = np.array(f_ex(*[shifted[q] for q in others]), float).ravel()
+        th, tr = vals[theta], vals[thr]
+        b = np.array(f_F(np.sin(th + 2 * np.pi * k), np.cos(th + 2 * np.pi * k), th - tr,
+                         *[vals[q] for q in rest]), float).ravel()
+        scale = max(1.0, float(np.max(np.abs(base))))
+        worst = max(worst, float(np.max(np.abs(a - base))) / scale,
+                    float(np.max(np.abs(b - base))) / scale)
+    if not worst < 1e-8:
+        raise checks.DerivationFailure(f"({eq}) {what} changes under a 2 pi shift of the "
+                                       f"heading: {worst:.3g}")
+    return claim(eq, f"extension: {what} depends on the heading only through theta - theta_r "
+                 "and sin, cos of theta (any representation theta + 2 pi n, theta_r + 2 pi n)",
+                 "verified",
+                 "Symbolic: with theta_r = theta - e and every sin/cos expanded, theta appears "
+                 "only inside sin(theta) and cos(theta) (F has no other theta, no theta_r), so "
+                 "it is F(sin theta, cos theta, theta - theta_r, ...) and shifting theta and "
+                 "theta_r together by 2 pi n changes nothing. Numeric: at "
+                 f"{points} random points (shifts n in [-5, 5]) it and F agree with the "
+                 "unshifted value within 1e-8 (relative). " + use,
+                 derived=sp.Symbol("F(S_theta, C_theta, e_theta)"),
+                 section=sec)
+
+
 def section_parking():
     """Our additions around the posture law (not claims of the paper)."""
     sec = "P"
@@ -700,6 +751,25 @@ def section_parking():
                        note="So omega is exact and v is low by (omega dt)^2/24 (4e-8 at 1 rad/s, "
                             "1 ms); the estimate carries none of the wheel-speed noise, at the "
                             "price of half a period of lag for a changing speed."))
+    for j, variant in enumerate(("exact", "paper")):
+        out.append(_heading_record(f"P{4 + j}", f"the {variant} tracking law",
+                                   s4.controller(variant)["tau"], sec, j))
+    from . import ext_robust
+    rc = ext_robust.controller()
+    # its limited torques are sigma tau with sigma a function of abs(tau_r), abs(tau_l) and
+    # tau_max; its state update sees the heading through xi1e (the integrator, given the same
+    # theta_r) and atan2(sin(theta - theta_hat), cos(theta - theta_hat)) (the estimator):
+    # all follow from the torques' form or are 2 pi-periodic by construction
+    out.append(_heading_record("P6", "the robust tracking law (its unlimited torques; the "
+                               "limited ones are sigma tau, sigma a function of abs(tau))",
+                               rc["tau"], sec, 2,
+                               use="Its step does not use this: its integrator chi1 of xi1e "
+                                   "must see the continuous error while the robot lags the "
+                                   "Sec. 6 heading reference by more than half a turn under a "
+                                   "torque limit (wrapping the error there makes chi1 jump and "
+                                   "the Sec. 6 start under 1.5 N m diverge), so the robust "
+                                   "variant needs a continuous heading; a stateful tracking "
+                                   "mode can unwrap the measured heading itself."))
     return out
 
 
@@ -708,7 +778,8 @@ SECTIONS = (("2", "Sec. 2 - kinematic and dynamic model", section2),
             ("4", "Sec. 4 - trajectory tracking", section4),
             ("5", "Sec. 5 - posture stabilization", section5),
             ("6", "Sec. 6 - simulation references", section6),
-            ("P", "Extension (ours, not the paper's) - parking at any goal, terminal mode",
+            ("P", "Extension (ours, not the paper's) - parking at any goal, terminal mode, "
+                  "heading representation",
              section_parking),
             ("X", "Extensions (our design, not the paper's)", lambda: __import__(
                 "derive.ext_robust", fromlist=["records"]).records()))

@@ -324,3 +324,41 @@ def lyapunov_derivative(V, variant, *, close_u1=True, close_u2=True):
     if close_u2:
         Vdot = Vdot.subs(u2, law["u2"])
     return to_z(Vdot, variant)
+
+
+
+
+def heading_form(expr):
+    """``expr`` (the tracking torques, a state update, ...) as F(sin theta, cos theta,
+    theta - theta_r, other inputs).
+
+    Returns
+    -------
+    (F, (S, C, e)) : sympy Matrix, symbols
+        ``F`` in the symbols ``S`` = sin theta, ``C`` = cos theta, ``e`` = theta - theta_r
+        and the other inputs (no theta, no theta_r).
+
+    Raises
+    ------
+    ValueError
+        If theta remains outside sin/cos once theta_r = theta - e: the expression would then
+        depend on the representation of the heading.
+
+    Notes
+    -----
+    With theta_r = theta - e, :func:`sympy.expand_trig` turns every sin/cos of theta_r and of
+    the angles built from it into polynomials in sin(theta), cos(theta) and trig functions of
+    e; if theta then appears only in sin(theta) and cos(theta), the expression is
+    F(sin theta, cos theta, theta - theta_r, other inputs), so a shift of both theta and
+    theta_r by 2 pi n leaves it unchanged, and the C step functions may take theta_r in the
+    representation nearest theta (heading error in (-pi, pi]) whatever representation the
+    caller uses for either.
+    """
+    from .symbols import thr
+    e = sp.Symbol("e_theta", real=True)
+    S, C = sp.symbols("S_theta C_theta", real=True)
+    F = sp.Matrix(expr).subs(thr, theta - e).applyfunc(sp.expand_trig).subs(
+        {sp.sin(theta): S, sp.cos(theta): C})
+    if theta in F.free_symbols or thr in F.free_symbols:
+        raise ValueError("theta appears outside sin/cos at fixed theta - theta_r")
+    return F, (S, C, e)

@@ -37,7 +37,7 @@ extern "C" {
 
 /* ---- indices into the controller's diag output */
 #define WMR_DIAG_D 0      /* D = theta_r' - k1 (theta - theta_r): denominator of (43)/(62) [rad/s] */
-#define WMR_DIAG_XI1E 1   /* xi1e = theta - theta_r, eq. (32) [rad] */
+#define WMR_DIAG_XI1E 1   /* xi1e = theta - theta_r, eq. (32), in (-pi, pi] [rad] */
 #define WMR_DIAG_Z1 2     /* z1 = xi2e + k1 xi1e, eq. (37) [rad/s] */
 #define WMR_DIAG_Z2 3     /* z2 = xi3e - phi2, eq. (49) [m] */
 #define WMR_DIAG_Z3 4     /* z3 = xi4e - phi3, eq. (53) [m/s] */
@@ -52,6 +52,17 @@ extern "C" {
 #define WMR_E_NONFINITE_OUTPUT 3  /* a result entry is NaN or +-Inf (overflow) */
 #define WMR_E_BAD_PARAM 4         /* r, L, m, I or a gain k1..k5 <= 0, or I < m d^2; bad park tolerances */
 #define WMR_E_BAD_CTX 5           /* context/state not initialised or corrupted, or a required pointer is NULL */
+
+/* Heading representation.  theta in x and theta_r in ref may be given in any
+ * representation theta + 2 pi n (continuous, or wrapped to (-pi, pi] as an IMU or odometry
+ * gives it): the tracking laws depend on the heading only through theta - theta_r and sin,
+ * cos of theta (records P4, P5 of docs/derivation.md), and wmr_ctrl_paper, wmr_ctrl_exact
+ * and their steps take theta_r in the representation nearest theta, heading error in
+ * (-pi, pi], so the torques are the same to round-off for every n.  A consequence: a
+ * heading more than half a turn off its reference turns the short way round
+ * (diag[WMR_DIAG_XI1E] is that error).  The posture mode works on the heading off the goal
+ * wrapped to (-pi, pi] already.  The robust variant (wmr_ctrl_robust) needs a continuous
+ * heading: its integrator of the heading error must not jump (record P6). */
 
 /* Singularity test of the controllers (tracking and posture).  phi2 = -N / D (43), with
  * D = theta_r' - k1 (theta - theta_r) (diag[WMR_DIAG_D]) and N = k3 eta_e.  The controller

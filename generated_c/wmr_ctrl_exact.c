@@ -359,8 +359,18 @@ static int wmr_ctrl_exact_eval(const double *x, const double *ref, const double 
   int iw[1] = {0};
   double w[1] = {0};
   double dn[6] = {0};
+  double refn[10];
+  int i;
+  /* theta_r in the representation nearest theta, heading error in (-pi, pi]: the law
+   * depends on the heading only through theta - theta_r and sin, cos of theta (records P4,
+   * P5), so any representation of theta or theta_r gives the same torques */
+  for (i = 0; i < 10; ++i) {
+    refn[i] = ref[i];
+  }
+  refn[6] = ref[6]
+      + 6.283185307179586 * ceil((x[2] - ref[6]) / 6.283185307179586 - (double)0.5);
   arg[0] = x;
-  arg[1] = ref;
+  arg[1] = refn;
   arg[2] = p;
   arg[3] = k;
   /* dn = (D, N, carry): the carry (values the test needs anyway, e.g. sin and cos of the

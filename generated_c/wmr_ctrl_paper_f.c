@@ -295,8 +295,18 @@ static int wmr_ctrl_paper_f_eval(const float *x, const float *ref, const float *
   int iw[1] = {0};
   float w[1] = {0};
   float dn[6] = {0};
+  float refn[10];
+  int i;
+  /* theta_r in the representation nearest theta, heading error in (-pi, pi]: the law
+   * depends on the heading only through theta - theta_r and sin, cos of theta (records P4,
+   * P5), so any representation of theta or theta_r gives the same torques */
+  for (i = 0; i < 10; ++i) {
+    refn[i] = ref[i];
+  }
+  refn[6] = ref[6]
+      + 6.283185307179586f * ceilf((x[2] - ref[6]) / 6.283185307179586f - (float)0.5);
   arg[0] = x;
-  arg[1] = ref;
+  arg[1] = refn;
   arg[2] = p;
   arg[3] = k;
   /* dn = (D, N, carry): the carry (values the test needs anyway, e.g. sin and cos of the

@@ -128,7 +128,7 @@ def test_no_mutable_globals_and_only_api_exported(host_objects):
                     assert sym in exported_api(), line
                     assert sym.endswith("_f") == obj.stem.endswith("_f"), (obj.name, sym)
                     continue
-                assert re.fullmatch(r"(sin|cos|sincos|sqrt|fabs|tan|atan2|fmax|fmin)f?"
+                assert re.fullmatch(r"(sin|cos|sincos|sqrt|fabs|tan|atan2|fmax|fmin|ceil)f?"
                                     r"|memset|memcpy", sym), line
                 if obj.stem.endswith("_f"):
                     assert sym in ("sinf", "cosf", "sincosf", "sqrtf", "fabsf", "tanf",

@@ -197,11 +197,16 @@ static void ref_lanes(int which, const double *t, const double *rp, double *ref)
 void wmr_loop_exact_lanes(const double *x, const double *ref, const double *p, const double *k,
                           double *tau, double *diag, int *st)
 {
-    double dn[6 * W], in_ok[W], a2[W], out_ok[W], den[W];
+    double dn[6 * W], in_ok[W], a2[W], out_ok[W], den[W], refn[WMR_NREF * W];
     const double *arg[5];
     double *res[2];
     int j, l;
-    arg[0] = x; arg[1] = ref; arg[2] = p; arg[3] = k; arg[4] = dn + 2 * W;
+    /* theta_r in the representation nearest theta, as the library's step does */
+    for (j = 0; j < WMR_NREF * W; j++) refn[j] = ref[j];
+    for (l = 0; l < W; l++)
+        refn[6 * W + l] = ref[6 * W + l]
+            + 6.283185307179586 * ceil((x[2 * W + l] - ref[6 * W + l]) / 6.283185307179586 - 0.5);
+    arg[0] = x; arg[1] = refn; arg[2] = p; arg[3] = k; arg[4] = dn + 2 * W;
     res[0] = dn; res[1] = 0;
     wmr_ctrl_exact_kernel_den_lanes(arg, res);
     lanes_finite(x, WMR_NX, in_ok);
