@@ -115,6 +115,22 @@ def scipy_ivp(horizon=10.0):
             "success": bool(sol.success)}
 
 
+def _time_batch(arr, reps, target):
+    """Median wall time and steps/s of ``reps`` batch-driver calls on ``arr`` (one core)."""
+    from harness import batch
+    batch.run(arr[:1])                 # built, loaded and warm before timing
+    walls, steps = [], 0
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        res = batch.run(arr)
+        walls.append(time.perf_counter() - t0)
+        steps = int(res["steps"].sum())
+    wall = statistics.median(walls)
+    return {"cases": len(arr), "steps": steps, "wall_runs": walls, "wall_median": wall,
+            "steps_per_s": steps / wall, "target_steps_per_s": target,
+            "diverged": int(res["diverged"].sum())}
+
+
 def batch_driver(reps=5, cases=64, t_end=None):
     """Median wall time and RK4 steps/s of the batch driver (``harness/batch.py``), one core.
 
@@ -125,18 +141,7 @@ def batch_driver(reps=5, cases=64, t_end=None):
     from harness import batch
     kw = {"t_end": t_end} if t_end else {}
     sc = _scenario(**kw)
-    arr = batch.cases(sc, cases)
-    batch.load()
-    walls, steps = [], 0
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        res = batch.run(arr)
-        walls.append(time.perf_counter() - t0)
-        steps = int(res["steps"].sum())
-    wall = statistics.median(walls)
-    return {"t_end": sc.t_end, "dt": sc.dt, "cases": cases, "steps": steps,
-            "wall_runs": walls, "wall_median": wall, "steps_per_s": steps / wall,
-            "target_steps_per_s": 1e7}
+    return {"t_end": sc.t_end, "dt": sc.dt, **_time_batch(batch.cases(sc, cases), reps, 1e7)}
 
 
 def mujoco_driver(reps=5, cases=8, t_end=20.0):
@@ -150,18 +155,7 @@ def mujoco_driver(reps=5, cases=8, t_end=20.0):
     from harness.scenarios import parse_assignments
     sc = parse_assignments(["scenario=circle", "controller=exact", "plant=mujoco",
                             "heading=tangent", f"t_end={t_end}", "x0=1,0,1.5707963267948966,0,0"])
-    arr = batch.cases(sc, cases)
-    batch.run(arr[:1])
-    walls, steps = [], 0
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        res = batch.run(arr)
-        walls.append(time.perf_counter() - t0)
-        steps = int(res["steps"].sum())
-        assert not res["diverged"].any()
-    wall = statistics.median(walls)
-    return {"t_end": t_end, "cases": cases, "steps": steps, "wall_runs": walls,
-            "wall_median": wall, "steps_per_s": steps / wall, "target_steps_per_s": 2e5}
+    return {"t_end": t_end, **_time_batch(batch.cases(sc, cases), reps, 2e5)}
 
 
 def measure(reps=5, py_steps=2000, ivp_horizon=10.0, log=print):

@@ -102,6 +102,40 @@ def _two_plants(w, summary, smj, trac):
     from robots import load
     rob = load("paper")
     r, L, m, I, d = rob.p()
+    w("## Robots (`robots/`)")
+    w("")
+    w("Each robot is a folder of data; `robots.load(name)` reads it, `p()` gives the "
+      "controller's (r, L, m, I, d) about p0 and `python -m robots` writes its MuJoCo models "
+      "(`<name>_sphere.xml`, `<name>_cylinder.xml`), whose compiled mass, centre of mass and "
+      "yaw inertia about p0 equal p to 1e-9 (`tests/test_robots.py`).")
+    w("")
+    w("| robot | r [m] | L [m] | m [kg] | I about p0 [kg m^2] | d [m] | wheel spin inertia "
+      "[kg m^2] | rotor inertia at the wheel [kg m^2] | motor | encoder | load per drive "
+      "wheel [N] |")
+    w("|---|---|---|---|---|---|---|---|---|---|---|")
+    for name in ("paper", "burger"):
+        rb = load(name)
+        pr_ = rb.p()
+        a_ = rb.actuator
+        motor = (f"{a_['tau_stall']:g} N m stall, {a_['omega_free']:.3g} rad/s no-load"
+                 if a_["tau_stall"] > 0 else "none (ideal torque)")
+        w(f"| {name} | {pr_[0]:.4g} | {pr_[1]:.4g} | {pr_[2]:.6g} | {pr_[3]:.6g} | {pr_[4]:.4g} | "
+          f"{rb.wheel_spin_inertia():.3g} | {a_['rotor_inertia']:.3g} | {motor} | "
+          f"{a_['encoder_cpr'] or 'exact'} | {rb.static_wheel_load():.3g} |")
+    w("")
+    w("Where the numbers come from:")
+    w("")
+    for name in ("paper", "burger"):
+        for k, v in load(name).sources.items():
+            w(f"- {name}, {k}: {v}")
+    w("")
+    w("The model's right wheel (omega_r; v + L omega = r omega_r, eq. (7)) is the wheel at "
+      "y = -L, the URDF's `wheel_right_link`. ROBOTIS' URDF puts its wheel joints at "
+      f"rpy = (-1.57, 0, 0), {1e3 * (math.pi / 2 - 1.57):.1f} mrad off a lateral axle; the "
+      "wheel inertias are rotated as given, the MuJoCo hinge axes are exactly lateral (the "
+      f"model's assumption). The Burger's centre of mass lies {1e3 * load('burger').p()[4]:.1f} "
+      "mm behind its axle (d > 0) on the centre line.")
+    w("")
     w("## Traction: the torque a floor passes")
     w("")
     w("The derived plant (13) has infinite traction and ideal torque sources. A wheel can "

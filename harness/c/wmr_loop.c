@@ -101,6 +101,7 @@ typedef struct {                 /* one case of a group */
     double slip[2], cone[2];     /* latest per-wheel slip speed, cone use */
     double peak_applied;
     int have_cnt;
+    int special;                 /* on MuJoCo, or a motor line, encoder or axle inertia */
 } Lane;
 
 typedef struct {                 /* the group's state and the lane kernels' ports (entry j of
@@ -307,6 +308,8 @@ static int lane_init(Lane *L, const wmr_case *c, wmr_result *res)
     }
     L->fast = c->controller == WMR_LOOP_EXACT && !c->precision_float && !c->park_mode
               && c->reference != WMR_LOOP_POSTURE;
+    L->special = c->plant == WMR_LOOP_MUJOCO || c->tau_stall > 0 || c->enc_cpr > 0
+                 || c->rotor_J + c->wheel_J > 0;
     if (c->plant == WMR_LOOP_MUJOCO) {
         wmr_mj_opts o;
         char err[256];
@@ -390,7 +393,8 @@ static void lane_finish(Lane *L, const Soa *s, int lane, long steps, wmr_row_fn 
     res->held_to_end = !L->diverged && a->last_in_tol;
     res->held_since = res->held_to_end ? (a->have_out_tol ? a->after_out_tol : 0.0) : NAN;
     for (j = 0; j < WMR_NX; j++) res->x_final[j] = L->x[j];
-    res->peak_abs_tau_applied = L->peak_applied;
+    /* without a motor line the torque reaching the wheels is the one commanded */
+    res->peak_abs_tau_applied = L->c->tau_stall > 0 ? L->peak_applied : L->peak;
     wmr_mj_close(L->mj);
     L->mj = NULL;
 }
@@ -400,7 +404,7 @@ int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_f
     Lane lanes[W];
     Soa s;
     long i, active = 0;
-    int l, j, k, ret = 0, any[3];
+    int l, j, k, ret = 0, any[3], motors = 0, specials = 0;
     if (n < 1 || n > W) return -2;
     memset(&s, 0, sizeof s);
     for (l = 0; l < W; l++) {
@@ -428,6 +432,11 @@ int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_f
         s.h[l] = c->dt;
         s.bpos[l] = c->bound_pos;
         s.bomega[l] = c->bound_omega;
+    }
+    for (l = 0; l < W; l++) {
+        if (lanes[l].done) continue;
+        motors |= lanes[l].c->tau_stall > 0;
+        specials |= lanes[l].special;
     }
     for (i = 0; active > 0; i++) {
         /* ---- control samples: measurement (noise), references */
@@ -552,21 +561,26 @@ int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_f
         if (active == 0) break;
         /* ---- plant: one RK4 step of every lane; a case whose next state is not finite or
          * beyond the bounds stops at its last state */
-        for (l = 0; l < W; l++) {   /* the motor line at the wheels' present speeds */
-            const wmr_case *c = lanes[l].c;
-            for (j = 0; j < 2; j++)
-                s.tau_a[j * W + l] = lanes[l].done ? 0.0 : wmr_loop_motor_clip(c, s.tau[j * W + l], s.x[(3 + j) * W + l]);
+        if (motors) {
+            for (l = 0; l < W; l++) {   /* the motor line at the wheels' present speeds */
+                const wmr_case *c = lanes[l].c;
+                for (j = 0; j < 2; j++)
+                    s.tau_a[j * W + l] = lanes[l].done ? 0.0 : wmr_loop_motor_clip(c, s.tau[j * W + l], s.x[(3 + j) * W + l]);
+            }
+        } else {
+            for (j = 0; j < 2 * W; j++) s.tau_a[j] = s.tau[j];
         }
         {
             int derived = 0;   /* a group all on MuJoCo skips the lanes' RK4 */
             for (l = 0; l < W && !derived; l++) derived = !lanes[l].done && !lanes[l].mj;
             if (derived) rk4_lanes(s.x, s.tau_a, s.p, s.h, s.xn);
         }
-        for (l = 0; l < W; l++) {   /* lanes with an axle inertia, lanes on MuJoCo */
+        for (l = 0; l < W && specials; l++) {   /* lanes with an actuator, encoder, axle
+                                                   inertia, or on MuJoCo */
             Lane *L = &lanes[l];
             const wmr_case *c = L->c;
             double x[WMR_NX], xn[WMR_NX], ta[2];
-            if (L->done) continue;
+            if (L->done || !L->special) continue;
             get_lane(s.tau_a, l, ta, 2);
             for (j = 0; j < 2; j++)
                 if (fabs(ta[j]) > L->peak_applied) L->peak_applied = fabs(ta[j]);
