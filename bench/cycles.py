@@ -6,7 +6,7 @@ analyser and its Cortex-M4 scheduling model (``llvm-mca -mtriple=thumbv7em-none-
 
 1. ``arm-none-eabi-gcc -S`` of the float controller file with the flags of ``make mcu``;
    the functions the step links (:func:`codegen.mcu.reachable_text`) are cut out of the
-   assembly, their calls (``bl``: newlib's ``sinf``/``cosf``) removed and counted;
+   assembly, their calls (``bl``: newlib's ``sinf``/``cosf``/``ceilf``) removed and counted;
 2. ``llvm-mca`` on that code as one straight block: cycles of one pass (total cycles of
    :data:`ITERATIONS` back-to-back passes / :data:`ITERATIONS`) and its cycles per
    instruction (CPI).  Every instruction is counted once; branches are modelled as

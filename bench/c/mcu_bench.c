@@ -141,6 +141,15 @@ static int libm_cosf(const float *x, const float *r, const float *p, const float
   return 0;
 }
 
+/* newlib's float ceiling (the steps' choice of the heading reference's representation) */
+static int libm_ceilf(const float *x, const float *r, const float *p, const float *k,
+                      float *tau, float *diag)
+{
+  (void)p; (void)k; (void)diag;
+  tau[0] = ceilf(x[2] - r[6]);
+  return 0;
+}
+
 /* the step functions on contexts initialised once per input row (wmr_init_f) */
 static wmr_ctx_f ctx_f[NROWS];
 
@@ -197,6 +206,7 @@ int main(void)
   bench_f("ctrl_paper_step_f", paper_step_f, NCALLS);
   bench_f("libm_sinf", libm_sinf, NCALLS);
   bench_f("libm_cosf", libm_cosf, NCALLS);
+  bench_f("libm_ceilf", libm_ceilf, NCALLS);
   bench_f("ctrl_paper_f", wmr_ctrl_paper_f, NCALLS);
   bench_f("ctrl_exact_f", wmr_ctrl_exact_f, NCALLS);
   bench_f("sym_ctrl_paper_f", sym_paper_f, NCALLS);
