@@ -21,6 +21,14 @@
 #ifndef WMR_H
 #define WMR_H
 
+/* Every status of this library rests on NaN and Inf being seen: -ffast-math, -Ofast and
+ * -ffinite-math-only let the compiler assume they never occur, which silently removes every
+ * non-finite check (a NaN heading would give WMR_OK with NaN torques).  Such a build is
+ * refused here; compile this library (and what includes wmr.h) without those flags. */
+#if defined(__FAST_MATH__) || (defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__)
+#error "wmr.h: -ffast-math / -Ofast / -ffinite-math-only remove the NaN and Inf checks the status codes rely on; build without them"
+#endif
+
 #ifdef __cplusplus
 extern "C" {
 #endif

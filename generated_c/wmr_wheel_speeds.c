@@ -52,7 +52,8 @@ static int wmr_wheel_speeds_kernel(const double** arg, double** res, int* iw, do
 /* ---- status helpers (hand-written template codegen/c/common.c.in; no formulas) */
 /* 1 when every entry is finite: v - v is +0 for a finite v and NaN for NaN or +-Inf, so
  * the sum is finite (0) exactly when all are (IEEE 754 arithmetic; no branch per entry).
- * Like isfinite, it assumes no -ffast-math / -ffinite-math-only. */
+ * Like isfinite, it needs NaN and Inf semantics: wmr.h refuses -ffast-math,
+ * -ffinite-math-only (and -Ofast) with #error. */
 static int wmr_wheel_speeds_all_finite(const double *v, int n)
 {
   double acc = 0;
