@@ -422,7 +422,10 @@ class GenerateContext:
         arg_setup = "".join(f"    arg[{i}] = {p.name};\n" for i, p in enumerate(spec.inputs))
         for i in range(len(spec.inputs), sizes["SZ_ARG"]):
             arg_setup += f"    arg[{i}] = 0;\n"
+        # every pointer of a pure function is required: NULL gives WMR_E_BAD_CTX
+        null_args = " || ".join(f"{p.name} == 0" for p in (*spec.inputs, *spec.outputs))
         fields = dict(proto=cf.prototype(real), real=real, pfx=pfx, kernel=names[0],
+                      null_args=null_args,
                       arg_setup=arg_setup.rstrip("\n"), finite_inputs=fin_in,
                       param_branch=param_branch, **sizes)
         arg_rest = "".join(f"    arg[{i}] = 0;\n"
@@ -582,7 +585,7 @@ def _state_fields(spec, real, pfx):
                    f"   * {src}: in place; {src} is read before {dst} is written) */\n"
                    f"  if (status == WMR_OK) {{\n"
                    f"    {pfx}put({dst}, out_state, {n}, 1);\n"
-                   f"  }} else {{\n"
+                   f"  }} else if ({src} != 0) {{\n"
                    f"    {pfx}put({dst}, {src}, {n}, {pfx}all_finite({src}, {n}));\n  }}"))
 
 

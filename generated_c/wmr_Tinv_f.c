@@ -58,10 +58,13 @@ static int wmr_Tinv_f_all_finite(const float *v, int n)
   return isfinite(acc);
 }
 
-/* dst = src when ok, else dst = 0 */
+/* dst = src when ok, else dst = 0; nothing for a NULL dst (refused with WMR_E_BAD_CTX) */
 static void wmr_Tinv_f_put(float *dst, const float *src, int n, int ok)
 {
   int i;
+  if (dst == 0) {
+    return;
+  }
   for (i = 0; i < n; ++i) {
     dst[i] = ok ? src[i] : 0;
   }
@@ -72,7 +75,9 @@ int wmr_Tinv_f(const float z[5], const float p[5], float x[5])
 {
   float out0[5] = {0};
   int status = WMR_OK;
-  if (!(wmr_Tinv_f_all_finite(z, 5) && wmr_Tinv_f_all_finite(p, 5))) {
+  if (z == 0 || p == 0 || x == 0) {
+    status = WMR_E_BAD_CTX;
+  } else if (!(wmr_Tinv_f_all_finite(z, 5) && wmr_Tinv_f_all_finite(p, 5))) {
     status = WMR_E_NONFINITE_INPUT;
   } else if (!(p[0] > 0 &&
                p[1] > 0 &&

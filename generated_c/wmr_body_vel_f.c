@@ -49,10 +49,13 @@ static int wmr_body_vel_f_all_finite(const float *v, int n)
   return isfinite(acc);
 }
 
-/* dst = src when ok, else dst = 0 */
+/* dst = src when ok, else dst = 0; nothing for a NULL dst (refused with WMR_E_BAD_CTX) */
 static void wmr_body_vel_f_put(float *dst, const float *src, int n, int ok)
 {
   int i;
+  if (dst == 0) {
+    return;
+  }
   for (i = 0; i < n; ++i) {
     dst[i] = ok ? src[i] : 0;
   }
@@ -63,7 +66,9 @@ int wmr_body_vel_f(const float x[5], const float p[5], float vw[2])
 {
   float out0[2] = {0};
   int status = WMR_OK;
-  if (!(wmr_body_vel_f_all_finite(x, 5) && wmr_body_vel_f_all_finite(p, 5))) {
+  if (x == 0 || p == 0 || vw == 0) {
+    status = WMR_E_BAD_CTX;
+  } else if (!(wmr_body_vel_f_all_finite(x, 5) && wmr_body_vel_f_all_finite(p, 5))) {
     status = WMR_E_NONFINITE_INPUT;
   } else if (!(p[0] > 0 &&
                p[1] > 0 &&

@@ -336,10 +336,13 @@ static int wmr_ctrl_exact_f_all_finite(const float *v, int n)
   return isfinite(acc);
 }
 
-/* dst = src when ok, else dst = 0 */
+/* dst = src when ok, else dst = 0; nothing for a NULL dst (refused with WMR_E_BAD_CTX) */
 static void wmr_ctrl_exact_f_put(float *dst, const float *src, int n, int ok)
 {
   int i;
+  if (dst == 0) {
+    return;
+  }
   for (i = 0; i < n; ++i) {
     dst[i] = ok ? src[i] : 0;
   }
@@ -430,7 +433,9 @@ int wmr_ctrl_exact_f(const float x[5], const float ref[10], const float p[5], co
   float out_diag[7] = {0};
   float den = 0;
   int status = WMR_OK;
-  if (!(wmr_ctrl_exact_f_all_finite(x, 5) && wmr_ctrl_exact_f_all_finite(ref, 10) && wmr_ctrl_exact_f_all_finite(p, 5) && wmr_ctrl_exact_f_all_finite(k, 5))) {
+  if (x == 0 || ref == 0 || p == 0 || k == 0 || tau == 0 || diag == 0) {
+    status = WMR_E_BAD_CTX;
+  } else if (!(wmr_ctrl_exact_f_all_finite(x, 5) && wmr_ctrl_exact_f_all_finite(ref, 10) && wmr_ctrl_exact_f_all_finite(p, 5) && wmr_ctrl_exact_f_all_finite(k, 5))) {
     status = WMR_E_NONFINITE_INPUT;
   } else if (!(p[0] > 0 &&
                p[1] > 0 &&
@@ -448,7 +453,7 @@ int wmr_ctrl_exact_f(const float x[5], const float ref[10], const float p[5], co
   }
   wmr_ctrl_exact_f_put(tau, out_tau, 2, status == WMR_OK);
   wmr_ctrl_exact_f_put(diag, out_diag, 7, status == WMR_OK);
-  if (status != WMR_OK) {
+  if (status != WMR_OK && diag != 0) {
     /* den is 0 unless it was computed (finite inputs, valid parameters) */
     diag[0] = den;
   }

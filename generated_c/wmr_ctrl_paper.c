@@ -272,10 +272,13 @@ static int wmr_ctrl_paper_all_finite(const double *v, int n)
   return isfinite(acc);
 }
 
-/* dst = src when ok, else dst = 0 */
+/* dst = src when ok, else dst = 0; nothing for a NULL dst (refused with WMR_E_BAD_CTX) */
 static void wmr_ctrl_paper_put(double *dst, const double *src, int n, int ok)
 {
   int i;
+  if (dst == 0) {
+    return;
+  }
   for (i = 0; i < n; ++i) {
     dst[i] = ok ? src[i] : 0;
   }
@@ -366,7 +369,9 @@ int wmr_ctrl_paper(const double x[5], const double ref[10], const double p[5], c
   double out_diag[7] = {0};
   double den = 0;
   int status = WMR_OK;
-  if (!(wmr_ctrl_paper_all_finite(x, 5) && wmr_ctrl_paper_all_finite(ref, 10) && wmr_ctrl_paper_all_finite(p, 5) && wmr_ctrl_paper_all_finite(k, 5))) {
+  if (x == 0 || ref == 0 || p == 0 || k == 0 || tau == 0 || diag == 0) {
+    status = WMR_E_BAD_CTX;
+  } else if (!(wmr_ctrl_paper_all_finite(x, 5) && wmr_ctrl_paper_all_finite(ref, 10) && wmr_ctrl_paper_all_finite(p, 5) && wmr_ctrl_paper_all_finite(k, 5))) {
     status = WMR_E_NONFINITE_INPUT;
   } else if (!(p[0] > 0 &&
                p[1] > 0 &&
@@ -384,7 +389,7 @@ int wmr_ctrl_paper(const double x[5], const double ref[10], const double p[5], c
   }
   wmr_ctrl_paper_put(tau, out_tau, 2, status == WMR_OK);
   wmr_ctrl_paper_put(diag, out_diag, 7, status == WMR_OK);
-  if (status != WMR_OK) {
+  if (status != WMR_OK && diag != 0) {
     /* den is 0 unless it was computed (finite inputs, valid parameters) */
     diag[0] = den;
   }

@@ -962,10 +962,13 @@ static int wmr_ctrl_robust_f_all_finite(const float *v, int n)
   return isfinite(acc);
 }
 
-/* dst = src when ok, else dst = 0 */
+/* dst = src when ok, else dst = 0; nothing for a NULL dst (refused with WMR_E_BAD_CTX) */
 static void wmr_ctrl_robust_f_put(float *dst, const float *src, int n, int ok)
 {
   int i;
+  if (dst == 0) {
+    return;
+  }
   for (i = 0; i < n; ++i) {
     dst[i] = ok ? src[i] : 0;
   }
@@ -981,7 +984,9 @@ int wmr_ctrl_robust_f(const float x[5], const float ref[10], const float p[5], c
   float den = 0;
   float dn[2] = {0, 0};
   int status = WMR_OK;
-  if (!(wmr_ctrl_robust_f_all_finite(x, 5) && wmr_ctrl_robust_f_all_finite(ref, 10) && wmr_ctrl_robust_f_all_finite(p, 5) && wmr_ctrl_robust_f_all_finite(k, 5) && wmr_ctrl_robust_f_all_finite(g, 4) && wmr_ctrl_robust_f_all_finite(cs, 4) && !isnan(lim[0]) && isfinite(lim[1]) && !isnan(lim[2]) && !isnan(lim[3]) && isfinite(lim[4]) && isfinite(lim[5]))) {
+  if (x == 0 || ref == 0 || p == 0 || k == 0 || g == 0 || cs == 0 || lim == 0 || tau == 0 || diag == 0 || cs_next == 0) {
+    status = WMR_E_BAD_CTX;
+  } else if (!(wmr_ctrl_robust_f_all_finite(x, 5) && wmr_ctrl_robust_f_all_finite(ref, 10) && wmr_ctrl_robust_f_all_finite(p, 5) && wmr_ctrl_robust_f_all_finite(k, 5) && wmr_ctrl_robust_f_all_finite(g, 4) && wmr_ctrl_robust_f_all_finite(cs, 4) && !isnan(lim[0]) && isfinite(lim[1]) && !isnan(lim[2]) && !isnan(lim[3]) && isfinite(lim[4]) && isfinite(lim[5]))) {
     status = WMR_E_NONFINITE_INPUT;
   } else if (!(p[0] > 0 &&
                p[1] > 0 &&
@@ -1040,7 +1045,7 @@ int wmr_ctrl_robust_f(const float x[5], const float ref[10], const float p[5], c
   }
   wmr_ctrl_robust_f_put(tau, out_tau, 2, status == WMR_OK);
   wmr_ctrl_robust_f_put(diag, out_diag, 8, status == WMR_OK);
-  if (status != WMR_OK) {
+  if (status != WMR_OK && diag != 0) {
     /* den is 0 unless it was computed (finite inputs, valid parameters) */
     diag[0] = den;
   }
@@ -1048,7 +1053,7 @@ int wmr_ctrl_robust_f(const float x[5], const float ref[10], const float p[5], c
    * cs: in place; cs is read before cs_next is written) */
   if (status == WMR_OK) {
     wmr_ctrl_robust_f_put(cs_next, out_state, 4, 1);
-  } else {
+  } else if (cs != 0) {
     wmr_ctrl_robust_f_put(cs_next, cs, 4, wmr_ctrl_robust_f_all_finite(cs, 4));
   }
   return status;

@@ -58,10 +58,13 @@ static int wmr_goal_frame_all_finite(const double *v, int n)
   return isfinite(acc);
 }
 
-/* dst = src when ok, else dst = 0 */
+/* dst = src when ok, else dst = 0; nothing for a NULL dst (refused with WMR_E_BAD_CTX) */
 static void wmr_goal_frame_put(double *dst, const double *src, int n, int ok)
 {
   int i;
+  if (dst == 0) {
+    return;
+  }
   for (i = 0; i < n; ++i) {
     dst[i] = ok ? src[i] : 0;
   }
@@ -72,7 +75,9 @@ int wmr_goal_frame(const double x[5], const double goal[3], double xg[5])
 {
   double out0[5] = {0};
   int status = WMR_OK;
-  if (!(wmr_goal_frame_all_finite(x, 5) && wmr_goal_frame_all_finite(goal, 3))) {
+  if (x == 0 || goal == 0 || xg == 0) {
+    status = WMR_E_BAD_CTX;
+  } else if (!(wmr_goal_frame_all_finite(x, 5) && wmr_goal_frame_all_finite(goal, 3))) {
     status = WMR_E_NONFINITE_INPUT;
   } else {
     const double *arg[2];

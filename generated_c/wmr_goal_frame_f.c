@@ -58,10 +58,13 @@ static int wmr_goal_frame_f_all_finite(const float *v, int n)
   return isfinite(acc);
 }
 
-/* dst = src when ok, else dst = 0 */
+/* dst = src when ok, else dst = 0; nothing for a NULL dst (refused with WMR_E_BAD_CTX) */
 static void wmr_goal_frame_f_put(float *dst, const float *src, int n, int ok)
 {
   int i;
+  if (dst == 0) {
+    return;
+  }
   for (i = 0; i < n; ++i) {
     dst[i] = ok ? src[i] : 0;
   }
@@ -72,7 +75,9 @@ int wmr_goal_frame_f(const float x[5], const float goal[3], float xg[5])
 {
   float out0[5] = {0};
   int status = WMR_OK;
-  if (!(wmr_goal_frame_f_all_finite(x, 5) && wmr_goal_frame_f_all_finite(goal, 3))) {
+  if (x == 0 || goal == 0 || xg == 0) {
+    status = WMR_E_BAD_CTX;
+  } else if (!(wmr_goal_frame_f_all_finite(x, 5) && wmr_goal_frame_f_all_finite(goal, 3))) {
     status = WMR_E_NONFINITE_INPUT;
   } else {
     const float *arg[2];

@@ -93,10 +93,13 @@ static int wmr_plant_all_finite(const double *v, int n)
   return isfinite(acc);
 }
 
-/* dst = src when ok, else dst = 0 */
+/* dst = src when ok, else dst = 0; nothing for a NULL dst (refused with WMR_E_BAD_CTX) */
 static void wmr_plant_put(double *dst, const double *src, int n, int ok)
 {
   int i;
+  if (dst == 0) {
+    return;
+  }
   for (i = 0; i < n; ++i) {
     dst[i] = ok ? src[i] : 0;
   }
@@ -107,7 +110,9 @@ int wmr_plant(const double x[5], const double tau[2], const double p[5], double 
 {
   double out0[5] = {0};
   int status = WMR_OK;
-  if (!(wmr_plant_all_finite(x, 5) && wmr_plant_all_finite(tau, 2) && wmr_plant_all_finite(p, 5))) {
+  if (x == 0 || tau == 0 || p == 0 || xdot == 0) {
+    status = WMR_E_BAD_CTX;
+  } else if (!(wmr_plant_all_finite(x, 5) && wmr_plant_all_finite(tau, 2) && wmr_plant_all_finite(p, 5))) {
     status = WMR_E_NONFINITE_INPUT;
   } else if (!(p[0] > 0 &&
                p[1] > 0 &&

@@ -66,10 +66,13 @@ static int wmr_ref_circle_f_all_finite(const float *v, int n)
   return isfinite(acc);
 }
 
-/* dst = src when ok, else dst = 0 */
+/* dst = src when ok, else dst = 0; nothing for a NULL dst (refused with WMR_E_BAD_CTX) */
 static void wmr_ref_circle_f_put(float *dst, const float *src, int n, int ok)
 {
   int i;
+  if (dst == 0) {
+    return;
+  }
   for (i = 0; i < n; ++i) {
     dst[i] = ok ? src[i] : 0;
   }
@@ -80,7 +83,9 @@ int wmr_ref_circle_f(const float t[1], const float rp[4], float ref[10])
 {
   float out0[10] = {0};
   int status = WMR_OK;
-  if (!(wmr_ref_circle_f_all_finite(t, 1) && wmr_ref_circle_f_all_finite(rp, 4))) {
+  if (t == 0 || rp == 0 || ref == 0) {
+    status = WMR_E_BAD_CTX;
+  } else if (!(wmr_ref_circle_f_all_finite(t, 1) && wmr_ref_circle_f_all_finite(rp, 4))) {
     status = WMR_E_NONFINITE_INPUT;
   } else {
     const float *arg[2];

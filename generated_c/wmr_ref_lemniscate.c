@@ -73,10 +73,13 @@ static int wmr_ref_lemniscate_all_finite(const double *v, int n)
   return isfinite(acc);
 }
 
-/* dst = src when ok, else dst = 0 */
+/* dst = src when ok, else dst = 0; nothing for a NULL dst (refused with WMR_E_BAD_CTX) */
 static void wmr_ref_lemniscate_put(double *dst, const double *src, int n, int ok)
 {
   int i;
+  if (dst == 0) {
+    return;
+  }
   for (i = 0; i < n; ++i) {
     dst[i] = ok ? src[i] : 0;
   }
@@ -87,7 +90,9 @@ int wmr_ref_lemniscate(const double t[1], const double rp[4], double ref[10])
 {
   double out0[10] = {0};
   int status = WMR_OK;
-  if (!(wmr_ref_lemniscate_all_finite(t, 1) && wmr_ref_lemniscate_all_finite(rp, 4))) {
+  if (t == 0 || rp == 0 || ref == 0) {
+    status = WMR_E_BAD_CTX;
+  } else if (!(wmr_ref_lemniscate_all_finite(t, 1) && wmr_ref_lemniscate_all_finite(rp, 4))) {
     status = WMR_E_NONFINITE_INPUT;
   } else {
     const double *arg[2];

@@ -64,10 +64,13 @@ static int wmr_wheel_speeds_f_all_finite(const float *v, int n)
   return isfinite(acc);
 }
 
-/* dst = src when ok, else dst = 0 */
+/* dst = src when ok, else dst = 0; nothing for a NULL dst (refused with WMR_E_BAD_CTX) */
 static void wmr_wheel_speeds_f_put(float *dst, const float *src, int n, int ok)
 {
   int i;
+  if (dst == 0) {
+    return;
+  }
   for (i = 0; i < n; ++i) {
     dst[i] = ok ? src[i] : 0;
   }
@@ -78,7 +81,9 @@ int wmr_wheel_speeds_f(const float x[5], const float pose_prev[3], const float d
 {
   float out0[2] = {0};
   int status = WMR_OK;
-  if (!(wmr_wheel_speeds_f_all_finite(x, 5) && wmr_wheel_speeds_f_all_finite(pose_prev, 3) && wmr_wheel_speeds_f_all_finite(dt, 1) && wmr_wheel_speeds_f_all_finite(p, 5))) {
+  if (x == 0 || pose_prev == 0 || dt == 0 || p == 0 || omega == 0) {
+    status = WMR_E_BAD_CTX;
+  } else if (!(wmr_wheel_speeds_f_all_finite(x, 5) && wmr_wheel_speeds_f_all_finite(pose_prev, 3) && wmr_wheel_speeds_f_all_finite(dt, 1) && wmr_wheel_speeds_f_all_finite(p, 5))) {
     status = WMR_E_NONFINITE_INPUT;
   } else if (!(dt[0] > 0 &&
                p[0] > 0 &&
