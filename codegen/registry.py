@@ -199,6 +199,7 @@ def _heading_fields(real):
     from derive.symbols import REF, STATE, theta, thr
     f = "" if real == "double" else "f"
     return {"X_TH": STATE.index(theta), "REF_TH": REF.index(thr), "ceil": "ceil" + f,
+            "X_THETA": "WMR_X_THETA", "REF_THETA": "WMR_REF_THETA",
             "TWO_PI": "6.283185307179586" + f}
 
 
@@ -372,7 +373,9 @@ class GenerateContext:
         return "\n".join(out[:2]) + "\n" + doc + "\n".join(out[2:]) + "\n"
 
     def _header(self):
-        head = _template("wmr_head.h.in").substitute(banner=banner(), types=self._types())
+        h = _heading_fields("double")
+        head = _template("wmr_head.h.in").substitute(banner=banner(), types=self._types(),
+                                                     X_TH=h["X_TH"], REF_TH=h["REF_TH"])
         blocks = [head]
         for cf in self.functions:
             protos = [cf.prototype("double"), cf.prototype("float")]

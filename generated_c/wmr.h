@@ -42,6 +42,8 @@ extern "C" {
 #define WMR_NDIAG 7  /* controller diagnostics, indices below */
 #define WMR_NZ 5     /* normal coordinates z = (eta, xi1, xi2, xi3, xi4), eq. (27) */
 #define WMR_NRP 4    /* reference parameters (A, w, theta_r0, theta_r_rate), Sec. 6 */
+#define WMR_X_THETA 2     /* index of theta in x */
+#define WMR_REF_THETA 6   /* index of theta_r in ref */
 
 /* ---- indices into the controller's diag output */
 #define WMR_DIAG_D 0      /* D = theta_r' - k1 (theta - theta_r): denominator of (43)/(62) [rad/s] */

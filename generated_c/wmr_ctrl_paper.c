@@ -307,8 +307,8 @@ static int wmr_ctrl_paper_eval(const double *x, const double *ref, const double 
   for (i = 0; i < 10; ++i) {
     refn[i] = ref[i];
   }
-  refn[6] = ref[6]
-      + 6.283185307179586 * ceil((x[2] - ref[6]) / 6.283185307179586 - (double)0.5);
+  refn[WMR_REF_THETA] = ref[WMR_REF_THETA]
+      + 6.283185307179586 * ceil((x[WMR_X_THETA] - ref[WMR_REF_THETA]) / 6.283185307179586 - (double)0.5);
   arg[0] = x;
   arg[1] = refn;
   arg[2] = p;

@@ -205,8 +205,9 @@ void wmr_loop_exact_lanes(const double *x, const double *ref, const double *p, c
     /* theta_r in the representation nearest theta, as the library's step does */
     for (j = 0; j < WMR_NREF * W; j++) refn[j] = ref[j];
     for (l = 0; l < W; l++)
-        refn[6 * W + l] = ref[6 * W + l]
-            + 6.283185307179586 * ceil((x[2 * W + l] - ref[6 * W + l]) / 6.283185307179586 - 0.5);
+        refn[WMR_REF_THETA * W + l] = ref[WMR_REF_THETA * W + l]
+            + 2.0 * WMR_LOOP_PI * ceil((x[WMR_X_THETA * W + l] - ref[WMR_REF_THETA * W + l])
+                                       / (2.0 * WMR_LOOP_PI) - 0.5);
     arg[0] = x; arg[1] = refn; arg[2] = p; arg[3] = k; arg[4] = dn + 2 * W;
     res[0] = dn; res[1] = 0;
     wmr_ctrl_exact_kernel_den_lanes(arg, res);
