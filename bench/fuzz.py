@@ -35,10 +35,11 @@ CORPUS = common.ROOT / "bench" / "corpus"
 OUT = common.ROOT / "build" / "fuzz"
 SAN = ("-fsanitize=fuzzer,address,undefined", "-fno-sanitize-recover=all")
 #: Order of the entry points in fuzz_wmr.c (selector = index; +8 for the float build;
-#: ctrl_robust has its own selector, 0x10 / 0x12 for the float build).
+#: ctrl_robust has its own selector, 0x10 / 0x12 for the float build; the tracking mode
+#: and the limits 0x20 / 0x22).
 FUNCTIONS = ("ctrl_paper", "ctrl_exact", "plant", "T", "Tinv", "body_vel", "ref_circle",
              "ref_lemniscate")
-MAX_LEN = 256
+MAX_LEN = 640   # the tracking mode reads 74 values (592 bytes as doubles)
 
 
 def clang():
@@ -183,6 +184,25 @@ def seed_corpus(path=CORPUS):
             r = list(row)
             r[j] = bad
             blobs.append(_encode(sel, r, dbl))
+    # tracking mode and limits (selector bit 5, bits 4, 6 clear): p, k, tau_max, tau_stall,
+    # omega_free, h, four (x, ref) samples
+    spec = model.function("ctrl_exact")
+    xs = [[float(v) for v in a[0]] for a in sampling.sample_inputs(spec, 4, 400)[:2]]
+    samples = []
+    for j in range(4):
+        ins = sampling.sample_inputs(spec, 1, 410 + j)
+        samples += [float(v) for v in ins[0][0]] + [float(v) for v in ins[1][0]]
+    pkt = list(P.table1().as_tuple()) + list(P.table2("tracking").as_tuple())
+    del xs
+    for sel in (0x20, 0x22, 0x24, 0x26, 0x2C, 0x2E):
+        dbl = not (sel & 2)
+        blobs.append(_encode(sel, pkt + [0.5, 0.0, 0.0, 1e-3] + samples, dbl))
+        blobs.append(_encode(sel, pkt + [0.06, 1.4, 5.97, 1e-3] + samples, dbl))
+        blobs.append(_encode(sel, pkt + [float("inf"), 1.4, 5.97, 1e-3] + samples, dbl))
+        blobs.append(_encode(sel, pkt + [-1.0, 1.0, 0.0, 0.0] + samples, dbl))      # bad setters
+        blobs.append(_encode(sel, pkt + [0.5, 0.0, 0.0, 1e-3] + [float("nan")] + samples[1:],
+                             dbl))
+        blobs.append(_encode_scaled(sel, pkt + [0.5, 1.0, 6.0, 0.01] + samples))
     for b in blobs:
         (path / f"seed-{hashlib.sha1(b).hexdigest()[:16]}").write_bytes(b)
     return len(blobs)

@@ -32,6 +32,10 @@ TARGET_STACK = 256
 #: a program that calls only the step (reachable functions of its object), stack
 #: (measured, with libm) and instructions per call.
 STEP_TARGET = {"text": 1536, "stack": 200, "instructions": 900}
+#: Targets of the tracking mode wmr_track_step_f on the Cortex-M4F (text linked for a
+#: program that calls only it, with wmr_apply_limits_f of the context file; stack measured
+#: with libm; instructions per call on a limited context).
+TRACK_TARGET = {"text": 6144, "stack": 512, "instructions": 2000}
 
 
 def _inputs_source(path):
@@ -77,8 +81,21 @@ def build_and_run(outdir=common.BUILD / "mcu"):
             sizes[name[:-2] + "_step_f"] = entry
             sizes[name[:-2] + "_step_diag_f"] = dict(entry)
     objs.append(outdir / "obj" / "wmr_ctx_f.o")
-    common.run(["arm-none-eabi-gcc", *flags, *inc, "-c", common.GENERATED / "wmr_ctx_f.c",
-                "-o", objs[-1]])
+    common.run(["arm-none-eabi-gcc", *flags, "-fstack-usage", "-fcallgraph-info=su", *inc,
+                "-c", common.GENERATED / "wmr_ctx_f.c", "-o", objs[-1]])
+    tobj = outdir / "obj" / "wmr_track_f.o"
+    common.run(["arm-none-eabi-gcc", *flags, "-fstack-usage", "-fcallgraph-info=su", *inc,
+                "-c", common.GENERATED / "wmr_track_f.c", "-o", tobj])
+    objs.append(tobj)
+    text_t, fns_t = mcu.reachable_text(tobj, tobj.with_suffix(".ci"), "wmr_track_step_f")
+    text_l, fns_l = mcu.reachable_text(objs[-2], objs[-2].with_suffix(".ci"),
+                                       "wmr_apply_limits_f")
+    stack_t, ext_t = mcu.static_stack(tobj.with_suffix(".ci"), "wmr_track_step_f")
+    stack_l, _ = mcu.static_stack(objs[-2].with_suffix(".ci"), "wmr_apply_limits_f")
+    sizes["track_step_f"] = {"text": text_t + text_l, "text_functions": fns_t + fns_l,
+                             "data": 0, "bss": 0, "stack_static": stack_t + stack_l,
+                             "stack_static_excludes": [e for e in ext_t
+                                                       if e != "wmr_apply_limits_f"]}
     _inputs_source(outdir / "bench_inputs.c")
     from . import refgen
     rsrc, _ = refgen.generate(outdir)
@@ -146,4 +163,10 @@ def build_and_run(outdir=common.BUILD / "mcu"):
                            <= STEP_TARGET["stack"],
                            "instructions_met": st["instructions_per_call"]
                            <= STEP_TARGET["instructions"]}
+    tr = res["functions"]["track_step_f"]
+    res["track_targets"] = {**TRACK_TARGET, "text_met": tr["text"] <= TRACK_TARGET["text"],
+                            "stack_met": max(tr["stack_static"], tr["stack_measured"])
+                            <= TRACK_TARGET["stack"],
+                            "instructions_met": tr["instructions_per_call"]
+                            <= TRACK_TARGET["instructions"]}
     return res

@@ -202,7 +202,7 @@ def golden_vectors(model, host_lib):
     out = {}
     for i, cf in enumerate(ctx.functions):
         spec = cf.spec
-        if spec.kind == "posture":      # context API: run by the closed-loop firmware test
+        if spec.kind in ("posture", "track"):   # context API: the closed-loop firmware tests
             continue
         n = N_GOLDEN.get(spec.name, N_GOLDEN_DEFAULT)
         ins = sampling.sample_inputs(spec, n, SEED + i)
@@ -267,6 +267,86 @@ def posture_vectors(host_lib, seed=SEED):
     return goal, seq, out
 
 
+#: samples of the tracking-mode sequence run on the target
+N_TRACK = 48
+#: the limits of the target's tracking-mode context: tau_max, tau_stall, omega_free, period
+TRACK_LIMITS = (0.5, 1.4, 20.0, 1e-3)
+
+
+def track_vectors(host_lib, seed=SEED):
+    """A sequence of (x, ref) for ``wmr_track_step_f`` through one context (Table 1, the
+    limits of :data:`TRACK_LIMITS`) and one state, with the host's (status, tau): the
+    filter, integrators, observer and limits run on the target as on the host."""
+    import ctypes
+    from derive import params as P
+    rng = np.random.default_rng(seed + 1)
+    seq = []
+    for i in range(N_TRACK):
+        t = 0.05 * i
+        # near the reference and turning with it (wheel speeds +-L theta_r' / r), so that
+        # most samples stay inside the limits and the torques compare to rounding
+        x = np.array([np.cos(0.05 * t) + rng.uniform(-0.01, 0.01),
+                      np.sin(0.05 * t) + rng.uniform(-0.01, 0.01),
+                      5.0 * t + rng.uniform(-0.02, 0.02), 13.5 + rng.uniform(-0.2, 0.2),
+                      -13.5 + rng.uniform(-0.2, 0.2)], np.float32)
+        ref = np.array([np.cos(0.05 * t), -0.05 * np.sin(0.05 * t), -0.0025 * np.cos(0.05 * t),
+                        np.sin(0.05 * t), 0.05 * np.cos(0.05 * t), -0.0025 * np.sin(0.05 * t),
+                        5.0 * t, 5.0, 0.0, 0.0], np.float32)
+        seq.append((x, ref))
+    seq[30][0][2] = np.nan               # a non-finite state: WMR_E_NONFINITE_INPUT, state kept
+    fl = ctypes.c_float
+    lib = host_lib.lib
+    ctx = ctypes.create_string_buffer(4096)
+    st = ctypes.create_string_buffer(4096)
+    arr = lambda v: (fl * len(v))(*[fl(float(a)) for a in v])   # noqa: E731
+    for n in ("wmr_set_torque_limit_f", "wmr_set_track_period_f"):
+        getattr(lib, n).argtypes = [ctypes.c_void_p, fl]
+    lib.wmr_set_motor_f.argtypes = [ctypes.c_void_p, fl, fl]
+    tm, ts, of, h = TRACK_LIMITS
+    ok = (lib.wmr_init_f(ctx, arr(P.table1().as_tuple()), arr(P.table2("tracking").as_tuple())) == 0
+          and lib.wmr_set_torque_limit_f(ctx, tm) == 0 and lib.wmr_set_motor_f(ctx, ts, of) == 0
+          and lib.wmr_set_track_period_f(ctx, h) == 0 and lib.wmr_state_init_f(ctx, st) == 0)
+    if not ok:
+        raise RuntimeError("host tracking context refused")
+    out = []
+    for x, ref in seq:
+        tau = (fl * 2)()
+        status = lib.wmr_track_step_f(ctx, st, arr(x), arr(ref), tau, None)
+        out.append((status, [tau[0], tau[1]]))
+    return seq, out
+
+
+def _track_source(seq, out):
+    from derive import params as P
+    f = _c_float
+    tm, ts, of, h = TRACK_LIMITS
+    lines = [f"static const float g_trk_x[{len(seq)}][15] = {{"]
+    lines += ["  {" + ", ".join("NAN" if not np.isfinite(v) else f(v)
+                                for v in np.concatenate([x, r])) + "}," for x, r in seq]
+    lines += ["};", f"static const float g_trk_tau[{len(seq)}][2] = {{"]
+    lines += ["  {" + f(t[0]) + ", " + f(t[1]) + "}," for _, t in out]
+    lines += ["};", f"static const signed char g_trk_st[{len(seq)}] = {{"
+              + ", ".join(str(s_) for s_, _ in out) + "};", "",
+              "static int run_track(unsigned *stack, float *worst)", "{",
+              "  wmr_ctx_f ctx;", "  wmr_state_f st;",
+              "  const float p[WMR_NP] = {" + ", ".join(f(v) for v in P.table1().as_tuple()) + "};",
+              "  const float k[WMR_NK] = {" + ", ".join(f(v) for v in P.table2("tracking").as_tuple())
+              + "};", "  int i, fails = 0;",
+              "  if (wmr_init_f(&ctx, p, k) != WMR_OK",
+              f"      || wmr_set_torque_limit_f(&ctx, {f(tm)}) != WMR_OK",
+              f"      || wmr_set_motor_f(&ctx, {f(ts)}, {f(of)}) != WMR_OK",
+              f"      || wmr_set_track_period_f(&ctx, {f(h)}) != WMR_OK",
+              "      || wmr_state_init_f(&ctx, &st) != WMR_OK) {", "    return 1;", "  }",
+              f"  for (i = 0; i < {len(seq)}; ++i) {{", "    float tau[2];", "    unsigned used;",
+              "    int s;", "    uintptr_t sp = mcu_sp();", "    (void)mcu_stack_paint();",
+              "    s = wmr_track_step_f(&ctx, &st, &g_trk_x[i][0], &g_trk_x[i][5], tau, 0);",
+              "    used = mcu_stack_used(sp);", "    if (used > *stack) { *stack = used; }",
+              "    if (s != g_trk_st[i] || !close_enough(tau, g_trk_tau[i], 2, worst)) {",
+              "      report(\"track\", i, used);", "      ++fails;", "    }", "  }",
+              "  return fails;", "}", ""]
+    return lines
+
+
 def _posture_source(goal, seq, out):
     from derive import params as P
     f = _c_float
@@ -301,7 +381,7 @@ def _posture_source(goal, seq, out):
     return lines
 
 
-def golden_source(model, vectors, posture=None):
+def golden_source(model, vectors, posture=None, track=None):
     """``golden.c``: the vectors as ``static const`` tables and one runner per function."""
     lines = ["/* Golden vectors for the MCU test; made on the host by codegen.mcu from the",
              " * CasADi evaluation of the derived model.  Generated, do not edit. */",
@@ -360,6 +440,8 @@ def golden_source(model, vectors, posture=None):
         runners.append(name)
     if posture is not None:
         lines += _posture_source(*posture)
+    if track is not None:
+        lines += _track_source(*track)
     lines += ["int wmr_golden_run(void);", "int wmr_golden_run(void)", "{", "  int fails = 0;",
               "  unsigned stack;", "  float worst;"]
     if posture is not None:
@@ -370,6 +452,12 @@ def golden_source(model, vectors, posture=None):
                   "    mcu_puts(\"\\n\");", "    mcu_puts(\"err posture \");",
                   "    mcu_put_uint((unsigned)((worst < 4.0f ? worst : 4.0f) * 1e9f + 0.5f));",
                   "    mcu_puts(\"\\n\");", "  }"]
+    if track is not None:
+        lines += ["  stack = 0;", "  worst = 0.0f;", "  fails += run_track(&stack, &worst);",
+                  "  mcu_puts(\"stack track \");", "  mcu_put_uint(stack);", "  mcu_puts(\"\\n\");",
+                  "  mcu_puts(\"err track \");",
+                  "  mcu_put_uint((unsigned)((worst < 4.0f ? worst : 4.0f) * 1e9f + 0.5f));",
+                  "  mcu_puts(\"\\n\");"]
     for name in runners:
         lines += ["  stack = 0;", "  worst = 0.0f;", f"  fails += run_{name}(&stack, &worst);",
                   f"  mcu_puts(\"stack {name} \");", "  mcu_put_uint(stack);",
@@ -415,8 +503,8 @@ def build(outdir, corrupt_golden=False):
     report = {"target": "cortex-m4f (" + " ".join(ARCH) + " -O2)", "float_tol": FLOAT_TOL,
               "budget": BUDGET, "functions": {}}
     objs = []
-    units = [(spec.name, "wmr_posture_step_f" if spec.kind == "posture" else
-              f"wmr_{spec.name}_f") for spec in model.functions]
+    entry = {"posture": "wmr_posture_step_f", "track": "wmr_track_step_f"}
+    units = [(spec.name, entry.get(spec.kind, f"wmr_{spec.name}_f")) for spec in model.functions]
     units.append(("ctx", "wmr_init_f"))     # the context/state functions (no kernel)
     for name, symbol in units:
         src = ROOT / "generated_c" / f"wmr_{name}_f.c"
@@ -435,10 +523,11 @@ def build(outdir, corrupt_golden=False):
         host = clib.WMRLib(clib.build_shared(tmp), model.functions)
         vectors = golden_vectors(model, host)
         posture = posture_vectors(host)
+        track = track_vectors(host)
     if corrupt_golden:
         ins, st, outs = vectors["ctrl_exact"]
         outs[0][0, 0] = outs[0][0, 0] * 1.01 + 1.0
-    (outdir / "golden.c").write_text(golden_source(model, vectors, posture))
+    (outdir / "golden.c").write_text(golden_source(model, vectors, posture, track))
     for name in ("main.c", "startup.c"):
         obj = outdir / "obj" / name.replace(".c", ".o")
         flags = [f for f in CFLAGS if f != "-pedantic"]

@@ -133,6 +133,12 @@ class CFunction:
         return self.cname(real) + ".c"
 
     def prototype(self, real):
+        if self.spec.kind == "track":
+            sfx = PRECISIONS[real]
+            x, ref = self.spec.inputs[0], self.spec.inputs[1]
+            return (f"int wmr_track_step{sfx}(const wmr_ctx{sfx} *ctx, wmr_state{sfx} *st, "
+                    f"const {real} x[{x.size}], const {real} ref[{ref.size}], {real} tau[2], "
+                    f"{real} *diag)")
         if self.spec.kind == "posture":
             sfx = PRECISIONS[real]
             return (f"int wmr_posture_step{sfx}(const wmr_ctx{sfx} *ctx, wmr_state{sfx} *st, "
@@ -321,6 +327,7 @@ class GenerateContext:
         size = {p.name: p.size for p in spec.inputs}
         return _template("ctx.c.in").substitute(
             banner=banner(), prec=prec, sfx=sfx, real=real, pfx=f"wmr_ctx{sfx}_",
+            fabs="fabs" if real == "double" else "fabsf",
             NP=size["p"], NK=size["k"], param_conds=" &&\n        ".join(_conditions(spec)))
 
     def _types(self):
@@ -340,6 +347,9 @@ class GenerateContext:
                 f"  {real} dt;                    /* control period for the wheel-speed estimate"
                 " from\n                                  successive poses [s]; 0 = off"
                 " (default) */\n"
+                f"  {real} kt[WMR_NKT];           /* tracking-mode gains, WMR_KT_* */\n"
+                f"  {real} lim[WMR_NLIM];         /* torque limit and motor line, WMR_LIM_* */\n"
+                f"  {real} h;                     /* period of wmr_track_step [s]; 0 = not set */\n"
                 f"}} wmr_ctx{sfx};\n\n"
                 f"/* caller-owned controller state of the {real} build (one per robot / run) */\n"
                 "typedef struct {\n"
@@ -349,6 +359,10 @@ class GenerateContext:
                 "  int turned;                  /* the turn in place of this approach is done */\n"
                 f"  {real} prev[3];               /* (x0, y0, theta) at the previous step */\n"
                 f"  {real} turn[3];               /* pose the turn in place rotates to (world frame) */\n"
+                "  int trk_init;                /* the tracking mode's state below is set */\n"
+                f"  {real} trk_nuf[2];            /* filtered command (v_f, omega_f) */\n"
+                f"  {real} trk_chi[3];            /* integrals (chi_v, chi_omega, chi_y) */\n"
+                f"  {real} trk_wh[2];             /* wheel speeds predicted for the next sample */\n"
                 f"}} wmr_state{sfx};\n")
         for real, sfx in PRECISIONS.items():
             out.append(
@@ -356,7 +370,13 @@ class GenerateContext:
                 f"int wmr_set_goal{sfx}(wmr_ctx{sfx} *ctx, const {real} goal[3]);\n"
                 f"int wmr_set_park{sfx}(wmr_ctx{sfx} *ctx, const {real} park[WMR_NPARK]);\n"
                 f"int wmr_set_period{sfx}(wmr_ctx{sfx} *ctx, {real} dt);\n"
-                f"int wmr_state_init{sfx}(const wmr_ctx{sfx} *ctx, wmr_state{sfx} *st);")
+                f"int wmr_state_init{sfx}(const wmr_ctx{sfx} *ctx, wmr_state{sfx} *st);\n"
+                f"int wmr_set_torque_limit{sfx}(wmr_ctx{sfx} *ctx, {real} tau_max);\n"
+                f"int wmr_set_motor{sfx}(wmr_ctx{sfx} *ctx, {real} tau_stall, {real} omega_free);\n"
+                f"int wmr_set_track_gains{sfx}(wmr_ctx{sfx} *ctx, const {real} kt[WMR_NKT]);\n"
+                f"int wmr_set_track_period{sfx}(wmr_ctx{sfx} *ctx, {real} h);\n"
+                f"int wmr_apply_limits{sfx}(const wmr_ctx{sfx} *ctx, const {real} x[WMR_NX], "
+                f"{real} tau[WMR_NTAU], {real} *sigma);")
         doc = ("/* ---- wmr_init: WMR_OK, or WMR_E_BAD_PARAM (parameters/gains non-finite or out of\n"
                " *      range, or p/k NULL; the context is then left invalid, every step refuses it),\n"
                " *      WMR_E_BAD_CTX (ctx NULL).\n"
@@ -369,13 +389,27 @@ class GenerateContext:
                " *      better than the wheel speeds, and call the step exactly every dt), dt = 0\n"
                " *      uses the measured wheel speeds (default); WMR_E_BAD_PARAM for dt < 0 or\n"
                " *      non-finite. wmr_state_init: sets the state to WMR_MODE_LAW, no previous\n"
-               " *      pose; WMR_E_BAD_CTX on an uninitialised context. */\n")
+               " *      pose; WMR_E_BAD_CTX on an uninitialised context.\n"
+               " *      Limits (every step that takes the context honours them: wmr_track_step,\n"
+               " *      wmr_posture_step): wmr_set_torque_limit: per-wheel limit tau_max > 0 [N m],\n"
+               " *      +inf = none (the default); wmr_set_motor: the DC-motor line, available\n"
+               " *      torque tau_stall (1 - abs(omega) / omega_free) per wheel at its measured\n"
+               " *      speed (tau_stall, omega_free > 0 and finite; 0, 0 = off, the default);\n"
+               " *      wmr_apply_limits: scales tau (direction kept) so that every wheel is within\n"
+               " *      both at the wheel speeds of x, sigma (may be NULL) the factor in [0, 1];\n"
+               " *      WMR_E_NONFINITE_INPUT (tau = 0) for non-finite tau or wheel speeds.\n"
+               " *      wmr_set_track_gains: kt finite, > 0 (k_iy >= 0); defaults\n"
+               " *      WMR_TRACK_DEFAULT_*; wmr_set_track_period: h > 0 and finite, the period at\n"
+               " *      which wmr_track_step is called (required before it). All: WMR_E_BAD_PARAM\n"
+               " *      for a value out of range (the context is then unchanged), WMR_E_BAD_CTX on an\n"
+               " *      uninitialised context or NULL. */\n")
         return "\n".join(out[:2]) + "\n" + doc + "\n".join(out[2:]) + "\n"
 
     def _header(self):
         h = _heading_fields("double")
         head = _template("wmr_head.h.in").substitute(banner=banner(), types=self._types(),
-                                                     X_TH=h["X_TH"], REF_TH=h["REF_TH"])
+                                                     X_TH=h["X_TH"], REF_TH=h["REF_TH"],
+                                                     track_defs=_track_defines())
         blocks = [head]
         for cf in self.functions:
             protos = [cf.prototype("double"), cf.prototype("float")]
@@ -434,11 +468,17 @@ class GenerateContext:
         arg_rest = "".join(f"    arg[{i}] = 0;\n"
                            for i in range(len(spec.inputs), sizes["SZ_ARG"]))
         fields["arg_rest"] = arg_rest.rstrip("\n")
-        if spec.kind == "posture":
+        if spec.kind == "track":
+            fields.update(fabs="fabs" if real == "double" else "fabsf",
+                          sqrt="sqrt" if real == "double" else "sqrtf", sfx=PRECISIONS[real])
+            fields["arg_rest"] = fields["arg_rest"].replace("    arg", "  arg")
+            entry = _template("track.c.in").substitute(fields)
+        elif spec.kind == "posture":
             fields.update(step="wmr_ctrl_exact_step" + PRECISIONS[real],
                           fabs="fabs" if real == "double" else "fabsf",
                           goal_frame="wmr_goal_frame" + PRECISIONS[real],
-                          wheel_speeds="wmr_wheel_speeds" + PRECISIONS[real])
+                          wheel_speeds="wmr_wheel_speeds" + PRECISIONS[real],
+                          apply_limits="wmr_apply_limits" + PRECISIONS[real])
             fields["arg_rest"] = fields["arg_rest"].replace("    arg", "  arg")
             entry = _template("posture.c.in").substitute(fields)
         elif spec.state_io is not None:
@@ -471,7 +511,7 @@ class GenerateContext:
                 puts="\n".join(f"  {pfx}put({p.name}, out{j}, {p.size}, status == WMR_OK);"
                                for j, p in enumerate(outs)))
             entry = _template("generic.c.in").substitute(fields)
-        common = ("" if spec.kind == "posture"
+        common = ("" if spec.kind in ("posture", "track")
                   else _template("common.c.in").substitute(pfx=pfx, real=real))
         prec = "double" if real == "double" else "single precision (float only)"
         head = (f"/* {banner()}\n *\n * {cf.cname(real)}: {spec.doc}\n"
@@ -532,6 +572,83 @@ def _posture_doc(cf):
         " *   is undefined, the robot is outside the outer tolerances and the turn of this",
         " *   approach is done), WMR_E_NONFINITE_OUTPUT.  On error tau = 0, diag = 0 except",
         " *   diag[WMR_DIAG_D] and diag[WMR_DIAG_MODE]; the mode is kept.",
+        " * Limits: every torque it returns is within the context's limits (wmr_set_torque_limit,",
+        " *   wmr_set_motor; none by default), scaled by wmr_apply_limits at the measured wheel",
+        " *   speeds (the law itself is not bounded by design: under a tight limit it needs the",
+        " *   tracking mode's budgets, see docs/benchmarks.md).",
+        " */"])
+
+
+def _track_defines():
+    """The tracking mode's sizes, indices, defaults and design constants for wmr.h, from
+    :mod:`derive.ext_track` (typed there once)."""
+    from derive import ext_track as X
+    lines = ["/* ---- tracking mode (wmr_track_step; extension, derive/ext_track.py): gains ctx->kt */",
+             f"#define WMR_NKT {len(X.TGAINS)}"]
+    for i, (n, u, doc) in enumerate(zip(X.TGAIN_NAMES, X.TGAIN_UNITS, X.TGAIN_DOC)):
+        lines.append(f"#define WMR_KT_{n.upper().replace('THETA', 'TH')} {i}   /* {n}: {doc} [{u}] */")
+    lines.append("/* defaults set by wmr_init */")
+    for n, v in zip(X.TGAIN_NAMES, X.DEFAULT_TGAINS):
+        lines.append(f"#define WMR_TRACK_DEFAULT_{n.upper().replace('THETA', 'TH')} {v!r}")
+    lines += ["/* limits ctx->lim (wmr_set_torque_limit, wmr_set_motor) */",
+              "#define WMR_NLIM 3",
+              "#define WMR_LIM_TAU_MAX 0     /* per-wheel torque limit [N m], +inf = none */",
+              "#define WMR_LIM_TAU_STALL 1   /* motor line: stall torque [N m], 0 = no motor line */",
+              "#define WMR_LIM_OMEGA_FREE 2  /* motor line: no-load wheel speed [rad/s] */",
+              "/* design constants of the budgets (derive/ext_track.py) */"]
+    for n, doc in (("PHI_A", "share of the limit for v' [-]"),
+                   ("PHI_W", "share of the limit for omega' [-]"),
+                   ("PHI_C", "share of the limit for the centripetal force m d omega^2 [-]"),
+                   ("WHEEL_FRACTION", "wheel speeds within this share of the motor's speed at tau_b [-]"),
+                   ("TURN_SHARE", "share of that speed the heading rate may take [-]"),
+                   ("CHI_NU_SHARE", "k_i abs(chi_nu) within this share of the acceleration budget [-]"),
+                   ("CHI_Y_SHARE", "k_iy abs(chi_y) within this share of the heading-rate limit [-]"),
+                   ("STALL_SHARE", "with a motor line, tau_b <= this share of tau_stall [-]")):
+        lines.append(f"#define WMR_TRACK_{n} {getattr(X, n)!r}   /* {doc} */")
+    lines += ["/* diagnostics of wmr_track_step */",
+              "#define WMR_NDIAG_TRACK 10"]
+    for i, n in enumerate(("EX", "EY", "ETH", "VF", "WF", "ZV", "ZW", "SIGMA", "V", "FLAGS")):
+        lines.append(f"#define WMR_TDIAG_{n} {i}")
+    lines += ["#define WMR_TRACK_FLAG_TURN 1     /* heading rate limited (the reference turns faster) */",
+              "#define WMR_TRACK_FLAG_SPEED 2    /* speed limited by the wheel-speed budget */",
+              "#define WMR_TRACK_FLAG_ACCEL 4    /* command filter at its acceleration budget */",
+              "#define WMR_TRACK_FLAG_TORQUE 8   /* torque scaled into the limits (sigma < 1) */"]
+    return "\n".join(lines)
+
+
+def _track_doc(cf):
+    spec = cf.spec
+    return "\n".join([
+        f"/* ---- wmr_track_step / wmr_track_step_f: {spec.doc}",
+        f" * Equations: {spec.equations}.",
+        " * The shipped tracking mode (stateful; call it every ctx->h seconds, wmr_set_track_period",
+        " * first): x[5] = (x0, y0, theta, omega_r, omega_l) as measured (heading in any",
+        " * representation theta + 2 pi n), ref[10] the reference jet as for wmr_ctrl_exact (any",
+        " * reference: with its tangent heading, or with a heading of its own as in Sec. 6);",
+        " * gains ctx->kt (WMR_KT_*, wmr_set_track_gains), limits ctx->lim (wmr_set_torque_limit,",
+        " * wmr_set_motor), state st (wmr_state_init; it restarts the mode).",
+        " *   kinematic step: v_c = cos(theta) x_r' + sin(theta) y_r' + k_x e_x,",
+        " *     omega_c = theta_r' + k_theta sin(e_theta) + k_y v_r e_y + k_iy chi_y (e_x, e_y the",
+        " *     position error in the robot frame, e_theta in (-pi, pi], v_r the reference speed",
+        " *     along its heading); no division anywhere, so no singular configuration;",
+        " *   dynamic step: a = nu_f' - k_v z - k_i chi_nu + (e_x, sin(e_theta)/k_y), z = nu - nu_f,",
+        " *     tau = the inverse dynamics (12) of a;",
+        " *   limits by design: |omega_c| <= sqrt(WMR_TRACK_PHI_C tau_b / c_c) (the centripetal",
+        " *     force of the centre of mass), wheel speeds <= WMR_TRACK_WHEEL_FRACTION of the speed at",
+        " *     which the motor line still gives tau_b, |v_f'| <= WMR_TRACK_PHI_A tau_b / c_v,",
+        " *     |omega_f'| <= WMR_TRACK_PHI_W tau_b / c_w (tau_b = tau_max, or",
+        " *     WMR_TRACK_STALL_SHARE tau_stall if smaller); then wmr_apply_limits: every call",
+        " *     returns abs(tau_i) <= tau_max and <= tau_stall (1 - abs(x[3+i]) / omega_free).",
+        " *   wheel speeds: an observer, predicted through the plant (13) from the last torque and",
+        " *     corrected toward x[3], x[4] with gain h l_w (encoder counts as they come).",
+        " * Outputs: tau[2] [N*m]; diag (may be NULL) WMR_NDIAG_TRACK entries, WMR_TDIAG_*: e_x,",
+        " *   e_y [m], e_theta [rad], v_f [m/s], omega_f [rad/s] (the filtered command), z_v, z_omega,",
+        " *   sigma (torque scaling, 1 = within the limit), V_kin, flags (WMR_TRACK_FLAG_*: the",
+        " *   reference asks more heading rate, speed or acceleration than the limits allow, or",
+        " *   the torque was scaled).",
+        " * Status: WMR_OK, WMR_E_BAD_CTX (context or state not initialised, no period set, or",
+        " *   ctx/st/x/ref/tau NULL), WMR_E_NONFINITE_INPUT, WMR_E_NONFINITE_OUTPUT.  On error tau",
+        " *   = 0, diag = 0 and the state is unchanged.",
         " */"])
 
 
@@ -596,6 +713,8 @@ def _doc_block(cf):
     spec = cf.spec
     if spec.kind == "posture":
         return _posture_doc(cf)
+    if spec.kind == "track":
+        return _track_doc(cf)
     lines = [f"/* ---- {cf.cname('double')} / {cf.cname('float')}: {spec.doc}",
              f" * Equations: {spec.equations}.", " * Inputs:"]
 

@@ -69,6 +69,11 @@ _RANGES = {
     ("cs", "b_hat"): (0.1, 1.0),
     ("lim", "tau_max"): (0.5, 200), ("lim", "h"): (1e-4, 1e-2), ("lim", "chi1_max"): (0.5, 5),
     ("lim", "chi2_max"): (0.5, 5), ("lim", "b_lo"): (0.05, 0.3), ("lim", "b_hi"): (0.6, 1.5),
+    # tracking mode (extension): its gains and the lateral integral
+    ("kt", "k_x"): (0.5, 10), ("kt", "k_theta"): (0.2, 8), ("kt", "k_y"): (1, 60),
+    ("kt", "l_y"): (0.02, 1), ("kt", "k_iy"): (0, 5), ("kt", "k_v"): (2, 50),
+    ("kt", "k_i"): (0, 100), ("kt", "l_f"): (5, 100), ("kt", "l_w"): (1, 100),
+    ("chi", "chi_y"): (-0.2, 0.2),
 }
 _RANGES.update({("xg", n): _RANGES[("x", n)]
                 for n in ("x0", "y0", "theta", "omega_r", "omega_l")})   # state in the goal frame

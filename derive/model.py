@@ -9,6 +9,8 @@ numbers for the generated-C comments.
 from __future__ import annotations
 
 import functools
+
+import sympy as sp
 from dataclasses import dataclass, field
 
 from . import sec2_model, sec3_normal_form as nf, sec4_tracking as trk
@@ -181,7 +183,8 @@ def build_model() -> WMRModel:
               ("rad/s", "rad/s"), "mean wheel speeds over the last period"),),
         "eq. (7) inverted on the pose increment (extension)",
         "Wheel speeds from two successive poses (the posture mode's noise-free estimate).")
-    fns = (_controller_spec("paper"), _controller_spec("exact"), _posture_spec(), _robust_spec(), goal_frame,
+    fns = (_controller_spec("paper"), _controller_spec("exact"), _posture_spec(), _track_spec(),
+           _robust_spec(), goal_frame,
            wheel_speeds, plant, Tmap, Tinv, body, *_reference_specs())
     return WMRModel(functions=fns, notes={
         "sigma": sec2_model.SIGMA,
@@ -232,6 +235,60 @@ def _robust_spec():
         state_io=("cs", "cs_next"))
 
 
+def _track_spec():
+    """The tracking mode's kernel (an extension beyond the paper, :mod:`derive.ext_track`):
+    everything the step needs from the model at one sample, in one evaluation."""
+    from . import ext_track as X
+    xh = Port("x", S.STATE, S.STATE_NAMES, S.STATE_UNITS,
+              "state x = (x0, y0, theta, omega_r, omega_l), wheel speeds as estimated")
+    kt = Port("kt", X.TGAINS, X.TGAIN_NAMES, X.TGAIN_UNITS, "gains of the tracking mode")
+    chi = Port("chi", (X.chi_y,), ("chi_y",), ("m^2",), "integral of v_r e_y")
+    vc, wc = X.command()
+    dvc, dwc = X.command_rate()
+    cmd = Port("cmd", (vc, wc, dvc, dwc), ("v_c", "omega_c", "v_c_d", "omega_c_d"),
+               ("m/s", "rad/s", "m/s^2", "rad/s^2"),
+               "kinematic virtual control and its exact total time derivative")
+    ex, ey, eth = X.tracking_errors()
+    xv, xw = X.cross_terms()
+    err = Port("err", (ex, ey, eth, xv, xw, X.chi_y_rate()),
+               ("e_x", "e_y", "e_theta", "x_v", "x_w", "chi_y_d"),
+               ("m", "m", "rad", "m/s^2", "rad/s^2", "m^2/s"),
+               "errors in the robot frame, heading error in (-pi, pi], backstepping cross terms, "
+               "rate of chi_y")
+    v, w = X.body_velocity()
+    nu = Port("nu", (v, w), ("v", "omega"), ("m/s", "rad/s"), "body velocities, eq. (7)")
+    tau = sp.Matrix(X.inverse_dynamics())
+    Ta = tau.jacobian([X.a_v, X.a_w])
+    tau0 = tau.subs({X.a_v: 0, X.a_w: 0})
+    f, g = sec2_model.state_space()
+    dyn = Port("dyn", (Ta[0, 0], Ta[0, 1], Ta[1, 0], Ta[1, 1], tau0[0], tau0[1],
+                       g[3, 0], g[3, 1], g[4, 0], g[4, 1], f[3], f[4]),
+               ("Ta_rv", "Ta_rw", "Ta_lv", "Ta_lw", "tau0_r", "tau0_l",
+                "G_rr", "G_rl", "G_lr", "G_ll", "f0_r", "f0_l"),
+               ("N*s^2", "N*m*s^2", "N*s^2", "N*m*s^2", "N*m", "N*m",
+                "1/(kg*m^2)", "1/(kg*m^2)", "1/(kg*m^2)", "1/(kg*m^2)", "rad/s^2", "rad/s^2"),
+               "inverse dynamics tau = Ta a + tau0 of (12), plant wheel accelerations f0 + G tau "
+               "of (13)")
+    Winv = sec2_model.wheel_to_body().inv()
+    cv, cw, cc = X.budget_coefficients()
+    bud = Port("bud", (cv, cw, cc, sp.Abs(Winv[0, 0]), sp.Abs(Winv[0, 1])),
+               ("c_v", "c_w", "c_c", "s_v", "s_w"),
+               ("N*s^2", "N*m*s^2", "N*m*s^2", "rad/m", "-"),
+               "torque per unit v', omega', omega^2 at rest; wheel speed per unit v, omega")
+    from .ext_track import lyapunov as _lyap
+    V = Port("V", (sp.simplify(_lyap().subs({X.z_v: 0, X.z_w: 0, X.chi_v: 0, X.chi_w: 0}).subs(
+        dict(zip(sp.symbols("e_x e_y e_theta", real=True), (ex, ey, eth))))),),
+        ("V_kin",), ("m^2",), "kinematic Lyapunov function S(e_x, e_y) + (1 - cos e_theta)/k_y")
+    return FunctionSpec(
+        "track", (xh, _in_ref(), _in_params(), kt, chi), (cmd, err, nu, dyn, bud, V),
+        "extension beyond the paper: eq. (7), (12), (13); integral backstepping in the robot "
+        "frame (derive/ext_track.py)",
+        "EXTENSION (our design, not the paper's): tracking mode, a kinematic virtual control in "
+        "the robot frame with exact derivatives, integral backstepping through the inverse "
+        "dynamics (12), torque and motor limits by budgets, command filter and scaling.",
+        kind="track")
+
+
 def _reference_specs():
     from . import sec6_simulation as sim
     specs = []
@@ -246,4 +303,14 @@ def _reference_specs():
                   "reference jet in the order of the controller's ref input"),),
             f"eq. {eq}; heading theta_r0 + theta_r_rate t (Table 2)",
             f"Reference jet of the {shape} trajectory of Sec. 6."))
+    specs.append(FunctionSpec(
+        "ref_lemniscate_tangent",
+        (Port("t", (sim.t,), ("t",), ("s",), "time"),
+         Port("rp", sim.REF_PARAMS, sim.REF_PARAM_NAMES, sim.REF_PARAM_UNITS,
+              "reference parameters (A, w, theta_r0, theta_r_rate)")),
+        (Port("ref", sim.tangent_jet("lemniscate"), S.REF_NAMES, S.REF_UNITS,
+              "reference jet in the order of the controller's ref input"),),
+        "eq. (75); heading tangent to the path (extension)",
+        "Reference jet of the lemniscate (75) with its tangent heading atan2(y_r', x_r') (a "
+        "reference that obeys (31)), in (-pi, pi]."))
     return tuple(specs)

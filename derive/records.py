@@ -782,7 +782,10 @@ SECTIONS = (("2", "Sec. 2 - kinematic and dynamic model", section2),
                   "heading representation",
              section_parking),
             ("X", "Extensions (our design, not the paper's)", lambda: __import__(
-                "derive.ext_robust", fromlist=["records"]).records()))
+                "derive.ext_robust", fromlist=["records"]).records()),
+            ("T", "Extension (ours, not the paper's) - the tracking mode wmr_track_step "
+                  "(derive/ext_track.py)", lambda: __import__(
+                "derive.ext_track", fromlist=["records"]).records()))
 
 
 def all_records():

@@ -29,6 +29,27 @@ SHAPES = {
 }
 
 
+def tangent_jet(shape):
+    r"""The jet of ``shape`` with its tangent heading theta_r = atan2(y_r', x_r') (extension:
+    a reference that obeys (31), the path as a robot can follow it; rp's theta_r0 and
+    theta_r_rate are not used).
+
+    Notes
+    -----
+    :math:`\dot\theta_r = (\dot x_r\ddot y_r - \dot y_r\ddot x_r)/(\dot x_r^2 + \dot y_r^2)`
+    and its derivatives, by differentiation; defined wherever the path's speed is not zero
+    (the lemniscate (75): never zero, its speed is at least A w).
+    """
+    xs, ys = SHAPES[shape]
+    dx, dy = sp.diff(xs, t), sp.diff(ys, t)
+    th = sp.atan2(dy, dx)
+    thd1 = sp.simplify(sp.diff(th, t))
+    thd2 = sp.simplify(sp.diff(thd1, t))
+    thd3 = sp.simplify(sp.diff(thd2, t))
+    jet = [xs, dx, sp.diff(xs, t, 2), ys, dy, sp.diff(ys, t, 2), th, thd1, thd2, thd3]
+    return tuple(sp.simplify(e) if i != 6 else e for i, e in enumerate(jet))
+
+
 def reference_jet(shape):
     """The 10-entry reference jet of ``shape`` as expressions of t and REF_PARAMS."""
     xs, ys = SHAPES[shape]

@@ -25,6 +25,8 @@ set(WMR_SOURCES_DOUBLE
   wmr_posture.c
   wmr_ref_circle.c
   wmr_ref_lemniscate.c
+  wmr_ref_lemniscate_tangent.c
+  wmr_track.c
   wmr_wheel_speeds.c)
 set(WMR_SOURCES_FLOAT
   wmr_T_f.c
@@ -39,6 +41,8 @@ set(WMR_SOURCES_FLOAT
   wmr_posture_f.c
   wmr_ref_circle_f.c
   wmr_ref_lemniscate_f.c
+  wmr_ref_lemniscate_tangent_f.c
+  wmr_track_f.c
   wmr_wheel_speeds_f.c)
 
 include(GNUInstallDirs)

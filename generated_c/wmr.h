@@ -129,6 +129,58 @@ extern "C" {
 #define WMR_NDIAG_POSTURE 8  /* diag of wmr_posture_step: WMR_NDIAG entries, then the mode */
 #define WMR_DIAG_MODE 7
 
+/* ---- tracking mode (wmr_track_step; extension, derive/ext_track.py): gains ctx->kt */
+#define WMR_NKT 9
+#define WMR_KT_K_X 0   /* k_x: longitudinal error gain [1/s] */
+#define WMR_KT_K_TH 1   /* k_theta: heading error gain [1/s] */
+#define WMR_KT_K_Y 2   /* k_y: lateral error gain (Kanayama) [1/m^2] */
+#define WMR_KT_L_Y 3   /* l_y: position error beyond which the lateral term is bounded [m] */
+#define WMR_KT_K_IY 4   /* k_iy: lateral integral gain (0: off) [1/(m^2*s)] */
+#define WMR_KT_K_V 5   /* k_v: velocity-loop gain [1/s] */
+#define WMR_KT_K_I 6   /* k_i: velocity-loop integral gain [1/s^2] */
+#define WMR_KT_L_F 7   /* l_f: command-filter bandwidth [1/s] */
+#define WMR_KT_L_W 8   /* l_w: wheel-speed observer gain [1/s] */
+/* defaults set by wmr_init */
+#define WMR_TRACK_DEFAULT_K_X 5.0
+#define WMR_TRACK_DEFAULT_K_TH 1.0
+#define WMR_TRACK_DEFAULT_K_Y 30.0
+#define WMR_TRACK_DEFAULT_L_Y 0.1
+#define WMR_TRACK_DEFAULT_K_IY 0.0
+#define WMR_TRACK_DEFAULT_K_V 20.0
+#define WMR_TRACK_DEFAULT_K_I 50.0
+#define WMR_TRACK_DEFAULT_L_F 50.0
+#define WMR_TRACK_DEFAULT_L_W 10.0
+/* limits ctx->lim (wmr_set_torque_limit, wmr_set_motor) */
+#define WMR_NLIM 3
+#define WMR_LIM_TAU_MAX 0     /* per-wheel torque limit [N m], +inf = none */
+#define WMR_LIM_TAU_STALL 1   /* motor line: stall torque [N m], 0 = no motor line */
+#define WMR_LIM_OMEGA_FREE 2  /* motor line: no-load wheel speed [rad/s] */
+/* design constants of the budgets (derive/ext_track.py) */
+#define WMR_TRACK_PHI_A 0.3   /* share of the limit for v' [-] */
+#define WMR_TRACK_PHI_W 0.3   /* share of the limit for omega' [-] */
+#define WMR_TRACK_PHI_C 0.3   /* share of the limit for the centripetal force m d omega^2 [-] */
+#define WMR_TRACK_WHEEL_FRACTION 0.9   /* wheel speeds within this share of the motor's speed at tau_b [-] */
+#define WMR_TRACK_TURN_SHARE 0.8   /* share of that speed the heading rate may take [-] */
+#define WMR_TRACK_CHI_NU_SHARE 0.5   /* k_i abs(chi_nu) within this share of the acceleration budget [-] */
+#define WMR_TRACK_CHI_Y_SHARE 0.05   /* k_iy abs(chi_y) within this share of the heading-rate limit [-] */
+#define WMR_TRACK_STALL_SHARE 0.5   /* with a motor line, tau_b <= this share of tau_stall [-] */
+/* diagnostics of wmr_track_step */
+#define WMR_NDIAG_TRACK 10
+#define WMR_TDIAG_EX 0
+#define WMR_TDIAG_EY 1
+#define WMR_TDIAG_ETH 2
+#define WMR_TDIAG_VF 3
+#define WMR_TDIAG_WF 4
+#define WMR_TDIAG_ZV 5
+#define WMR_TDIAG_ZW 6
+#define WMR_TDIAG_SIGMA 7
+#define WMR_TDIAG_V 8
+#define WMR_TDIAG_FLAGS 9
+#define WMR_TRACK_FLAG_TURN 1     /* heading rate limited (the reference turns faster) */
+#define WMR_TRACK_FLAG_SPEED 2    /* speed limited by the wheel-speed budget */
+#define WMR_TRACK_FLAG_ACCEL 4    /* command filter at its acceleration budget */
+#define WMR_TRACK_FLAG_TORQUE 8   /* torque scaled into the limits (sigma < 1) */
+
 /* context of the double build: wmr_init validates (r, L, m, I, d) and the
  * gains once; wmr_set_goal / wmr_set_park change the posture mode's goal and
  * terminal-mode parameters (validated; the context is unchanged on error). */
@@ -140,6 +192,9 @@ typedef struct {
   double park[WMR_NPARK];       /* terminal mode, WMR_PARK_* indices */
   double dt;                    /* control period for the wheel-speed estimate from
                                   successive poses [s]; 0 = off (default) */
+  double kt[WMR_NKT];           /* tracking-mode gains, WMR_KT_* */
+  double lim[WMR_NLIM];         /* torque limit and motor line, WMR_LIM_* */
+  double h;                     /* period of wmr_track_step [s]; 0 = not set */
 } wmr_ctx;
 
 /* caller-owned controller state of the double build (one per robot / run) */
@@ -150,6 +205,10 @@ typedef struct {
   int turned;                  /* the turn in place of this approach is done */
   double prev[3];               /* (x0, y0, theta) at the previous step */
   double turn[3];               /* pose the turn in place rotates to (world frame) */
+  int trk_init;                /* the tracking mode's state below is set */
+  double trk_nuf[2];            /* filtered command (v_f, omega_f) */
+  double trk_chi[3];            /* integrals (chi_v, chi_omega, chi_y) */
+  double trk_wh[2];             /* wheel speeds predicted for the next sample */
 } wmr_state;
 
 /* context of the float build: wmr_init_f validates (r, L, m, I, d) and the
@@ -163,6 +222,9 @@ typedef struct {
   float park[WMR_NPARK];       /* terminal mode, WMR_PARK_* indices */
   float dt;                    /* control period for the wheel-speed estimate from
                                   successive poses [s]; 0 = off (default) */
+  float kt[WMR_NKT];           /* tracking-mode gains, WMR_KT_* */
+  float lim[WMR_NLIM];         /* torque limit and motor line, WMR_LIM_* */
+  float h;                     /* period of wmr_track_step [s]; 0 = not set */
 } wmr_ctx_f;
 
 /* caller-owned controller state of the float build (one per robot / run) */
@@ -173,6 +235,10 @@ typedef struct {
   int turned;                  /* the turn in place of this approach is done */
   float prev[3];               /* (x0, y0, theta) at the previous step */
   float turn[3];               /* pose the turn in place rotates to (world frame) */
+  int trk_init;                /* the tracking mode's state below is set */
+  float trk_nuf[2];            /* filtered command (v_f, omega_f) */
+  float trk_chi[3];            /* integrals (chi_v, chi_omega, chi_y) */
+  float trk_wh[2];             /* wheel speeds predicted for the next sample */
 } wmr_state_f;
 
 /* ---- wmr_init: WMR_OK, or WMR_E_BAD_PARAM (parameters/gains non-finite or out of
@@ -187,17 +253,40 @@ typedef struct {
  *      better than the wheel speeds, and call the step exactly every dt), dt = 0
  *      uses the measured wheel speeds (default); WMR_E_BAD_PARAM for dt < 0 or
  *      non-finite. wmr_state_init: sets the state to WMR_MODE_LAW, no previous
- *      pose; WMR_E_BAD_CTX on an uninitialised context. */
+ *      pose; WMR_E_BAD_CTX on an uninitialised context.
+ *      Limits (every step that takes the context honours them: wmr_track_step,
+ *      wmr_posture_step): wmr_set_torque_limit: per-wheel limit tau_max > 0 [N m],
+ *      +inf = none (the default); wmr_set_motor: the DC-motor line, available
+ *      torque tau_stall (1 - abs(omega) / omega_free) per wheel at its measured
+ *      speed (tau_stall, omega_free > 0 and finite; 0, 0 = off, the default);
+ *      wmr_apply_limits: scales tau (direction kept) so that every wheel is within
+ *      both at the wheel speeds of x, sigma (may be NULL) the factor in [0, 1];
+ *      WMR_E_NONFINITE_INPUT (tau = 0) for non-finite tau or wheel speeds.
+ *      wmr_set_track_gains: kt finite, > 0 (k_iy >= 0); defaults
+ *      WMR_TRACK_DEFAULT_*; wmr_set_track_period: h > 0 and finite, the period at
+ *      which wmr_track_step is called (required before it). All: WMR_E_BAD_PARAM
+ *      for a value out of range (the context is then unchanged), WMR_E_BAD_CTX on an
+ *      uninitialised context or NULL. */
 int wmr_init(wmr_ctx *ctx, const double p[WMR_NP], const double k[WMR_NK]);
 int wmr_set_goal(wmr_ctx *ctx, const double goal[3]);
 int wmr_set_park(wmr_ctx *ctx, const double park[WMR_NPARK]);
 int wmr_set_period(wmr_ctx *ctx, double dt);
 int wmr_state_init(const wmr_ctx *ctx, wmr_state *st);
+int wmr_set_torque_limit(wmr_ctx *ctx, double tau_max);
+int wmr_set_motor(wmr_ctx *ctx, double tau_stall, double omega_free);
+int wmr_set_track_gains(wmr_ctx *ctx, const double kt[WMR_NKT]);
+int wmr_set_track_period(wmr_ctx *ctx, double h);
+int wmr_apply_limits(const wmr_ctx *ctx, const double x[WMR_NX], double tau[WMR_NTAU], double *sigma);
 int wmr_init_f(wmr_ctx_f *ctx, const float p[WMR_NP], const float k[WMR_NK]);
 int wmr_set_goal_f(wmr_ctx_f *ctx, const float goal[3]);
 int wmr_set_park_f(wmr_ctx_f *ctx, const float park[WMR_NPARK]);
 int wmr_set_period_f(wmr_ctx_f *ctx, float dt);
 int wmr_state_init_f(const wmr_ctx_f *ctx, wmr_state_f *st);
+int wmr_set_torque_limit_f(wmr_ctx_f *ctx, float tau_max);
+int wmr_set_motor_f(wmr_ctx_f *ctx, float tau_stall, float omega_free);
+int wmr_set_track_gains_f(wmr_ctx_f *ctx, const float kt[WMR_NKT]);
+int wmr_set_track_period_f(wmr_ctx_f *ctx, float h);
+int wmr_apply_limits_f(const wmr_ctx_f *ctx, const float x[WMR_NX], float tau[WMR_NTAU], float *sigma);
 
 
 /* ---- wmr_ctrl_paper / wmr_ctrl_paper_f: Backstepping controller with the virtual-control derivatives as printed below eq. (58) (tracking; posture stabilization (69) with a zero reference).
@@ -341,9 +430,47 @@ int wmr_ctrl_exact_step_f(const wmr_ctx_f *ctx, const float x[5], const float re
  *   is undefined, the robot is outside the outer tolerances and the turn of this
  *   approach is done), WMR_E_NONFINITE_OUTPUT.  On error tau = 0, diag = 0 except
  *   diag[WMR_DIAG_D] and diag[WMR_DIAG_MODE]; the mode is kept.
+ * Limits: every torque it returns is within the context's limits (wmr_set_torque_limit,
+ *   wmr_set_motor; none by default), scaled by wmr_apply_limits at the measured wheel
+ *   speeds (the law itself is not bounded by design: under a tight limit it needs the
+ *   tracking mode's budgets, see docs/benchmarks.md).
  */
 int wmr_posture_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], double tau[2], double *diag);
 int wmr_posture_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], float tau[2], float *diag);
+
+/* ---- wmr_track_step / wmr_track_step_f: EXTENSION (our design, not the paper's): tracking mode, a kinematic virtual control in the robot frame with exact derivatives, integral backstepping through the inverse dynamics (12), torque and motor limits by budgets, command filter and scaling.
+ * Equations: extension beyond the paper: eq. (7), (12), (13); integral backstepping in the robot frame (derive/ext_track.py).
+ * The shipped tracking mode (stateful; call it every ctx->h seconds, wmr_set_track_period
+ * first): x[5] = (x0, y0, theta, omega_r, omega_l) as measured (heading in any
+ * representation theta + 2 pi n), ref[10] the reference jet as for wmr_ctrl_exact (any
+ * reference: with its tangent heading, or with a heading of its own as in Sec. 6);
+ * gains ctx->kt (WMR_KT_*, wmr_set_track_gains), limits ctx->lim (wmr_set_torque_limit,
+ * wmr_set_motor), state st (wmr_state_init; it restarts the mode).
+ *   kinematic step: v_c = cos(theta) x_r' + sin(theta) y_r' + k_x e_x,
+ *     omega_c = theta_r' + k_theta sin(e_theta) + k_y v_r e_y + k_iy chi_y (e_x, e_y the
+ *     position error in the robot frame, e_theta in (-pi, pi], v_r the reference speed
+ *     along its heading); no division anywhere, so no singular configuration;
+ *   dynamic step: a = nu_f' - k_v z - k_i chi_nu + (e_x, sin(e_theta)/k_y), z = nu - nu_f,
+ *     tau = the inverse dynamics (12) of a;
+ *   limits by design: |omega_c| <= sqrt(WMR_TRACK_PHI_C tau_b / c_c) (the centripetal
+ *     force of the centre of mass), wheel speeds <= WMR_TRACK_WHEEL_FRACTION of the speed at
+ *     which the motor line still gives tau_b, |v_f'| <= WMR_TRACK_PHI_A tau_b / c_v,
+ *     |omega_f'| <= WMR_TRACK_PHI_W tau_b / c_w (tau_b = tau_max, or
+ *     WMR_TRACK_STALL_SHARE tau_stall if smaller); then wmr_apply_limits: every call
+ *     returns abs(tau_i) <= tau_max and <= tau_stall (1 - abs(x[3+i]) / omega_free).
+ *   wheel speeds: an observer, predicted through the plant (13) from the last torque and
+ *     corrected toward x[3], x[4] with gain h l_w (encoder counts as they come).
+ * Outputs: tau[2] [N*m]; diag (may be NULL) WMR_NDIAG_TRACK entries, WMR_TDIAG_*: e_x,
+ *   e_y [m], e_theta [rad], v_f [m/s], omega_f [rad/s] (the filtered command), z_v, z_omega,
+ *   sigma (torque scaling, 1 = within the limit), V_kin, flags (WMR_TRACK_FLAG_*: the
+ *   reference asks more heading rate, speed or acceleration than the limits allow, or
+ *   the torque was scaled).
+ * Status: WMR_OK, WMR_E_BAD_CTX (context or state not initialised, no period set, or
+ *   ctx/st/x/ref/tau NULL), WMR_E_NONFINITE_INPUT, WMR_E_NONFINITE_OUTPUT.  On error tau
+ *   = 0, diag = 0 and the state is unchanged.
+ */
+int wmr_track_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], const double ref[10], double tau[2], double *diag);
+int wmr_track_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], const float ref[10], float tau[2], float *diag);
 
 /* ---- wmr_ctrl_robust / wmr_ctrl_robust_f: EXTENSION (our design, not the paper's): robust tracking controller, the exact law with integral action on xi1e and eta_e, an adaptive estimate of b = r/(2L) with projection, a per-wheel torque limit by scaling and anti-windup.
  * Equations: extension beyond the paper: eq. (23), (27), (32) with integral backstepping, adaptation of b = r/(2L), torque limit and anti-windup (derive/ext_robust.py).
@@ -651,6 +778,35 @@ int wmr_ref_circle_f(const float t[1], const float rp[4], float ref[10]);
  */
 int wmr_ref_lemniscate(const double t[1], const double rp[4], double ref[10]);
 int wmr_ref_lemniscate_f(const float t[1], const float rp[4], float ref[10]);
+
+/* ---- wmr_ref_lemniscate_tangent / wmr_ref_lemniscate_tangent_f: Reference jet of the lemniscate (75) with its tangent heading atan2(y_r', x_r') (a reference that obeys (31)), in (-pi, pi].
+ * Equations: eq. (75); heading tangent to the path (extension).
+ * Inputs:
+ *   t[1]: time
+ *     [0] t [s]
+ *   rp[4]: reference parameters (A, w, theta_r0, theta_r_rate)
+ *     [0] A [m]
+ *     [1] w [rad/s]
+ *     [2] theta_r0 [rad]
+ *     [3] theta_r_rate [rad/s]
+ *     not used by this function (still checked like every input): theta_r0, theta_r_rate
+ * Outputs:
+ *   ref[10]: reference jet in the order of the controller's ref input
+ *     [0] x_r [m]
+ *     [1] x_r_d [m/s]
+ *     [2] x_r_dd [m/s^2]
+ *     [3] y_r [m]
+ *     [4] y_r_d [m/s]
+ *     [5] y_r_dd [m/s^2]
+ *     [6] theta_r [rad]
+ *     [7] theta_r_d [rad/s]
+ *     [8] theta_r_dd [rad/s^2]
+ *     [9] theta_r_ddd [rad/s^3]
+ * Status: WMR_OK, WMR_E_NONFINITE_INPUT, WMR_E_NONFINITE_OUTPUT.
+ *   On error every output entry is 0.
+ */
+int wmr_ref_lemniscate_tangent(const double t[1], const double rp[4], double ref[10]);
+int wmr_ref_lemniscate_tangent_f(const float t[1], const float rp[4], float ref[10]);
 
 #ifdef __cplusplus
 } /* extern "C" */

@@ -199,6 +199,10 @@ int wmr_posture_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], 
       for (i = 0; i < WMR_NDIAG; ++i) diag[i] = 0;
     }
   }
+  if (status == WMR_OK) {
+    /* every mode within the context's limits (tau_max, the motor line; none by default) */
+    status = wmr_apply_limits_f(ctx, x, tau, 0);
+  }
   if (diag != 0) {
     diag[WMR_DIAG_MODE] = (float)mode;
   }

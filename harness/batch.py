@@ -38,8 +38,8 @@ BATCH_SOURCES = (*csim.LOOP_SOURCES, C_DIR / "wmr_batch.c")
 CFLAGS = (*csim.CFLAGS, "-fPIC", "-shared")
 
 #: WMR_LOOP_* of harness/c/wmr_loop.h (``robust``: the extension beyond the paper)
-CONTROLLERS = {"paper": 0, "exact": 1, "kanayama": 2, "aicardi": 3, "robust": 4, "open": 5}
-REFERENCES = {"circle": 0, "lemniscate": 1, "posture": 2}
+CONTROLLERS = {"paper": 0, "exact": 1, "kanayama": 2, "aicardi": 3, "robust": 4, "open": 5, "track": 6}
+REFERENCES = {"circle": 0, "lemniscate": 1, "posture": 2, "lemniscate_tangent": 3}
 PLANTS = {"derived": 0, "mujoco": 1}
 NX, NP, NK, NRP, NPARK = 5, 5, 5, 4, 10  # WMR_NPARK of generated_c/wmr.h (checked at load)
 NSTATUS = 6                          # status codes 0..5 (WMR_OK .. WMR_E_BAD_CTX)
@@ -59,7 +59,8 @@ CASE = np.dtype([
     ("plant", "i4"), ("mj_model", "S256"), ("mu", "f8"), ("cone_elliptic", "i4"),
     ("ideal_contact", "i4"), ("rotor_J", "f8"), ("wheel_J", "f8"), ("tau_stall", "f8"),
     ("omega_free", "f8"), ("enc_cpr", "i8"), ("heading_wrap", "i4"), ("delay", "i4"),
-    ("slip_tol", "f8"), ("open_tau", "f8", 6)], align=True)
+    ("slip_tol", "f8"), ("open_tau", "f8", 6), ("have_track_gains", "i4"),
+    ("track_gains", "f8", 9), ("tail_window", "f8")], align=True)
 
 RESULT = np.dtype([
     ("diverged", "i4"), ("reason", "u8"), ("t_stop", "f8"), ("rows", "i8"),
@@ -72,7 +73,8 @@ RESULT = np.dtype([
     ("reached_at", "f8"), ("held_since", "f8"), ("ever_reached", "i4"), ("held_to_end", "i4"),
     ("max_error_after_reach", "f8"),
     ("x_final", "f8", NX), ("peak_slip", "f8"), ("last_slip_t", "f8"), ("slip_samples", "i8"),
-    ("peak_cone", "f8"), ("peak_abs_tau_applied", "f8")], align=True)
+    ("peak_cone", "f8"), ("peak_abs_tau_applied", "f8"), ("tail_mean_error", "f8"),
+    ("tail_max_error", "f8")], align=True)
 
 #: scalar metrics of :data:`RESULT` (``reason`` is a C pointer and is not reported)
 METRICS = tuple(n for n in RESULT.names if n not in ("reason", "status_count", "x_final"))
@@ -82,6 +84,7 @@ TH_TOL = float(np.radians(1.0))      # rad
 SETTLE_BAND = 0.02                   # m, as harness.metrics.SETTLE_BAND
 HOLD_TOL = 0.02                      # m: once reached, a held posture run never leaves this disc
 TRACK_TOL = 0.05                     # m: final position error of a successful tracking run
+TAIL_WINDOW = 10.0                   # s: the tail metrics (as harness.metrics.TAIL_WINDOW)
 
 
 class BatchError(ValueError):
@@ -191,7 +194,7 @@ def cases(sc: Scenario, n=1, **columns):
     a = np.zeros(n, CASE)
     g = sc.baseline_gains
     base = {"controller": CONTROLLERS[sc.controller], "precision_float": int(sc.precision == "float"),
-            "reference": REFERENCES[sc.reference], "rp": sc.rp, "p": sc.p,
+            "reference": REFERENCES[sc.ref_code], "rp": sc.rp, "p": sc.p,
             "p_ctrl": sc.p if sc.p_ctrl is None else sc.p_ctrl,
             "k": sc.k, "x0": sc.x0, "dt": sc.dt, "dt_ctrl": sc.dt_ctrl, "t_end": sc.t_end,
             "tau_max": sc.tau_max, "out_every": sc.out_every, "noise_power": sc.noise_power,
@@ -212,7 +215,9 @@ def cases(sc: Scenario, n=1, **columns):
             "wheel_J": sc.wheel_J, "tau_stall": sc.motor[0] if sc.motor else 0.0,
             "omega_free": sc.motor[1] if sc.motor else 0.0, "enc_cpr": sc.encoder,
             "heading_wrap": int(sc.heading_sensor == "wrapped"), "delay": sc.delay,
-            "slip_tol": sc.slip_tol, "open_tau": sc.open_tau}
+            "slip_tol": sc.slip_tol, "open_tau": sc.open_tau,
+            "have_track_gains": int(bool(sc.track_gains)), "tail_window": TAIL_WINDOW,
+            "track_gains": sc.track_gains or (0.0,) * 9}
     if "p" in columns and "p_ctrl" not in columns:
         columns["p_ctrl"] = columns["p"]
     for name in columns:

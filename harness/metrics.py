@@ -20,6 +20,9 @@ tau_sq_integral
     carries the running integral).
 final_theta_error
     last value of |theta_e|.
+tail_mean_error, tail_max_error
+    mean and max of the position error over the rows with t >= t_end - TAIL_WINDOW (the
+    last 10 s of the horizon; ``None`` if the run diverged).
 worst_status
     the largest controller status code seen at any control sample (0 = WMR_OK,
     2 = WMR_E_SINGULAR, 3 = WMR_E_NONFINITE_OUTPUT; torque set to 0).
@@ -36,6 +39,7 @@ import math
 import numpy as np
 
 SETTLE_BAND = 0.02   # m
+TAIL_WINDOW = 10.0   # s
 
 METRICS = ("rmse_x", "rmse_y", "rmse_theta", "max_position_error", "final_position_error",
            "settling_time_2cm", "peak_abs_tau", "tau_sq_integral", "worst_status", "diverged")
@@ -72,6 +76,7 @@ def compute(data, meta):
         out_idx = np.nonzero(~inside)[0]
         settle = 0.0 if out_idx.size == 0 else float(t[out_idx[-1] + 1])
     first = float(t[np.argmax(inside)]) if inside.any() else None
+    tail = t >= float(meta["t_end"]) - TAIL_WINDOW - 1e-9
     counts = meta["status_counts"]
     return {
         "rmse_x": _f(np.sqrt(np.mean(ex**2))),
@@ -90,5 +95,7 @@ def compute(data, meta):
         "singular_fraction": float(counts[2]) / max(1, sum(counts)),
         "nonzero_status_fraction": float(sum(counts) - counts[0]) / max(1, sum(counts)),
         "final_theta_error": _f(abs(eth[-1])),
+        "tail_mean_error": None if diverged or not tail.any() else _f(ep[tail].mean()),
+        "tail_max_error": None if diverged or not tail.any() else _f(ep[tail].max()),
         "forced": bool(meta["forced"]),
     }

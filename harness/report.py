@@ -221,6 +221,36 @@ def _two_plants(w, summary, smj, trac):
     w("")
 
 
+def _tracking_mode(w, targets):
+    """The tracking mode (wmr_track_step) on MuJoCo with the limits a floor sets."""
+    from . import targets as T
+    w("## The tracking mode on a real floor (`wmr_track_step`)")
+    w("")
+    w("The shipped tracking mode (extension, `derive/ext_track.py`: a kinematic virtual "
+      "control in the robot frame with no division, integral backstepping through the "
+      "inverse dynamics (12), torque and motor budgets by design, a command filter, a "
+      "wheel-speed observer) on MuJoCo, as a robot runs it: "
+      + T.__doc__.split("Every run is ", 1)[1].split("\n\n")[0].replace("\n", " ").strip()
+      + " Made by `make sim` (`harness/targets.py`, `build/sim/targets.json`); a run meets its "
+      "target when it does not diverge, no wheel slides faster than 1 cm/s after 1 s and the "
+      "mean position error over the last 10 s is within the bound (\"bounded\": no bound, the "
+      "reference is beyond the robot).")
+    w("")
+    w("| run | horizon [s] | mean error, last 10 s [m] | max error, last 10 s [m] | last slip "
+      "[s] | peak torque applied [N m] | target | met |")
+    w("|---|---|---|---|---|---|---|---|")
+    for r in targets["runs"]:
+        slip = "none" if r["last_slip_t"] is None else f"{r['last_slip_t']:.3g}"
+        bound = "bounded" if r["bound"] is None else f"<= {r['bound']:g} m"
+        w(f"| {r['what']} | {r['t_end']:g} | {_fmt(r['tail_mean_error'])} | "
+          f"{_fmt(r['tail_max_error'])} | {slip} | {_fmt(r['peak_abs_tau_applied'], 3)} | "
+          f"{bound} | {'yes' if r['met'] else '**no**'} |")
+    w("")
+    w("One run by hand: `python -m harness run --scenario circle --controller track "
+      "plant=mujoco heading=wrapped encoder=4096 tau_max=0.5 t_end=60`.")
+    w("")
+
+
 def t3_value(name, key):
     return P.table3()[name][key]
 
@@ -309,6 +339,7 @@ def write(out):
 
     _two_plants(w, summary, json.loads((out / "summary_mujoco.json").read_text()),
                 json.loads((out / "traction.json").read_text()))
+    _tracking_mode(w, json.loads((out / "targets.json").read_text()))
 
     # ---------------------------------------------------------------- full summary
     w("## All scenarios and controllers (`build/sim/summary.json`)")

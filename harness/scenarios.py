@@ -50,7 +50,7 @@ from derive import params as P
 
 SCENARIOS = ("circle", "lemniscate", "forward_parking", "parallel_parking")
 #: ``open``: open loop, tau_i = A_i + B_i sin(w_i t) (``open_tau``), for checking the plants
-CONTROLLERS = ("paper", "exact", "robust", "kanayama", "aicardi", "open")
+CONTROLLERS = ("paper", "exact", "robust", "kanayama", "aicardi", "open", "track")
 #: the variants generated from the derivation (``robust`` is an extension beyond the paper)
 BACKSTEPPING = ("paper", "exact", "robust")
 HEADINGS = ("rate", "tangent")
@@ -197,12 +197,21 @@ class Scenario:
     delay: int = 0              # 1: one control period of compute delay
     slip_tol: float = SLIP_TOL
     open_tau: tuple = (0.0,) * 6   # open loop: (A_r, B_r, w_r, A_l, B_l, w_l)
+    track_gains: tuple = ()     # tracking mode: WMR_KT_* gains; (): the library's defaults
 
     @property
     def mj_model(self):
         """The MJCF file the MuJoCo plant loads (robot ``paper`` unless another is set)."""
         from robots.mjcf import path
         return str(path(self.robot or "paper", self.wheel))
+
+    @property
+    def ref_code(self):
+        """The reference the C loop evaluates: ``lemniscate_tangent`` for the lemniscate with
+        its tangent heading, else :attr:`reference`."""
+        if self.reference == "lemniscate" and self.heading == "tangent":
+            return "lemniscate_tangent"
+        return self.reference
 
     @property
     def task(self):
@@ -217,7 +226,7 @@ class Scenario:
         def vec(v):
             return ",".join(repr(float(a)) for a in v)
         lines = [f"# scenario {self.name}", f"controller={self.controller}",
-                 f"precision={self.precision}", f"reference={self.reference}",
+                 f"precision={self.precision}", f"reference={self.ref_code}",
                  f"x0={vec(self.x0)}", f"p={vec(self.p)}", f"k={vec(self.k)}",
                  f"rp={vec(self.rp)}", f"dt={self.dt!r}", f"dt_ctrl={self.dt_ctrl!r}",
                  f"t_end={self.t_end!r}", f"tau_max={self.tau_max!r}",
@@ -246,6 +255,8 @@ class Scenario:
             lines.append(f"robot={self.robot}")
         if self.controller == "open":
             lines.append(f"open_tau={vec(self.open_tau)}")
+        if self.track_gains:
+            lines.append(f"track_gains={vec(self.track_gains)}")
         if self.plant == "mujoco":
             lines.append(f"mj_model={self.mj_model}")
         lines.append(f"out={out}")
@@ -282,7 +293,8 @@ def scenario(name, controller, precision="double", **overrides):
     """
     if name not in SCENARIOS:
         raise InvalidScenario(f"unknown scenario {name!r}; expected one of {', '.join(SCENARIOS)}")
-    allowed = ("paper", "exact", BASELINE[name], "open") + (("robust",) if BASELINE[name] == "kanayama" else ())
+    allowed = ("paper", "exact", BASELINE[name], "open") + (
+        ("robust", "track") if BASELINE[name] == "kanayama" else ())
     if controller not in allowed:
         raise InvalidScenario(f"controller {controller!r} does not apply to {name}; expected "
                               f"{', '.join(allowed)}")
@@ -394,6 +406,14 @@ def problems(sc: Scenario):
                 if not lhs > rhs:
                     out.append(f"tracking start violates condition C1 of Prop. 5 (48): "
                                f"|theta_r'(0)| = {lhs:.6g} <= k1 |theta(0) - theta_r(0)| = {rhs:.6g}")
+    if sc.controller == "track" and sc.reference == "posture":
+        out.append("track is the tracking mode; it needs a circle or lemniscate reference "
+                   "(posture: controller exact with posture_mode=park)")
+    if sc.track_gains and (len(sc.track_gains) != 9 or not all(
+            math.isfinite(g) and (g > 0 or (i == 4 and g == 0))
+            for i, g in enumerate(sc.track_gains))):
+        out.append("track_gains needs 9 finite gains k_x, k_theta, k_y, l_y, k_iy, k_v, k_i, "
+                   "l_f, l_w, all > 0 except k_iy >= 0")
     if sc.controller == "kanayama" and sc.reference == "posture":
         out.append("kanayama is a tracking controller; it needs a circle or lemniscate reference")
     if sc.controller == "aicardi" and sc.reference != "posture":
@@ -535,7 +555,8 @@ def check(sc: Scenario, force=False):
 
 
 _VEC_KEYS = {"x0": 5, "p": 5, "k": 5, "rp": 4, "goal": 3, "park": None,   # park: park_names()
-             "p_ctrl": 5, "robust_g": 4, "chi_max": 2, "b_range": 2, "open_tau": 6}
+             "p_ctrl": 5, "robust_g": 4, "chi_max": 2, "b_range": 2, "open_tau": 6,
+             "track_gains": 9}
 _FLOAT_KEYS = ("dt", "dt_ctrl", "t_end", "tau_max", "noise_dt", "bound_pos", "bound_omega",
                "inner_kw", "d_min")
 _INT_KEYS = ("seed", "out_every")
@@ -596,6 +617,9 @@ def parse_assignments(lines, base: Scenario | None = None, where="<command line>
                 if f != int(f):
                     raise ValueError("must be an integer")
                 upd[k] = int(f)
+            elif k == "reference" and v == "lemniscate_tangent":
+                upd["reference"] = "lemniscate"
+                upd["heading"] = "tangent"
             elif k in _STR_KEYS:
                 upd[k] = v
             elif k == "heading":
@@ -636,7 +660,7 @@ def parse_assignments(lines, base: Scenario | None = None, where="<command line>
     upd["noise_power"] = tuple(noise)
     upd["baseline_gains"] = bg
     out = sc.with_(**upd)
-    if "heading" in upd and "rp" not in upd:
+    if "heading" in upd and ("rp" not in upd or out.reference == "lemniscate"):
         out = with_heading(out, upd["heading"])
     return out
 
@@ -649,16 +673,18 @@ def with_heading(sc, heading):
     The circle (74) x_r = A cos(w t), y_r = A sin(w t) has the tangent heading
     theta_r = pi/2 + w t, so ``tangent`` sets rp = (A, w, pi/2, w): a reference that obeys
     (31) (the residual of :func:`derive.sec4_tracking.reference_feasibility_residual` is 0).
-    The lemniscate's tangent is not linear in t, which the generator (75) cannot express.
+    The lemniscate's tangent is not linear in t: ``tangent`` selects the generator
+    ``wmr_ref_lemniscate_tangent`` (atan2(y_r', x_r') and its derivatives), rp unchanged.
     """
     if heading not in HEADINGS:
         raise InvalidScenario(f"heading={heading!r} (expected {', '.join(HEADINGS)})")
     if heading == "rate":
         return sc.with_(heading="rate", rp=reference_params(sc.reference)) if \
             sc.reference in ("circle", "lemniscate") else sc.with_(heading="rate")
+    if sc.reference == "lemniscate":
+        return sc.with_(heading="tangent")   # the generator ref_lemniscate_tangent
     if sc.reference != "circle":
-        raise InvalidScenario("heading=tangent is available for the circle only (the "
-                              "lemniscate's tangent heading is not linear in t)")
+        raise InvalidScenario("heading=tangent needs a circle or lemniscate reference")
     A, w = sc.rp[0], sc.rp[1]
     return sc.with_(heading="tangent", rp=(A, w, math.pi / 2, w))
 

@@ -8,6 +8,7 @@ with the float controller (for the float-vs-double check, ``build/sim/float_chec
 On the tracking scenarios also the ``robust`` extension (our design, not the paper's),
 unlimited and with 1.5 N m per wheel (``robust_sat``).  Every double run again on MuJoCo
 (:data:`MUJOCO`: the paper robot of ``robots/``, floor friction 1; ``summary_mujoco.json``).
+The tracking mode's target runs on MuJoCo (:mod:`harness.targets`, ``targets.json``).
 Runs go two at a time (one per core); each writes
 ``build/sim/<scenario>_<controller>[_float|_mujoco].csv``.
 """
@@ -164,8 +165,9 @@ def main(out=OUT, jobs=None, horizon=None):
     smj = {n: {c: smj[n][c] for c in labels(n)} for n in SCENARIOS}
     (out / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=False) + "\n")
     (out / "summary_mujoco.json").write_text(json.dumps(smj, indent=2, sort_keys=False) + "\n")
-    from . import traction
+    from . import targets, traction
     (out / "traction.json").write_text(json.dumps(traction.table(), indent=2) + "\n")
+    (out / "targets.json").write_text(json.dumps({"runs": targets.run()}, indent=1) + "\n")
     (out / "float_check.json").write_text(json.dumps(fcheck, indent=2) + "\n")
     return summary
 

@@ -11,8 +11,9 @@ def model():
 
 
 def spec_names():
-    """Functions with the plain-array signature (the posture mode has a context API)."""
-    return [f.name for f in build_model().functions if f.kind != "posture"]
+    """Functions with the plain-array signature (the posture and tracking modes have a
+    context API)."""
+    return [f.name for f in build_model().functions if f.kind not in ("posture", "track")]
 
 
 def sympy_eval(name, inputs):

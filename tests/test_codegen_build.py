@@ -51,7 +51,9 @@ int wmr_goal_frame(const double x[5], const double goal[3], double xg[5]);
 int wmr_wheel_speeds(const double x[5], const double pose_prev[3], const double dt[1], const double p[5], double omega[2]);
 """
 #: the functions of the context file (no kernel of their own)
-CTX_API = ("wmr_init", "wmr_set_goal", "wmr_set_park", "wmr_set_period", "wmr_state_init")
+CTX_API = ("wmr_init", "wmr_set_goal", "wmr_set_park", "wmr_set_period", "wmr_state_init",
+           "wmr_set_torque_limit", "wmr_set_motor", "wmr_set_track_gains",
+           "wmr_set_track_period", "wmr_apply_limits")
 MACROS = {"WMR_NX": "5", "WMR_NREF": "10", "WMR_NP": "5", "WMR_NK": "5", "WMR_NTAU": "2",
           "WMR_NDIAG": "7", "WMR_NZ": "5", "WMR_NRP": "4", "WMR_DIAG_D": "0",
           "WMR_DIAG_XI1E": "1", "WMR_DIAG_Z1": "2", "WMR_DIAG_Z2": "3", "WMR_DIAG_Z3": "4",
@@ -68,6 +70,9 @@ def exported_api():
     for f in model().functions:
         if f.kind == "posture":
             names.add("wmr_posture_step")
+            continue
+        if f.kind == "track":
+            names.add("wmr_track_step")
             continue
         names.add(f"wmr_{f.name}")
         if f.kind == "controller":

@@ -11,9 +11,10 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 GEN = ROOT / "generated_c"
 EXAMPLE = GEN / "examples" / "control_loop.c"
 PARK = GEN / "examples" / "park_loop.c"
+TRACK = GEN / "examples" / "track_loop.c"
 
 
-@pytest.mark.parametrize("example", [EXAMPLE, PARK], ids=lambda p: p.name)
+@pytest.mark.parametrize("example", [EXAMPLE, PARK, TRACK], ids=lambda p: p.name)
 def test_readme_shows_the_example_verbatim(example):
     readme = (GEN / "README.md").read_text()
     blocks = re.findall(rf"<!-- example: examples/{example.name} -->\n```c\n(.*?)```", readme,
@@ -36,6 +37,21 @@ def test_park_example_parks_at_the_dock_and_stays(tmp_path):
         assert int(mt.group(1)) == 0 and int(mt.group(2)) == 1
         x, y, th = (float(mt.group(i)) for i in (3, 4, 5))
         assert math.hypot(x - 2.0, y + 1.5) < 0.01 and abs(th - math.pi / 2) < math.radians(1)
+
+
+def test_track_example_follows_the_circle_within_the_limit(tmp_path):
+    """Two minutes of the float tracking mode at 0.5 N m with a wrapped heading."""
+    exe = tmp_path / "track_loop"
+    srcs = sorted(str(p) for p in GEN.glob("*.c"))
+    for cc in ("gcc", "clang"):
+        subprocess.run([cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic",
+                        "-Wdouble-promotion", "-I", str(GEN), "-o", str(exe), str(TRACK),
+                        *srcs, "-lm"], check=True, capture_output=True, text=True)
+        out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
+        mt = re.fullmatch(r"faults (\d+) peak (\S+) error (\S+)\n", out)
+        assert mt, out
+        assert int(mt.group(1)) == 0
+        assert float(mt.group(2)) <= 0.5 and float(mt.group(3)) < 0.01
 
 
 def test_example_compiles_and_runs(tmp_path):

@@ -25,7 +25,7 @@ from codegen import clib, sampling
 from derive.model import build_model
 m = build_model()
 lib = clib.WMRLib(sys.argv[1], m.functions)
-FUNCS = [f for f in m.functions if f.kind != "posture"]   # plain-array signatures
+FUNCS = [f for f in m.functions if f.kind not in ("posture", "track")]   # plain arrays
 def phase(name):
     sys.stderr.write("@@phase " + name + "\n"); sys.stderr.flush()
 phase("valid")

@@ -33,7 +33,9 @@ def test_size_report_and_budget(mcu_build):
         assert r["data"] == 0 and r["bss"] == 0, name
         assert r["stack_measured"] >= r["stack_static"] - 16, name
         assert not any(mcu.FORBIDDEN.match(s) for s in r["undefined"]), (name, r["undefined"])
-        if name != "ctx":       # the posture sequence compares torques on the target
+        if name == "track":     # compared with the host's float build: may be bit-equal
+            assert 0 <= r["float_err_max_target"] <= mcu.FLOAT_TOL, name
+        elif name != "ctx":     # the posture sequence compares torques on the target
             assert 0 < r["float_err_max_target"] <= mcu.FLOAT_TOL, name
     pm = rep["posture_mode"]
     assert pm["ctrl_mode_ctx_text"] <= 8 * 1024 and pm["stack_measured"] <= 512

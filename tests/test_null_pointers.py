@@ -19,7 +19,7 @@ def lib(tmp_path_factory):
 
 
 def _pure_specs():
-    return [s for s in model().functions if s.kind != "posture"]
+    return [s for s in model().functions if s.kind not in ("posture", "track")]
 
 
 @pytest.mark.parametrize("real", ["double", "float"])

@@ -183,8 +183,10 @@ def test_cli_keys_are_validated():
     assert any("p_ctrl" in m for m in problems(sc.with_(p_ctrl=(0.05, -1, 4, 2.5, 0.05))))
     assert any("robust_g" in m for m in problems(sc.with_(robust_g=(1, 1, 0, 1))))
     assert any("b_range" in m for m in problems(sc.with_(b_range=(1.5, 0.5))))
+    assert parse_assignments(["scenario=lemniscate", "heading=tangent"]).ref_code == \
+        "lemniscate_tangent"
     with pytest.raises(InvalidScenario):
-        parse_assignments(["scenario=lemniscate", "heading=tangent"])
+        parse_assignments(["scenario=forward_parking", "heading=tangent"])
     with pytest.raises(InvalidScenario):
         parse_assignments(["scenario=circle", "heading=sideways"])
     with pytest.raises(InvalidScenario):

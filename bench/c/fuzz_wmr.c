@@ -44,6 +44,17 @@
  * b_lo < b_hi); status 0: finite outputs, |tau| <= tau_max (to rounding), sigma in
  * [0, 1], |chi_i next| <= chi_i_max and b_hat next in [b_lo, b_hi]; status != 0: zero tau,
  * zero diag except D (itself 0 for status 1 and 4), and cs_next = cs (0 if cs is not finite).
+ * Byte 0 with bit 5 set and bits 4, 6 clear selects the tracking mode and the limits
+ * (fuzz_track below, an extension beyond the paper): bit 1 the build, bit 2 diag (NULL / a
+ * buffer), bit 3 also step the posture mode on the same context, bit 7 the decoding; then p,
+ * k, tau_max, tau_stall, omega_free, h and up to four (x, ref) samples stepped through one
+ * context and state. Asserted: wmr_set_torque_limit 4 exactly unless tau_max > 0 (+inf
+ * allowed), wmr_set_motor 4 exactly unless (0, 0) or both finite and > 0, wmr_set_track_period
+ * 4 exactly unless finite and > 0; a context without a period gives 5; status 0..5, 1
+ * exactly for a non-finite x or ref on a context with a period; status 0: finite torque
+ * with abs(tau_i) <= tau_max and <= tau_stall (1 - abs(x[3+i]) / omega_free) of the
+ * context's limits (the contract, in the build's precision), for the tracking and the
+ * posture mode; any error: zero torque.
  * Built with clang -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
  * (bench/fuzz.py), so out-of-bounds accesses and undefined behaviour abort as well.
  * With -DFUZZ_REPLAY_MAIN (no -fsanitize=fuzzer) it is a replay tool instead: it runs
@@ -185,6 +196,7 @@ static void check(const Fn *f, int st, const double *in, const double *out)
 
 static void fuzz_posture(const uint8_t *data, size_t size);
 static void fuzz_robust(const uint8_t *data, size_t size);
+static void fuzz_track(const uint8_t *data, size_t size);
 
 static void step_fail(int fn, int st, const char *what)
 {
@@ -324,6 +336,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
   }
   if ((data[0] & 0x70) == 0x10) {
     fuzz_robust(data, size);
+    return 0;
+  }
+  if ((data[0] & 0x70) == 0x20) {
+    fuzz_track(data, size);
     return 0;
   }
   i = data[0] & 15;
@@ -506,6 +522,137 @@ static void fuzz_posture(const uint8_t *data, size_t size)
   }
 }
 
+/* tracking mode and limits: [double, float][status] */
+static unsigned long track_count[2][6];
+
+static void track_fail(int flt, int st, const char *what)
+{
+  fprintf(stderr, "fuzz_wmr: wmr_track_step%s returned %d: %s\n", flt ? "_f" : "", st, what);
+  abort();
+}
+
+/* the limit contract of one torque at the wheel speed om, in the build's precision */
+static int within_limits(int flt, const double lim[3], double tau, double om)
+{
+  if (!flt) {
+    double l = lim[0];
+    if (lim[1] > 0) {
+      double line = lim[1] * (1 - fabs(om) / lim[2]);
+      if (!(line > 0)) line = 0;
+      if (line < l) l = line;
+    }
+    return fabs(tau) <= l;
+  } else {
+    float l = (float)lim[0], t = (float)tau, w = (float)om;
+    if ((float)lim[1] > 0) {
+      float line = (float)lim[1] * (1 - fabsf(w) / (float)lim[2]);
+      if (!(line > 0)) line = 0;
+      if (line < l) l = line;
+    }
+    return fabsf(t) <= l;
+  }
+}
+
+static void fuzz_track(const uint8_t *data, size_t size)
+{
+  const int flt = (data[0] >> 1) & 1, want_diag = (data[0] >> 2) & 1;
+  const int posture = (data[0] >> 3) & 1, scaled = data[0] >> 7;
+  double v[10 + 4 + 4 * (WMR_NX + WMR_NREF)];
+  const int nv = (int)(sizeof v / sizeof v[0]);
+  double lim[3] = {HUGE_VAL, 0, 0};
+  wmr_ctx dc;
+  wmr_ctx_f fc;
+  wmr_state ds, ps;
+  wmr_state_f fs, pfs;
+  size_t pos = 1;
+  int j, s, st, bad_pk = 0, ctx_ok, have_h;
+  for (j = 0; j < nv; ++j) {
+    v[j] = next_value(data, size, &pos, scaled, !flt);
+    if (flt) v[j] = (double)(float)v[j];
+  }
+  for (j = 0; j < 10; ++j)
+    if (!isfinite(v[j]) || (j != 4 && !(v[j] > 0))) bad_pk = 1;
+  if (!bad_pk && !inertia_ok(v, flt)) bad_pk = 1;
+  {
+    const double tm = v[10], ts = v[11], of = v[12], h = v[13];
+    const int tm_ok = !isnan(tm) && tm > 0;
+    const int mo_ok = (ts == 0 && of == 0) || (isfinite(ts) && isfinite(of) && ts > 0 && of > 0);
+    const int h_ok = isfinite(h) && h > 0;
+    if (!flt) {
+      st = wmr_init(&dc, v, v + 5);
+      ctx_ok = st == WMR_OK;
+      if (st != (bad_pk ? WMR_E_BAD_PARAM : WMR_OK)) track_fail(0, st, "wmr_init status");
+      if (ctx_ok) {
+        if (wmr_set_torque_limit(&dc, tm) != (tm_ok ? WMR_OK : WMR_E_BAD_PARAM)) track_fail(0, -1, "wmr_set_torque_limit status");
+        if (wmr_set_motor(&dc, ts, of) != (mo_ok ? WMR_OK : WMR_E_BAD_PARAM)) track_fail(0, -1, "wmr_set_motor status");
+        if (wmr_set_track_period(&dc, h) != (h_ok ? WMR_OK : WMR_E_BAD_PARAM)) track_fail(0, -1, "wmr_set_track_period status");
+      }
+      if (wmr_state_init(&dc, &ds) != (ctx_ok ? WMR_OK : WMR_E_BAD_CTX)) track_fail(0, -1, "wmr_state_init status");
+      (void)wmr_state_init(&dc, &ps);
+    } else {
+      float fv[10];
+      for (j = 0; j < 10; ++j) fv[j] = (float)v[j];
+      st = wmr_init_f(&fc, fv, fv + 5);
+      ctx_ok = st == WMR_OK;
+      if (st != (bad_pk ? WMR_E_BAD_PARAM : WMR_OK)) track_fail(1, st, "wmr_init_f status");
+      if (ctx_ok) {
+        if (wmr_set_torque_limit_f(&fc, (float)tm) != (tm_ok ? WMR_OK : WMR_E_BAD_PARAM)) track_fail(1, -1, "wmr_set_torque_limit_f status");
+        if (wmr_set_motor_f(&fc, (float)ts, (float)of) != (mo_ok ? WMR_OK : WMR_E_BAD_PARAM)) track_fail(1, -1, "wmr_set_motor_f status");
+        if (wmr_set_track_period_f(&fc, (float)h) != (h_ok ? WMR_OK : WMR_E_BAD_PARAM)) track_fail(1, -1, "wmr_set_track_period_f status");
+      }
+      if (wmr_state_init_f(&fc, &fs) != (ctx_ok ? WMR_OK : WMR_E_BAD_CTX)) track_fail(1, -1, "wmr_state_init_f status");
+      (void)wmr_state_init_f(&fc, &pfs);
+    }
+    if (ctx_ok && tm_ok) lim[0] = tm;
+    if (ctx_ok && mo_ok) {
+      lim[1] = ts;
+      lim[2] = of;
+    }
+    have_h = ctx_ok && h_ok;
+  }
+  for (s = 0; s < 4; ++s) {
+    const double *x = v + 14 + s * (WMR_NX + WMR_NREF), *ref = x + WMR_NX;
+    double tau[2] = {7.0, 7.0}, ptau[2] = {7.0, 7.0}, diag[WMR_NDIAG_TRACK];
+    int nonfinite = 0, pst = WMR_OK;
+    for (j = 0; j < WMR_NX + WMR_NREF; ++j)
+      if (!isfinite(x[j])) nonfinite = 1;
+    if (!flt) {
+      st = wmr_track_step(&dc, &ds, x, ref, tau, want_diag ? diag : NULL);
+      if (posture) pst = wmr_posture_step(&dc, &ps, x, ptau, NULL);
+    } else {
+      float xf[WMR_NX], rf[WMR_NREF], tf[2] = {7.0f, 7.0f}, pf[2] = {7.0f, 7.0f}, df[WMR_NDIAG_TRACK];
+      for (j = 0; j < WMR_NX; ++j) xf[j] = (float)x[j];
+      for (j = 0; j < WMR_NREF; ++j) rf[j] = (float)ref[j];
+      st = wmr_track_step_f(&fc, &fs, xf, rf, tf, want_diag ? df : NULL);
+      if (posture) pst = wmr_posture_step_f(&fc, &pfs, xf, pf, NULL);
+      tau[0] = (double)tf[0];
+      tau[1] = (double)tf[1];
+      ptau[0] = (double)pf[0];
+      ptau[1] = (double)pf[1];
+    }
+    if (st < 0 || st > 5) track_fail(flt, st, "status outside 0..5");
+    track_count[flt][st]++;
+    if (!have_h) {
+      if (st != WMR_E_BAD_CTX) track_fail(flt, st, "no context or no period not reported as 5");
+    } else if (nonfinite != (st == WMR_E_NONFINITE_INPUT)) {
+      track_fail(flt, st, "non-finite x/ref and status 1 disagree");
+    }
+    if (st == WMR_OK) {
+      if (!isfinite(tau[0]) || !isfinite(tau[1])) track_fail(flt, st, "status 0 with a non-finite torque");
+      for (j = 0; j < 2; ++j)
+        if (!within_limits(flt, lim, tau[j], x[3 + j])) track_fail(flt, st, "torque beyond the limits");
+    } else if (tau[0] != 0.0 || tau[1] != 0.0) {
+      track_fail(flt, st, "non-zero torque on an error status");
+    }
+    if (posture && pst == WMR_OK)
+      for (j = 0; j < 2; ++j)
+        if (!within_limits(flt, lim, ptau[j], x[3 + j])) {
+          fprintf(stderr, "fuzz_wmr: wmr_posture_step%s: torque beyond the limits\n", flt ? "_f" : "");
+          abort();
+        }
+  }
+}
+
 /* robust variant: x, ref, p, k, g, cs, lim; [double, float][status] */
 #define ROB_NIN 39
 #define ROB_LIM 33 /* offset of lim: tau_max, h, chi1_max, chi2_max, b_lo, b_hi */
@@ -610,6 +757,10 @@ int main(int argc, char **argv)
   for (i = 0; i < 2; ++i)
     printf("status wmr_ctrl_robust%s %lu %lu %lu %lu %lu\n", i ? "_f" : "", robust_count[i][0],
            robust_count[i][1], robust_count[i][2], robust_count[i][3], robust_count[i][4]);
+  for (i = 0; i < 2; ++i)
+    printf("trackstatus wmr_track_step%s %lu %lu %lu %lu %lu %lu\n", i ? "_f" : "",
+           track_count[i][0], track_count[i][1], track_count[i][2], track_count[i][3],
+           track_count[i][4], track_count[i][5]);
   for (i = 0; i < 2; ++i) {
     int g;
     for (g = 0; g < 2; ++g)

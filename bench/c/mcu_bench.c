@@ -179,6 +179,18 @@ static int paper_step_f(const float *x, const float *r, const float *p, const fl
   return wmr_ctrl_paper_step_f(row_ctx(x), x, r, tau, 0);
 }
 
+/* the tracking mode: one context per row with a torque limit, a motor line and its period,
+ * one state carried through the calls (the filter, integrators and observer advance) */
+static wmr_ctx_f trk_ctx[NROWS];
+static wmr_state_f trk_st;
+
+static int track_step_f(const float *x, const float *r, const float *p, const float *k,
+                        float *tau, float *diag)
+{
+  (void)p; (void)k; (void)diag;
+  return wmr_track_step_f(&trk_ctx[(unsigned)(x - bench_in_f[0]) / 25u], &trk_st, x, r, tau, 0);
+}
+
 int main(void)
 {
   uint32_t t0, t1;
@@ -199,11 +211,23 @@ int main(void)
       mcu_puts("mcu_bench: wmr_init_f failed\n");
       return 1;
     }
+    if (wmr_init_f(&trk_ctx[row], bench_in_f[row] + 15, bench_in_f[row] + 20) != WMR_OK
+        || wmr_set_torque_limit_f(&trk_ctx[row], 0.5f) != WMR_OK
+        || wmr_set_motor_f(&trk_ctx[row], 1.4f, 20.0f) != WMR_OK
+        || wmr_set_track_period_f(&trk_ctx[row], 1e-3f) != WMR_OK) {
+      mcu_puts("mcu_bench: tracking context failed\n");
+      return 1;
+    }
+  }
+  if (wmr_state_init_f(&trk_ctx[0], &trk_st) != WMR_OK) {
+    mcu_puts("mcu_bench: wmr_state_init_f failed\n");
+    return 1;
   }
   bench_f("empty_loop", empty_f, NCALLS);
   bench_f("ctrl_exact_step_f", exact_step_f, NCALLS);
   bench_f("ctrl_exact_step_diag_f", exact_step_diag_f, NCALLS);
   bench_f("ctrl_paper_step_f", paper_step_f, NCALLS);
+  bench_f("track_step_f", track_step_f, NCALLS);
   bench_f("libm_sinf", libm_sinf, NCALLS);
   bench_f("libm_cosf", libm_cosf, NCALLS);
   bench_f("libm_ceilf", libm_ceilf, NCALLS);

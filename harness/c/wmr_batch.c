@@ -84,6 +84,9 @@ const char *wmr_batch_check(const wmr_case *c)
     X(wmr_case, delay) \
     X(wmr_case, slip_tol) \
     X(wmr_case, open_tau) \
+    X(wmr_case, have_track_gains) \
+    X(wmr_case, track_gains) \
+    X(wmr_case, tail_window) \
 
 #define WMR_BATCH_RESULT_FIELDS(X) \
     X(wmr_result, diverged) \
@@ -117,6 +120,8 @@ const char *wmr_batch_check(const wmr_case *c)
     X(wmr_result, slip_samples) \
     X(wmr_result, peak_cone) \
     X(wmr_result, peak_abs_tau_applied) \
+    X(wmr_result, tail_mean_error) \
+    X(wmr_result, tail_max_error) \
 
 #define WMR_BATCH_PUT(s, f) \
     if (len >= 0 && (size_t)len < n) \

@@ -17,6 +17,7 @@ void wmr_case_defaults(wmr_case *c)
     c->noise_dt = 0.0; c->seed = 1; c->kw = 50.0;
     c->bound_pos = 100.0; c->bound_omega = 1e4;
     c->pos_tol = 0.01; c->th_tol = WMR_LOOP_PI / 180.0; c->settle_band = 0.02;
+    c->tail_window = 10.0;
     c->mu = 1.0; c->cone_elliptic = 1; c->slip_tol = 0.01;
 }
 
@@ -45,6 +46,7 @@ static const char *plant_problem(const wmr_case *c)
     if ((c->heading_wrap != 0 && c->heading_wrap != 1) || (c->delay != 0 && c->delay != 1))
         return "heading_wrap and delay are 0 or 1";
     if (!(c->slip_tol > 0)) return "slip_tol must be > 0";
+    if (!(c->tail_window >= 0)) return "tail_window must be >= 0";
     return NULL;
 }
 
@@ -68,8 +70,8 @@ const char *wmr_case_check(const wmr_case *c)
 {
     int i;
     double ratio;
-    if (c->controller < WMR_LOOP_PAPER || c->controller > WMR_LOOP_OPEN) return "unknown controller";
-    if (c->reference < WMR_LOOP_CIRCLE || c->reference > WMR_LOOP_POSTURE) return "unknown reference";
+    if (c->controller < WMR_LOOP_PAPER || c->controller > WMR_LOOP_TRACK) return "unknown controller";
+    if (c->reference < WMR_LOOP_CIRCLE || c->reference > WMR_LOOP_LEMNISCATE_TANGENT) return "unknown reference";
     if (!(c->dt > 0)) return "dt must be > 0";
     if (!(c->dt_ctrl > 0)) return "dt_ctrl must be > 0";
     if (!(c->t_end > 0)) return "t_end must be > 0";
@@ -107,6 +109,13 @@ const char *wmr_case_check(const wmr_case *c)
         if (!(isfinite(c->b_range[0]) && isfinite(c->b_range[1])
               && c->b_range[0] > 0 && c->b_range[0] < c->b_range[1]))
             return "b_range = (lo, hi) needs 0 < lo < hi";
+    }
+    if (c->controller == WMR_LOOP_TRACK) {
+        wmr_ctx cx;
+        if (c->reference == WMR_LOOP_POSTURE) return "track is the tracking mode; reference must be circle or lemniscate";
+        if (c->have_track_gains
+            && (wmr_init(&cx, c->p_ctrl, c->k) != WMR_OK || wmr_set_track_gains(&cx, c->track_gains) != WMR_OK))
+            return "track_gains needs 9 finite gains, all > 0 except k_iy >= 0";
     }
     if (c->controller == WMR_LOOP_KANAYAMA) {
         if (c->reference == WMR_LOOP_POSTURE) return "kanayama is a tracking controller; reference must be circle or lemniscate";

@@ -27,6 +27,7 @@ void wmr_loop_reference(const wmr_case *c, double t, double ref[WMR_NREF])
         return;
     }
     if (c->reference == WMR_LOOP_CIRCLE) wmr_ref_circle(&t, c->rp, ref);
+    else if (c->reference == WMR_LOOP_LEMNISCATE_TANGENT) wmr_ref_lemniscate_tangent(&t, c->rp, ref);
     else wmr_ref_lemniscate(&t, c->rp, ref);
 }
 
@@ -101,7 +102,8 @@ int wmr_loop_ctrl_init(const wmr_case *c, wmr_loop_ctrl *cs)
         cs->robust_cs[3] = c->p_ctrl[0] / (2.0 * c->p_ctrl[1]);   /* b_hat(0): r/(2L) believed */
         return WMR_OK;
     }
-    if (c->controller != WMR_LOOP_PAPER && c->controller != WMR_LOOP_EXACT) return WMR_OK;
+    if (c->controller != WMR_LOOP_PAPER && c->controller != WMR_LOOP_EXACT
+        && c->controller != WMR_LOOP_TRACK) return WMR_OK;
     for (i = 0; i < WMR_NP; i++) pf[i] = (float)c->p_ctrl[i];
     for (i = 0; i < WMR_NK; i++) kf[i] = (float)c->k[i];
     for (i = 0; i < 3; i++) gf[i] = (float)c->goal[i];
@@ -117,6 +119,24 @@ int wmr_loop_ctrl_init(const wmr_case *c, wmr_loop_ctrl *cs)
     if (c->speed_pose) {
         if ((st = wmr_set_period(&cs->c, c->dt_ctrl)) != WMR_OK) return st;
         if ((st = wmr_set_period_f(&cs->cf, (float)c->dt_ctrl)) != WMR_OK) return st;
+    }
+    if (c->controller == WMR_LOOP_TRACK) {
+        if ((st = wmr_set_track_period(&cs->c, c->dt_ctrl)) != WMR_OK) return st;
+        if ((st = wmr_set_track_period_f(&cs->cf, (float)c->dt_ctrl)) != WMR_OK) return st;
+        if (c->have_track_gains) {
+            float ktf[WMR_NKT];
+            for (i = 0; i < WMR_NKT; i++) ktf[i] = (float)c->track_gains[i];
+            if ((st = wmr_set_track_gains(&cs->c, c->track_gains)) != WMR_OK) return st;
+            if ((st = wmr_set_track_gains_f(&cs->cf, ktf)) != WMR_OK) return st;
+        }
+    }
+    if (c->tau_max > 0) {   /* every mode on the context honours the limits */
+        if ((st = wmr_set_torque_limit(&cs->c, c->tau_max)) != WMR_OK) return st;
+        if ((st = wmr_set_torque_limit_f(&cs->cf, (float)c->tau_max)) != WMR_OK) return st;
+    }
+    if (c->tau_stall > 0) {
+        if ((st = wmr_set_motor(&cs->c, c->tau_stall, c->omega_free)) != WMR_OK) return st;
+        if ((st = wmr_set_motor_f(&cs->cf, (float)c->tau_stall, (float)c->omega_free)) != WMR_OK) return st;
     }
     if ((st = wmr_state_init(&cs->c, &cs->st)) != WMR_OK) return st;
     return wmr_state_init_f(&cs->cf, &cs->stf);
@@ -222,6 +242,31 @@ static int robust(const wmr_case *c, wmr_loop_ctrl *inst, const double xm[WMR_NX
     return st;
 }
 
+/* The tracking mode (an extension beyond the paper, derive/ext_track.py): the library's
+ * wmr_track_step with the case's limits (tau_max, motor line) in its context; diag carries
+ * e_x, e_y, e_theta, v_f, omega_f, z_v, z_omega in the slots of the backstepping diag, and
+ * the command (v_f, omega_f) goes to cmd. */
+static int track(const wmr_case *c, wmr_loop_ctrl *cs, const double xm[WMR_NX],
+                 const double ref[WMR_NREF], double tau[2], double diag[WMR_NDIAG], double cmd[2])
+{
+    double dt[WMR_NDIAG_TRACK];
+    int i, st;
+    if (!c->precision_float) {
+        st = wmr_track_step(&cs->c, &cs->st, xm, ref, tau, dt);
+    } else {
+        float xf[WMR_NX], rf[WMR_NREF], tf[2], df[WMR_NDIAG_TRACK];
+        for (i = 0; i < WMR_NX; i++) xf[i] = (float)xm[i];
+        for (i = 0; i < WMR_NREF; i++) rf[i] = (float)ref[i];
+        st = wmr_track_step_f(&cs->cf, &cs->stf, xf, rf, tf, df);
+        for (i = 0; i < 2; i++) tau[i] = tf[i];
+        for (i = 0; i < WMR_NDIAG_TRACK; i++) dt[i] = df[i];
+    }
+    for (i = 0; i < WMR_NDIAG; i++) diag[i] = dt[i];
+    cmd[0] = dt[WMR_TDIAG_VF];
+    cmd[1] = dt[WMR_TDIAG_WF];
+    return st;
+}
+
 int wmr_loop_control(const wmr_case *c, wmr_loop_ctrl *cs, double t, const double xm[WMR_NX],
                      const double ref[WMR_NREF], double tau[2], double diag[WMR_NDIAG],
                      double *th_ref, double cmd[2], int *mode)
@@ -239,6 +284,7 @@ int wmr_loop_control(const wmr_case *c, wmr_loop_ctrl *cs, double t, const doubl
             tau[j] = c->open_tau[3 * j] + c->open_tau[3 * j + 1] * sin(c->open_tau[3 * j + 2] * t);
         return WMR_OK;
     case WMR_LOOP_KANAYAMA: return kanayama(c, xm, ref, tau, th_ref, cmd);
+    case WMR_LOOP_TRACK: return track(c, cs, xm, ref, tau, diag, cmd);
     default: return aicardi(c, xm, tau, cmd);
     }
 }

@@ -44,8 +44,8 @@ static double gauss(Rng *r)
 
 /* ---------------------------------------------------------------- metrics over the rows */
 typedef struct {
-    double sx, sy, sth, maxe, ep, eth, last_t;
-    long n;
+    double sx, sy, sth, maxe, ep, eth, last_t, tail_sum, tail_max;
+    long n, tail_n;
     double first_band, first_tol, after_out_band, after_out_tol, max_after;
     int last_in_band, last_in_tol, have_out_band, have_out_tol, ever;
 } Acc;
@@ -57,6 +57,11 @@ static void acc_row(Acc *a, const wmr_case *c, double t, const double x[WMR_NX],
     double ep = hypot(ex, ey);
     int in_band = ep <= c->settle_band, in_tol = ep <= c->pos_tol && fabs(eth) <= c->th_tol;
     a->sx += ex * ex; a->sy += ey * ey; a->sth += eth * eth; a->n++;
+    if (t >= c->t_end - c->tail_window - 1e-9) {
+        a->tail_sum += ep;
+        if (a->tail_n == 0 || ep > a->tail_max) a->tail_max = ep;
+        a->tail_n++;
+    }
     if (a->n == 1 || ep > a->maxe) a->maxe = ep;
     /* a row after one outside the band: candidate settling time */
     if (a->n > 1 && !a->last_in_band) a->after_out_band = t;
@@ -391,6 +396,8 @@ static void lane_finish(Lane *L, const Soa *s, int lane, long steps, wmr_row_fn 
     res->reached_at = a->first_tol;
     res->ever_reached = a->ever;
     res->max_error_after_reach = a->ever ? a->max_after : NAN;
+    res->tail_mean_error = (!L->diverged && a->tail_n > 0) ? a->tail_sum / (double)a->tail_n : NAN;
+    res->tail_max_error = (!L->diverged && a->tail_n > 0) ? a->tail_max : NAN;
     res->held_to_end = !L->diverged && a->last_in_tol;
     res->held_since = res->held_to_end ? (a->have_out_tol ? a->after_out_tol : 0.0) : NAN;
     for (j = 0; j < WMR_NX; j++) res->x_final[j] = L->x[j];
@@ -460,7 +467,7 @@ int wmr_loop_run_lanes(const wmr_case *cases, long n, wmr_result *res, wmr_row_f
                     s.noise[W + l] = L->noise[1];
                 }
             }
-            if (c->reference == WMR_LOOP_POSTURE) {
+            if (c->reference == WMR_LOOP_POSTURE || c->reference == WMR_LOOP_LEMNISCATE_TANGENT) {
                 wmr_loop_reference(c, L->t, L->ref);
                 put_lane(s.ref, l, L->ref, WMR_NREF);
             } else {

@@ -21,9 +21,11 @@
 
 /* WMR_LOOP_ROBUST: the robust variant, an extension beyond the paper (derive/ext_robust.py) */
 /* WMR_LOOP_OPEN: open loop, tau_i = A_i + B_i sin(w_i t) (open_tau), for the plants' check */
+/* WMR_LOOP_TRACK: the library's tracking mode wmr_track_step (derive/ext_track.py) */
 enum { WMR_LOOP_PAPER, WMR_LOOP_EXACT, WMR_LOOP_KANAYAMA, WMR_LOOP_AICARDI, WMR_LOOP_ROBUST,
-       WMR_LOOP_OPEN };
-enum { WMR_LOOP_CIRCLE, WMR_LOOP_LEMNISCATE, WMR_LOOP_POSTURE };
+       WMR_LOOP_OPEN, WMR_LOOP_TRACK };
+/* WMR_LOOP_LEMNISCATE_TANGENT: the lemniscate (75) with its tangent heading (evaluated per case) */
+enum { WMR_LOOP_CIRCLE, WMR_LOOP_LEMNISCATE, WMR_LOOP_POSTURE, WMR_LOOP_LEMNISCATE_TANGENT };
 /* the plant: the RK4 of the generated wmr_plant (eq. (13)) or the robot on MuJoCo */
 enum { WMR_LOOP_DERIVED, WMR_LOOP_MUJOCO };
 #define WMR_LOOP_PATH 256
@@ -76,6 +78,10 @@ typedef struct {
     int delay;                   /* 1: one control period of compute delay */
     double slip_tol;             /* slip speed counted as slipping [m/s] */
     double open_tau[6];          /* open loop: (A_r, B_r, w_r, A_l, B_l, w_l) */
+    /* tracking mode: its gains (WMR_KT_*) when have_track_gains, else the library's */
+    int have_track_gains;
+    double track_gains[WMR_NKT];
+    double tail_window;          /* the tail metrics cover rows with t >= t_end - tail_window [s] */
 } wmr_case;
 
 typedef struct {                 /* one output row, as the CSV writes it */
@@ -117,6 +123,9 @@ typedef struct {
     long slip_samples;           /* control samples with a wheel beyond slip_tol */
     double peak_cone;            /* largest friction-cone use of a wheel */
     double peak_abs_tau_applied; /* largest |tau| reaching the wheels (after limits) */
+    double tail_mean_error;      /* mean position error over the rows of the last tail_window
+                                    seconds of t_end (NaN if diverged or no such row) */
+    double tail_max_error;       /* max position error over the same rows (NaN likewise) */
 } wmr_result;
 
 /* Defaults of the harness (harness/scenarios.py): dt 1 ms, ... ; fields not listed are 0. */

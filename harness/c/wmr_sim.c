@@ -134,7 +134,8 @@ static void set_key(Scenario *sc, char *key, char *val)
         else if (!strcmp(val, "aicardi")) sc->c.controller = WMR_LOOP_AICARDI;
         else if (!strcmp(val, "robust")) sc->c.controller = WMR_LOOP_ROBUST;
         else if (!strcmp(val, "open")) sc->c.controller = WMR_LOOP_OPEN;
-        else die("unknown controller (paper, exact, robust, kanayama, aicardi, open)", val);
+        else if (!strcmp(val, "track")) sc->c.controller = WMR_LOOP_TRACK;
+        else die("unknown controller (paper, exact, robust, kanayama, aicardi, open, track)", val);
     } else if (!strcmp(key, "precision")) {
         if (!strcmp(val, "double")) sc->c.precision_float = 0;
         else if (!strcmp(val, "float")) sc->c.precision_float = 1;
@@ -144,7 +145,8 @@ static void set_key(Scenario *sc, char *key, char *val)
         if (!strcmp(val, "circle")) sc->c.reference = WMR_LOOP_CIRCLE;
         else if (!strcmp(val, "lemniscate")) sc->c.reference = WMR_LOOP_LEMNISCATE;
         else if (!strcmp(val, "posture")) sc->c.reference = WMR_LOOP_POSTURE;
-        else die("unknown reference (circle, lemniscate, posture)", val);
+        else if (!strcmp(val, "lemniscate_tangent")) sc->c.reference = WMR_LOOP_LEMNISCATE_TANGENT;
+        else die("unknown reference (circle, lemniscate, posture, lemniscate_tangent)", val);
     } else if (!strcmp(key, "rp")) { parse_vec(key, val, sc->c.rp, WMR_NRP); sc->have_rp = 1; }
     else if (!strcmp(key, "p")) { parse_vec(key, val, sc->c.p, WMR_NP); sc->have_p = 1; }
     else if (!strcmp(key, "p_ctrl")) { parse_vec(key, val, sc->c.p_ctrl, WMR_NP); sc->have_p_ctrl = 1; }
@@ -239,6 +241,7 @@ static void set_key(Scenario *sc, char *key, char *val)
     else if (!strcmp(key, "delay")) sc->c.delay = (int)parse_num(key, val);
     else if (!strcmp(key, "slip_tol")) sc->c.slip_tol = parse_num(key, val);
     else if (!strcmp(key, "open_tau")) parse_vec(key, val, sc->c.open_tau, 6);
+    else if (!strcmp(key, "track_gains")) { parse_vec(key, val, sc->c.track_gains, WMR_NKT); sc->c.have_track_gains = 1; }
     else if (!strcmp(key, "out")) {
         if (strlen(val) == 0 || strlen(val) >= MAXPATH - 16) die("bad output path", val);
         strcpy(sc->out, val);
@@ -322,7 +325,7 @@ int main(int argc, char **argv)
 {
     Scenario sc;
     FILE *meta;
-    char meta_path[MAXPATH + 16], slip_t[40];
+    char meta_path[MAXPATH + 16], slip_t[40], tail_mean[40], tail_max[40];
     wmr_result res;
     Writer w;
     const long *n;
@@ -354,6 +357,13 @@ int main(int argc, char **argv)
 
     if (res.last_slip_t == res.last_slip_t) snprintf(slip_t, sizeof slip_t, "%.17g", res.last_slip_t);
     else strcpy(slip_t, "null");
+    if (res.tail_mean_error == res.tail_mean_error) {
+        snprintf(tail_mean, sizeof tail_mean, "%.17g", res.tail_mean_error);
+        snprintf(tail_max, sizeof tail_max, "%.17g", res.tail_max_error);
+    } else {
+        strcpy(tail_mean, "null");
+        strcpy(tail_max, "null");
+    }
     snprintf(meta_path, sizeof meta_path, "%s.meta.json", sc.out);
     meta = fopen(meta_path, "w");
     if (!meta) die("cannot write", meta_path);
@@ -363,13 +373,15 @@ int main(int argc, char **argv)
             "\"status_counts\": [%ld, %ld, %ld, %ld, %ld, %ld, %ld], \"bound_pos\": %.17g, "
             "\"bound_omega\": %.17g, \"posture_mode\": \"%s\", \"parked_samples\": %ld, "
             "\"turn_samples\": %ld, \"plant\": \"%s\", \"peak_slip\": %.17g, \"last_slip_t\": %s, "
-            "\"slip_samples\": %ld, \"peak_cone\": %.17g, \"peak_abs_tau_applied\": %.17g}\n",
+            "\"slip_samples\": %ld, \"peak_cone\": %.17g, \"peak_abs_tau_applied\": %.17g, "
+            "\"tail_window\": %.17g, \"tail_mean_error\": %s, \"tail_max_error\": %s}\n",
             res.diverged ? "true" : "false", res.reason, res.t_stop, sc.c.t_end,
             sc.forced ? "true" : "false", res.rows, res.control_samples, res.worst_status,
             n[0], n[1], n[2], n[3], n[4], n[5], n[6], sc.c.bound_pos, sc.c.bound_omega,
             sc.c.park_mode ? "park" : "raw", res.parked_samples, res.turn_samples,
             sc.c.plant == WMR_LOOP_MUJOCO ? "mujoco" : "derived", res.peak_slip, slip_t,
-            res.slip_samples, res.peak_cone, res.peak_abs_tau_applied);
+            res.slip_samples, res.peak_cone, res.peak_abs_tau_applied, sc.c.tail_window,
+            tail_mean, tail_max);
     fclose(meta);
     if (res.diverged) {
         fprintf(stderr, "wmr_sim: diverged at t=%.6g s (%s); output stops at the last finite state\n",
