@@ -70,6 +70,13 @@ studies: venv
 	$(PY) -m studies run noise
 	$(PY) -m studies run posture_mujoco
 	$(PY) -m studies run mismatch_mujoco
+	$(PY) -m studies run posture_limited_paper
+	$(PY) -m studies run posture_limited_burger
+	$(PY) -m studies run posture_limited_paper_mu03
+	$(PY) -m studies run posture_limited_burger_mu03
+	$(PY) -m studies run mismatch_track_mujoco
+	$(PY) -m studies run saturation_track
+	$(PY) -m studies run saturation_track_lemniscate
 	$(PY) -m studies report
 
 # libFuzzer + ASan + UBSan over every generated entry point, bounded time; corpus bench/corpus.

@@ -31,7 +31,7 @@ from . import common, direct, refgen
 IMPLS = ("gen_paper", "gen_exact", "gen_paper_f", "gen_exact_f", "sym_paper", "sym_exact",
          "sym_paper_f", "sym_exact_f", "hand_paper", "hand_paper_f",
          "gen_paper_step", "gen_exact_step", "gen_exact_step_diag", "gen_paper_step_f",
-         "gen_exact_step_f", "direct_paper", "direct_exact")
+         "gen_exact_step_f", "gen_track_step", "direct_paper", "direct_exact")
 
 
 def build(outdir=common.BUILD, compiler=None):

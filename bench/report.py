@@ -6,6 +6,7 @@ from . import common
 NS_TARGET = 100.0     # ns/call, exact controller, double, host
 PY_RATIO_TARGET = 1000.0
 STEP_RATIO_TARGET = 1.0   # wmr_ctrl_exact_step (double, diag NULL) / direct CasADi construction
+TRACK_RATIO_TARGET = 2.0  # wmr_track_step (double, limited context) / wmr_ctrl_exact_step
 STEP_NS_TARGET = 45.0     # ns/call, wmr_ctrl_exact_step, double, diag NULL
 PAPER_STEP_NS_TARGET = 25.0  # ns/call, wmr_ctrl_paper_step, double, diag NULL
 
@@ -294,7 +295,25 @@ def render(res):
         lines.append(f"| `wmr_ctrl_paper_step`, double, diag NULL: <= {PAPER_STEP_NS_TARGET:.0f} "
                      f"ns/call | {ps['ns_median']:.1f} ns (median; min {ps['ns_min']:.1f}) | "
                      f"{_met(ps['ns_median'] <= PAPER_STEP_NS_TARGET)} |")
+    if c and "gen_track_step" in c["impls"]:
+        tr, ex = c["impls"]["gen_track_step"], c["impls"]["gen_exact_step"]
+        ratio = tr["ns_median"] / ex["ns_median"]
+        lines.append(f"| `wmr_track_step`, double, on a limited context: <= {TRACK_RATIO_TARGET:g} x "
+                     f"`wmr_ctrl_exact_step` | {ratio:.2f} x ({tr['ns_median']:.1f} vs "
+                     f"{ex['ns_median']:.1f} ns, medians of one interleaved run; Ir "
+                     f"{_f(tr.get('ir_per_call'), '{:.0f}')} vs {_f(ex.get('ir_per_call'), '{:.0f}')}) "
+                     f"| {_met(ratio <= TRACK_RATIO_TARGET)} |")
     m = res.get("mcu")
+    if m and "track_targets" in m:
+        tf, tt = m["functions"]["track_step_f"], m["track_targets"]
+        lines.append(f"| `wmr_track_step_f`, Cortex-M4F: text <= {tt['text']} B (linked for a "
+                     f"tracking-only program, with `wmr_apply_limits_f`) | {tf['text']} B | "
+                     f"{_met(tt['text_met'])} |")
+        lines.append(f"| `wmr_track_step_f`, Cortex-M4F: stack <= {tt['stack']} B | "
+                     f"{tf['stack_static']} B own code / {tf['stack_measured']} B measured | "
+                     f"{_met(tt['stack_met'])} |")
+        lines.append(f"| `wmr_track_step_f`, Cortex-M4F: <= {tt['instructions']} instructions/call "
+                     f"| {tf['instructions_per_call']:.0f} | {_met(tt['instructions_met'])} |")
     if m and "step_targets" in m:
         sf, stt = m["functions"]["ctrl_exact_step_f"], m["step_targets"]
         lines.append(f"| `wmr_ctrl_exact_step_f`, Cortex-M4F: text <= {stt['text']} B (linked for a "

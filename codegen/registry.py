@@ -359,6 +359,9 @@ class GenerateContext:
                 "  int turned;                  /* the turn in place of this approach is done */\n"
                 f"  {real} prev[3];               /* (x0, y0, theta) at the previous step */\n"
                 f"  {real} turn[3];               /* pose the turn in place rotates to (world frame) */\n"
+                "  int have_apr;                /* posture under limits: a planned approach is set */\n"
+                f"  {real} apr[9];                /* its plan (wmr_approach_plan) */\n"
+                f"  {real} apr_T, apr_t, apr_hold; /* its duration, time into it, time held after it [s] */\n"
                 "  int trk_init;                /* the tracking mode's state below is set */\n"
                 f"  {real} trk_nuf[2];            /* filtered command (v_f, omega_f) */\n"
                 f"  {real} trk_chi[3];            /* integrals (chi_v, chi_omega, chi_y) */\n"
@@ -376,7 +379,8 @@ class GenerateContext:
                 f"int wmr_set_track_gains{sfx}(wmr_ctx{sfx} *ctx, const {real} kt[WMR_NKT]);\n"
                 f"int wmr_set_track_period{sfx}(wmr_ctx{sfx} *ctx, {real} h);\n"
                 f"int wmr_apply_limits{sfx}(const wmr_ctx{sfx} *ctx, const {real} x[WMR_NX], "
-                f"{real} tau[WMR_NTAU], {real} *sigma);")
+                f"{real} tau[WMR_NTAU], {real} *sigma);\n"
+                f"int wmr_track_limits{sfx}(const wmr_ctx{sfx} *ctx, {real} lim[4]);")
         doc = ("/* ---- wmr_init: WMR_OK, or WMR_E_BAD_PARAM (parameters/gains non-finite or out of\n"
                " *      range, or p/k NULL; the context is then left invalid, every step refuses it),\n"
                " *      WMR_E_BAD_CTX (ctx NULL).\n"
@@ -400,7 +404,10 @@ class GenerateContext:
                " *      WMR_E_NONFINITE_INPUT (tau = 0) for non-finite tau or wheel speeds.\n"
                " *      wmr_set_track_gains: kt finite, > 0 (k_iy >= 0); defaults\n"
                " *      WMR_TRACK_DEFAULT_*; wmr_set_track_period: h > 0 and finite, the period at\n"
-               " *      which wmr_track_step is called (required before it). All: WMR_E_BAD_PARAM\n"
+               " *      which wmr_track_step is called (required before it). wmr_track_limits: the\n"
+               " *      limits the tracking mode keeps to on this context, (v_max [m/s], omega_max\n"
+               " *      [rad/s], a_max [m/s^2], alpha_max [rad/s^2]), +inf where none (what a\n"
+               " *      reference must stay within to be followed). All: WMR_E_BAD_PARAM\n"
                " *      for a value out of range (the context is then unchanged), WMR_E_BAD_CTX on an\n"
                " *      uninitialised context or NULL. */\n")
         return "\n".join(out[:2]) + "\n" + doc + "\n".join(out[2:]) + "\n"
@@ -447,7 +454,7 @@ class GenerateContext:
                  "SZ_RES": max(f.sz_res() for f in funs),
                  "SZ_IW": max([1] + [f.sz_iw() for f in funs if uses_iw]),
                  "SZ_W": max([1] + [f.sz_w() for f in funs if uses_w])}
-        if spec.state_io is not None:
+        if spec.state_io is not None or spec.rules:
             fin_in, param_branch = _input_checks(spec, pfx)
         else:
             fin_in = " && ".join(f"{pfx}all_finite({p.name}, {p.size})" for p in spec.inputs)
@@ -478,7 +485,11 @@ class GenerateContext:
                           fabs="fabs" if real == "double" else "fabsf",
                           goal_frame="wmr_goal_frame" + PRECISIONS[real],
                           wheel_speeds="wmr_wheel_speeds" + PRECISIONS[real],
-                          apply_limits="wmr_apply_limits" + PRECISIONS[real])
+                          apply_limits="wmr_apply_limits" + PRECISIONS[real],
+                          approach_plan="wmr_approach_plan" + PRECISIONS[real],
+                          approach_ref="wmr_approach_ref" + PRECISIONS[real],
+                          track_step="wmr_track_step" + PRECISIONS[real],
+                          sfx=PRECISIONS[real])
             fields["arg_rest"] = fields["arg_rest"].replace("    arg", "  arg")
             entry = _template("posture.c.in").substitute(fields)
         elif spec.state_io is not None:
@@ -612,7 +623,11 @@ def _track_defines():
     lines += ["#define WMR_TRACK_FLAG_TURN 1     /* heading rate limited (the reference turns faster) */",
               "#define WMR_TRACK_FLAG_SPEED 2    /* speed limited by the wheel-speed budget */",
               "#define WMR_TRACK_FLAG_ACCEL 4    /* command filter at its acceleration budget */",
-              "#define WMR_TRACK_FLAG_TORQUE 8   /* torque scaled into the limits (sigma < 1) */"]
+              "#define WMR_TRACK_FLAG_TORQUE 8   /* torque scaled into the limits (sigma < 1) */",
+              "/* posture mode under limits: a planned approach (wmr_posture_step) */",
+              "#define WMR_MODE_APPROACH 3       /* the planned approach runs (tracking mode) */",
+              f"#define WMR_TRACK_SETTLE {X.SETTLE!r}   /* s after a plan before it is redone [s] */",
+              f"#define WMR_TRACK_PLAN_CAP {X.PLAN_CAP!r}   /* a limit the plan takes for none */"]
     return "\n".join(lines)
 
 
@@ -628,10 +643,11 @@ def _track_doc(cf):
         " * gains ctx->kt (WMR_KT_*, wmr_set_track_gains), limits ctx->lim (wmr_set_torque_limit,",
         " * wmr_set_motor), state st (wmr_state_init; it restarts the mode).",
         " *   kinematic step: v_c = cos(theta) x_r' + sin(theta) y_r' + k_x e_x,",
-        " *     omega_c = theta_r' + k_theta sin(e_theta) + k_y v_r e_y + k_iy chi_y (e_x, e_y the",
+        " *     omega_c = theta_r' + k_theta' sin(e_theta) + k_y v_r g e_y + k_iy chi_y (e_x, e_y the",
         " *     position error in the robot frame, e_theta in (-pi, pi], v_r the reference speed",
-        " *     along its heading); no division anywhere, so no singular configuration;",
-        " *   dynamic step: a = nu_f' - k_v z - k_i chi_nu + (e_x, sin(e_theta)/k_y), z = nu - nu_f,",
+        " *     along its heading, g = 1/sqrt(1 + |e|^2/l_y^2), k_theta' = sqrt(k_theta^2 + 4 k_y",
+        " *     v_r^2)); no division anywhere, so no singular configuration;",
+        " *   dynamic step: a = nu_f' - k_v z - k_i chi_nu + (g e_x, sin(e_theta)/k_y), z = nu - nu_f,",
         " *     tau = the inverse dynamics (12) of a;",
         " *   limits by design: |omega_c| <= sqrt(WMR_TRACK_PHI_C tau_b / c_c) (the centripetal",
         " *     force of the centre of mass), wheel speeds <= WMR_TRACK_WHEEL_FRACTION of the speed at",

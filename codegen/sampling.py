@@ -74,6 +74,14 @@ _RANGES = {
     ("kt", "l_y"): (0.02, 1), ("kt", "k_iy"): (0, 5), ("kt", "k_v"): (2, 50),
     ("kt", "k_i"): (0, 100), ("kt", "l_f"): (5, 100), ("kt", "l_w"): (1, 100),
     ("chi", "chi_y"): (-0.2, 0.2),
+    # the posture mode's planned approach (extension)
+    ("pose", "x_s"): (-2, 2), ("pose", "y_s"): (-2, 2), ("pose", "theta_s"): (-math.pi, math.pi),
+    ("lim", "v_max"): (0.1, 2), ("lim", "omega_max"): (0.5, 6), ("lim", "a_max"): (0.1, 3),
+    ("lim", "alpha_max"): (0.05, 5), ("dir", "dir"): (-1, 1),
+    ("plan", "x_s"): (-2, 2), ("plan", "y_s"): (-2, 2), ("plan", "theta_s"): (-math.pi, math.pi),
+    ("plan", "dtheta1"): (-math.pi, math.pi), ("plan", "dist"): (-3, 3),
+    ("plan", "dtheta2"): (-math.pi, math.pi), ("plan", "T1"): (1, 10), ("plan", "T2"): (1, 10),
+    ("plan", "T3"): (1, 10),
 }
 _RANGES.update({("xg", n): _RANGES[("x", n)]
                 for n in ("x0", "y0", "theta", "omega_r", "omega_l")})   # state in the goal frame

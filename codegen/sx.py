@@ -28,8 +28,8 @@ def to_sx(expr, table):
         return hit
     if expr.is_Symbol:
         raise UnsupportedExpression(f"free symbol {expr} is not an input")
-    if expr.is_Integer or expr.is_Rational or expr.is_Float:
-        out = ca.SX(float(expr))
+    if expr.is_Integer or expr.is_Rational or expr.is_Float or isinstance(expr, sp.NumberSymbol):
+        out = ca.SX(float(expr))      # NumberSymbol: pi (the approach profile)
     elif expr.is_Add:
         args = [to_sx(a, table) for a in expr.args]
         out = args[0]
@@ -52,6 +52,13 @@ def to_sx(expr, table):
                 out = ca.SX(1.0)
         elif ex == sp.Rational(1, 2):
             out = ca.sqrt(b)
+        elif ex.is_Rational and ex.q == 4:
+            # b^(n/4) = sqrt(sqrt(b))^n (the approach's segment times): no pow()
+            n = int(ex.p)
+            out = ca.sqrt(ca.sqrt(b))
+            out = ca.constpow(out, abs(n)) if abs(n) > 1 else out
+            if n < 0:
+                out = 1 / out
         elif ex.is_Rational and ex.q == 2:
             # b^(n/2) = sqrt(b)^n: one sqrt (shared by the CSE) and products, no pow()
             n = int(ex.p)

@@ -406,9 +406,12 @@ def records():
                        "V_h_dot = -c1 chi1^2 - k1 s1^2 - k2 z1^2",
                        -c1 * chi1**2 - k1 * s1_sym**2 - k2 * sp.Symbol("z1", real=True)**2,
                        Vh_dot, section=sec,
-                       note="Integral backstepping on (chi1, xi1e, xi2e) with chi1' = xi1e: the "
-                            "heading errors decay exponentially for any c1 >= 0, so a constant "
-                            "disturbance of the heading chain leaves no steady xi1e."))
+                       note="Integral backstepping on (chi1, xi1e, xi2e) with chi1' = xi1e. "
+                            "Assumptions: the model matched, the limit inactive (sigma = 1), "
+                            "continuous time. For c1 > 0 V_h_dot is negative definite; with "
+                            "c1 = 0 it is only semidefinite (no chi1 term): chi1 converges by "
+                            "LaSalle's argument, not at a rate V_h_dot gives. A constant "
+                            "disturbance of the heading chain then leaves no steady xi1e."))
     Vdot, base, cross = lyapunov_derivative()
     Z1 = sp.Symbol("z1", real=True)
     on = {chi1: 0, s1_sym: 0, Z1: 0}
@@ -421,7 +424,14 @@ def records():
                    f"difference {off:.2g} at random points): they couple the eta chain to the "
                    "heading chain as in the exact variant's (56). The heading chain converges "
                    "exponentially and independently (X2), so this is a cascade argument, not a "
-                   "global Lyapunov proof.")
+                   "global Lyapunov proof. Assumptions: the reference obeys (31) (the abstract "
+                   "setting takes eta_r' = xi2r xi3r, i.e. rho = x_r' sin(theta_r) - y_r' "
+                   "cos(theta_r) = 0); the Sec. 6 references do not (rho of amplitude 0.05 m/s "
+                   "on the circle), and for them a term in s2 rho enters V_dot that this record "
+                   "does not cover, so it claims nothing there (record T2 shows the same "
+                   "structure for the tracking mode, where V_dot > 0 at about half of the "
+                   "Sec. 6 samples along a simulated loop, T5). Model matched, sigma = 1, "
+                   "continuous time.")
     out.append(rec)
     est = b_estimator()
     e = sp.Symbol("e", real=True)
@@ -433,7 +443,10 @@ def records():
                             "(omega_r - omega_l), e = theta - theta_hat. The projection on "
                             "[b_lo, b_hi] only removes updates that point out of the range, so "
                             "it does not increase V_o (for b in the range). b_hat -> b needs "
-                            "omega_r - omega_l persistently non-zero (the robot turns)."))
+                            "omega_r - omega_l persistently non-zero (the robot turns). "
+                            "Continuous time: the generated code advances the observer by one "
+                            "explicit Euler step per period h, for which V_o can rise slightly "
+                            "from sample to sample (by O(h^2) terms); b constant assumed."))
     bl, ub = abstract_law(True), abstract_law(False)
     out.append(compare("X5", "bounded virtual controls with eps = +inf (tau_max = +inf) are the "
                        "unbounded recursion (u1, u2)",

@@ -21,7 +21,9 @@ e_theta = atan2(sin(theta_r - theta), cos(theta_r - theta)),
 v_r = cos(theta_r) x_r' + sin(theta_r) y_r'  (reference speed along its heading),
 g = 1 / sqrt(1 + (e_x^2 + e_y^2) / l_y^2),
 v_c = cos(theta) x_r' + sin(theta) y_r' + k_x e_x,
-omega_c = theta_r' + k_theta sin(e_theta) + k_y v_r g e_y + k_iy chi_y,  chi_y' = v_r e_y.
+omega_c = theta_r' + k_theta' sin(e_theta) + k_y v_r g e_y + k_iy chi_y,  chi_y' = v_r e_y,
+k_theta' = sqrt(k_theta^2 + 4 k_y v_r^2) (the heading gain scheduled on the reference
+speed: the heading-lateral loop is never less than critically damped).
 
 With l_y = +inf (g = 1) and a reference that obeys (31) (x_r' sin theta_r = y_r' cos theta_r)
 this is Kanayama's law (v_c = v_r cos(e_theta) + k_x e_x); g bounds the heading rate a large
@@ -61,7 +63,7 @@ Proven symbolically (records T0-T4; T5 checks T2 along simulated loops): the inv
 dynamics gives nu' = a along (12); along the closed loop with the model matched, no limit
 active and k_iy = 0, V = S(e_x, e_y) + (1 - cos e_theta)/k_y + |z|^2/2 + k_i |chi_nu|^2/2 with
 S = l_y^2 (sqrt(1 + |e|^2 / l_y^2) - 1) has
-V' = -k_x g e_x^2 - (k_theta/k_y) sin^2(e_theta) - k_v |z|^2 - rho g e_y cos(e_theta) with
+V' = -k_x g e_x^2 - (k_theta'/k_y) sin^2(e_theta) - k_v |z|^2 - rho g e_y cos(e_theta) with
 rho = x_r' sin(theta_r) - y_r' cos(theta_r) of (31): negative semidefinite for a reference
 that obeys (31) (rho = 0) only; e_y then converges when v_r does not vanish (Kanayama's
 argument), and not at all for a reference standing still (Brockett: no smooth law parks).
@@ -162,6 +164,15 @@ def position_potential(ex, ey):
     return l_y**2 * (sp.sqrt(1 + (ex**2 + ey**2) / l_y**2) - 1)
 
 
+def heading_gain(vr):
+    """sqrt(k_theta^2 + 4 k_y v_r^2): the heading gain, scheduled on the reference speed so
+    that the linearised heading-lateral loop e_y' = v_r e_theta, e_theta' = -k_theta'
+    e_theta - k_y v_r e_y (damping ratio k_theta' / (2 abs(v_r) sqrt(k_y))) is never less
+    than critically damped, and k_theta at rest.  V has no k_theta, so T2 holds for any
+    positive schedule."""
+    return sp.sqrt(k_th**2 + 4 * k_y * vr**2)
+
+
 def command(eth=None):
     """The kinematic virtual control (v_c, omega_c).
 
@@ -183,7 +194,8 @@ def command(eth=None):
     eth = eth0 if eth is None else eth
     g = error_weight(ex, ey)
     vc = sp.cos(theta) * xr_d + sp.sin(theta) * yr_d + k_x * ex
-    wc = thr_d + k_th * sp.sin(eth) + k_y * reference_speed() * g * ey + k_iy * chi_y
+    vr = reference_speed()
+    wc = thr_d + heading_gain(vr) * sp.sin(eth) + k_y * vr * g * ey + k_iy * chi_y
     return vc, wc
 
 
@@ -294,7 +306,8 @@ def closed_loop_lyapunov_rate():
     along = vr * sp.cos(eth) + rho * sp.sin(eth)      # h(theta) . p_r'
     across = vr * sp.sin(eth) - rho * sp.cos(eth)     # n(theta) . p_r'
     g = error_weight(ex, ey)
-    wc = thd + k_th * sp.sin(eth) + k_y * vr * g * ey
+    kth = heading_gain(vr)
+    wc = thd + kth * sp.sin(eth) + k_y * vr * g * ey
     vc = along + k_x * ex
     v = vc + z_v
     w = wc + z_w
@@ -308,7 +321,7 @@ def closed_loop_lyapunov_rate():
     Vdot = (sp.diff(V, ex) * dex + sp.diff(V, ey) * dey + sp.diff(V, eth) * deth
             + sp.diff(V, z_v) * dzv + sp.diff(V, z_w) * dzw
             + sp.diff(V, chi_v) * z_v + sp.diff(V, chi_w) * z_w)
-    claimed = (-k_x * g * ex**2 - k_th / k_y * sp.sin(eth)**2 - k_v * (z_v**2 + z_w**2)
+    claimed = (-k_x * g * ex**2 - kth / k_y * sp.sin(eth)**2 - k_v * (z_v**2 + z_w**2)
                - rho * g * ey * sp.cos(eth))
     return sp.expand(Vdot), claimed
 
@@ -368,7 +381,7 @@ def simulate_lyapunov(shape="circle", tangent=True, t_end=20.0, seed=0, params=N
     -------
     dict
         ``t``, ``V``, ``Vdot_fd`` (central differences of V), ``claim`` (the feasible
-        right-hand side -k_x g e_x^2 - (k_theta/k_y) sin^2 e_theta - k_v |z|^2) and
+        right-hand side -k_x g e_x^2 - (k_theta'/k_y) sin^2 e_theta - k_v |z|^2) and
         ``rho_term`` (-rho g e_y cos e_theta), on the same grid.
     """
     import numpy as np
@@ -432,7 +445,8 @@ def simulate_lyapunov(shape="circle", tangent=True, t_end=20.0, seed=0, params=N
                       sp.Symbol("e_theta", real=True), z_v, z_w, chi_v, chi_w],
                      lyapunov().subs(fixed), "numpy")
     V = Vn(e_x, e_y, e_t, zv, zw, S[5], S[6])
-    claim = (-fixed[k_x] * gg * e_x**2 - fixed[k_th] / fixed[k_y] * np.sin(e_t)**2
+    kth_n = lam(heading_gain(reference_speed()))(*a)
+    claim = (-fixed[k_x] * gg * e_x**2 - kth_n / fixed[k_y] * np.sin(e_t)**2
              - kv * (zv**2 + zw**2))
     rho_term = -F["rho"](*a) * gg * e_y * np.cos(e_t)
     Vdot = np.gradient(V, tt)
@@ -462,7 +476,7 @@ def records():
                        error_dynamics_residual(), section=sec, identity=True,
                        note="rho = x_r' sin(theta_r) - y_r' cos(theta_r) of (31)."))
     Vdot, claimed = closed_loop_lyapunov_rate()
-    out.append(compare("T2", "extension: along the closed loop V' = -k_x g e_x^2 - (k_theta/k_y) "
+    out.append(compare("T2", "extension: along the closed loop V' = -k_x g e_x^2 - (k_theta'/k_y) "
                        "sin^2 e_theta - k_v |z|^2 - rho g e_y cos e_theta",
                        claimed, Vdot, section=sec,
                        note="Assumptions: the model is the plant (the inverse dynamics cancels "
@@ -527,3 +541,96 @@ def records():
                      "(rtol 1e-10), V differentiated by central differences on a 1 ms grid (their error is second order: 6e-3 on a 5 ms grid, 2.5e-4 on 1 ms).",
                      section=sec))
     return out
+
+
+# ----------------------------------------------------------------------------- approach
+#: the share of the tracking mode's limits a planned approach uses (the rest is feedback's)
+PLAN_SHARE = 0.5
+#: below this distance the approach does not turn toward the goal position first [m]
+D_MIN = 1e-3
+#: a segment is never timed shorter than this (keeps the profile's derivatives finite) [s]
+T_MIN = 1e-3
+#: the posture mode redoes an approach that ended outside its inner tolerances after this [s]
+SETTLE = 2.0
+#: the limit a plan takes where the context has none (v, omega, a, alpha in SI units)
+PLAN_CAP = 1e3
+
+# plan inputs and the plan
+xs_, ys_, ths_ = sp.symbols("x_s y_s theta_s", real=True)
+xg_, yg_, thg_ = sp.symbols("x_g y_g theta_g", real=True)
+v_pl, w_pl, a_pl, al_pl = sp.symbols("v_max omega_max a_max alpha_max", positive=True)
+dir_ = sp.Symbol("dir", real=True)
+PLAN_NAMES = ("x_s", "y_s", "theta_s", "dtheta1", "dist", "dtheta2", "T1", "T2", "T3")
+PLAN_UNITS = ("m", "m", "rad", "rad", "m", "rad", "s", "s", "s")
+PLAN = tuple(sp.Symbol(n, real=True) for n in PLAN_NAMES)
+t_ap = sp.Symbol("t", real=True)
+
+
+def _wrap(a):
+    return sp.atan2(sp.sin(a), sp.cos(a))
+
+
+def profile(u):
+    """The rest-to-rest profile s(u) = u - sin(2 pi u) / (2 pi) on [0, 1] and its first two
+    derivatives in u: 1 - cos(2 pi u), 2 pi sin(2 pi u) (zero at both ends, so a clipped u
+    gives zero rates outside the segment)."""
+    return (u - sp.sin(2 * sp.pi * u) / (2 * sp.pi), 1 - sp.cos(2 * sp.pi * u),
+            2 * sp.pi * sp.sin(2 * sp.pi * u))
+
+
+def segment_time(delta, vmax, amax):
+    """Shortest time of the profile over abs(delta) within a rate vmax and a second
+    derivative amax: its peak rate is 2 delta / T, its peak second derivative 2 pi delta / T^2."""
+    return sp.Max(2 * sp.Abs(delta) / vmax, sp.sqrt(2 * sp.pi * sp.Abs(delta) / amax))
+
+
+def approach_plan():
+    """The turn - drive - turn approach from the pose (x_s, y_s, theta_s) to the goal, driving
+    forward (dir = 1) or backward (dir = -1), within the limits (v_max, omega_max, a_max,
+    alpha_max) times PLAN_SHARE.
+
+    Notes
+    -----
+    psi = atan2(y_g - y_s, x_g - x_s) + (1 - dir) pi / 2 (the heading to drive with);
+    dtheta1 = wrap(psi - theta_s) min(1, D / D_MIN) (no turn toward a goal position closer than
+    D_MIN), dist = dir D cos(wrap(psi - theta_s) - dtheta1), dtheta2 = wrap(theta_g - theta_s -
+    dtheta1); each segment timed by :func:`segment_time`.  Returns the plan and its duration.
+    """
+    dx, dy = xg_ - xs_, yg_ - ys_
+    D = sp.sqrt(dx**2 + dy**2)
+    psi = sp.atan2(dy, dx) + (1 - dir_) * sp.pi / 2
+    turn = _wrap(psi - ths_)
+    dth1 = turn * sp.Min(1, D / D_MIN)
+    dist = dir_ * D * sp.cos(turn - dth1)
+    dth2 = _wrap(thg_ - ths_ - dth1)
+    s = PLAN_SHARE
+    T1 = segment_time(dth1, s * w_pl, s * al_pl)
+    T2 = segment_time(dist, s * v_pl, s * a_pl)
+    T3 = segment_time(dth2, s * w_pl, s * al_pl)
+    plan = (xs_, ys_, ths_, dth1, dist, dth2, T1, T2, T3)
+    return plan, T1 + T2 + T3
+
+
+def approach_reference():
+    """The reference jet of a plan at time t since its start (in the order of REF).
+
+    Notes
+    -----
+    theta_r = theta_s + dtheta1 s(u1) + dtheta2 s(u3), (x_r, y_r) = (x_s, y_s) + dist s(u2)
+    h(theta_s + dtheta1), u_i = min(max((t - t_i) / max(T_i, T_MIN), 0), 1); the rates by the
+    chain rule (u_i' = 1 / max(T_i, T_MIN) inside the segment; the profile's rates vanish at
+    both ends).  theta_r''' is not provided (0): the tracking mode does not use it.
+    """
+    xs, ys, ths, dth1, dist, dth2, T1, T2, T3 = PLAN
+    starts = (0, T1, T1 + T2)
+    Ts = [sp.Max(T, T_MIN) for T in (T1, T2, T3)]
+    us = [sp.Min(sp.Max((t_ap - t0) / T, 0), 1) for t0, T in zip(starts, Ts)]
+    (s1, d1, dd1), (s2, d2, dd2), (s3, d3, dd3) = (profile(u) for u in us)
+    th1 = ths + dth1
+    th = ths + dth1 * s1 + dth2 * s3
+    thd = dth1 * d1 / Ts[0] + dth2 * d3 / Ts[2]
+    thdd = dth1 * dd1 / Ts[0]**2 + dth2 * dd3 / Ts[2]**2
+    c, s_ = sp.cos(th1), sp.sin(th1)
+    pos, vel, acc = dist * s2, dist * d2 / Ts[1], dist * dd2 / Ts[1]**2
+    return (xs + pos * c, vel * c, acc * c, ys + pos * s_, vel * s_, acc * s_,
+            th, thd, thdd, sp.Integer(0))

@@ -184,7 +184,7 @@ def build_model() -> WMRModel:
         "eq. (7) inverted on the pose increment (extension)",
         "Wheel speeds from two successive poses (the posture mode's noise-free estimate).")
     fns = (_controller_spec("paper"), _controller_spec("exact"), _posture_spec(), _track_spec(),
-           _robust_spec(), goal_frame,
+           *_approach_specs(), _robust_spec(), goal_frame,
            wheel_speeds, plant, Tmap, Tinv, body, *_reference_specs())
     return WMRModel(functions=fns, notes={
         "sigma": sec2_model.SIGMA,
@@ -262,13 +262,13 @@ def _track_spec():
     tau0 = tau.subs({X.a_v: 0, X.a_w: 0})
     f, g = sec2_model.state_space()
     dyn = Port("dyn", (Ta[0, 0], Ta[0, 1], Ta[1, 0], Ta[1, 1], tau0[0], tau0[1],
-                       g[3, 0], g[3, 1], g[4, 0], g[4, 1], f[3], f[4]),
+                       g[3, 0], g[3, 1], g[4, 0], g[4, 1]),
                ("Ta_rv", "Ta_rw", "Ta_lv", "Ta_lw", "tau0_r", "tau0_l",
-                "G_rr", "G_rl", "G_lr", "G_ll", "f0_r", "f0_l"),
+                "G_rr", "G_rl", "G_lr", "G_ll"),
                ("N*s^2", "N*m*s^2", "N*s^2", "N*m*s^2", "N*m", "N*m",
-                "1/(kg*m^2)", "1/(kg*m^2)", "1/(kg*m^2)", "1/(kg*m^2)", "rad/s^2", "rad/s^2"),
-               "inverse dynamics tau = Ta a + tau0 of (12), plant wheel accelerations f0 + G tau "
-               "of (13)")
+                "1/(kg*m^2)", "1/(kg*m^2)", "1/(kg*m^2)", "1/(kg*m^2)"),
+               "inverse dynamics tau = Ta a + tau0 of (12); the plant's wheel accelerations are "
+               "f0 + G tau = G (tau - tau0) of (13) (record T1: tau0 gives no acceleration)")
     Winv = sec2_model.wheel_to_body().inv()
     cv, cw, cc = X.budget_coefficients()
     bud = Port("bud", (cv, cw, cc, sp.Abs(Winv[0, 0]), sp.Abs(Winv[0, 1])),
@@ -287,6 +287,42 @@ def _track_spec():
         "the robot frame with exact derivatives, integral backstepping through the inverse "
         "dynamics (12), torque and motor limits by budgets, command filter and scaling.",
         kind="track")
+
+
+def _approach_specs():
+    """The posture mode's planned approach under limits (extension, :mod:`derive.ext_track`):
+    the plan from a pose to the goal, and its reference jet at a time."""
+    from . import ext_track as X
+    plan, T = X.approach_plan()
+    pose = Port("pose", (X.xs_, X.ys_, X.ths_), ("x_s", "y_s", "theta_s"), ("m", "m", "rad"),
+                "pose the approach starts from")
+    goal = Port("goal", (X.xg_, X.yg_, X.thg_), ("x_g", "y_g", "theta_g"), ("m", "m", "rad"),
+                "goal pose")
+    lim = Port("lim", (X.v_pl, X.w_pl, X.a_pl, X.al_pl),
+               ("v_max", "omega_max", "a_max", "alpha_max"), ("m/s", "rad/s", "m/s^2", "rad/s^2"),
+               "limits of the tracking mode (wmr_track_limits); the plan uses a share of them")
+    dirp = Port("dir", (X.dir_,), ("dir",), ("-",), "1: drive forward, -1: backward")
+    planp = Port("plan", plan, X.PLAN_NAMES, X.PLAN_UNITS,
+                 "turn by dtheta1, drive dist along the new heading, turn by dtheta2; the "
+                 "segments' times")
+    Tp = Port("T", (T,), ("T",), ("s",), "duration of the approach")
+    spec_plan = FunctionSpec(
+        "approach_plan", (pose, goal, lim, dirp), (planp, Tp),
+        "posture under limits (extension, derive/ext_track.py)",
+        "Plan of a turn - drive - turn approach to a goal pose within the tracking mode's "
+        "limits (extension, not in the paper).",
+        rules=tuple(("lim", n, "pos") for n in lim.names))
+    planin = Port("plan", X.PLAN, X.PLAN_NAMES, X.PLAN_UNITS, "plan of wmr_approach_plan")
+    spec_ref = FunctionSpec(
+        "approach_ref", (Port("t", (X.t_ap,), ("t",), ("s",), "time since the plan's start"),
+                         planin),
+        (Port("ref", X.approach_reference(), S.REF_NAMES, S.REF_UNITS,
+              "reference jet in the order of the controller's ref input (its third heading "
+              "derivative is 0: not provided)"),),
+        "posture under limits (extension, derive/ext_track.py)",
+        "Reference jet of a planned approach at a time (rest to rest on each segment; "
+        "extension, not in the paper).")
+    return spec_plan, spec_ref
 
 
 def _reference_specs():

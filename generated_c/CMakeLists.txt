@@ -15,6 +15,8 @@ option(WMR_INSTALL "Generate the install rules of wmr" ON)
 set(WMR_SOURCES_DOUBLE
   wmr_T.c
   wmr_Tinv.c
+  wmr_approach_plan.c
+  wmr_approach_ref.c
   wmr_body_vel.c
   wmr_ctrl_exact.c
   wmr_ctrl_paper.c
@@ -31,6 +33,8 @@ set(WMR_SOURCES_DOUBLE
 set(WMR_SOURCES_FLOAT
   wmr_T_f.c
   wmr_Tinv_f.c
+  wmr_approach_plan_f.c
+  wmr_approach_ref_f.c
   wmr_body_vel_f.c
   wmr_ctrl_exact_f.c
   wmr_ctrl_paper_f.c

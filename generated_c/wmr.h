@@ -180,6 +180,10 @@ extern "C" {
 #define WMR_TRACK_FLAG_SPEED 2    /* speed limited by the wheel-speed budget */
 #define WMR_TRACK_FLAG_ACCEL 4    /* command filter at its acceleration budget */
 #define WMR_TRACK_FLAG_TORQUE 8   /* torque scaled into the limits (sigma < 1) */
+/* posture mode under limits: a planned approach (wmr_posture_step) */
+#define WMR_MODE_APPROACH 3       /* the planned approach runs (tracking mode) */
+#define WMR_TRACK_SETTLE 2.0   /* s after a plan before it is redone [s] */
+#define WMR_TRACK_PLAN_CAP 1000.0   /* a limit the plan takes for none */
 
 /* context of the double build: wmr_init validates (r, L, m, I, d) and the
  * gains once; wmr_set_goal / wmr_set_park change the posture mode's goal and
@@ -205,6 +209,9 @@ typedef struct {
   int turned;                  /* the turn in place of this approach is done */
   double prev[3];               /* (x0, y0, theta) at the previous step */
   double turn[3];               /* pose the turn in place rotates to (world frame) */
+  int have_apr;                /* posture under limits: a planned approach is set */
+  double apr[9];                /* its plan (wmr_approach_plan) */
+  double apr_T, apr_t, apr_hold; /* its duration, time into it, time held after it [s] */
   int trk_init;                /* the tracking mode's state below is set */
   double trk_nuf[2];            /* filtered command (v_f, omega_f) */
   double trk_chi[3];            /* integrals (chi_v, chi_omega, chi_y) */
@@ -235,6 +242,9 @@ typedef struct {
   int turned;                  /* the turn in place of this approach is done */
   float prev[3];               /* (x0, y0, theta) at the previous step */
   float turn[3];               /* pose the turn in place rotates to (world frame) */
+  int have_apr;                /* posture under limits: a planned approach is set */
+  float apr[9];                /* its plan (wmr_approach_plan) */
+  float apr_T, apr_t, apr_hold; /* its duration, time into it, time held after it [s] */
   int trk_init;                /* the tracking mode's state below is set */
   float trk_nuf[2];            /* filtered command (v_f, omega_f) */
   float trk_chi[3];            /* integrals (chi_v, chi_omega, chi_y) */
@@ -264,7 +274,10 @@ typedef struct {
  *      WMR_E_NONFINITE_INPUT (tau = 0) for non-finite tau or wheel speeds.
  *      wmr_set_track_gains: kt finite, > 0 (k_iy >= 0); defaults
  *      WMR_TRACK_DEFAULT_*; wmr_set_track_period: h > 0 and finite, the period at
- *      which wmr_track_step is called (required before it). All: WMR_E_BAD_PARAM
+ *      which wmr_track_step is called (required before it). wmr_track_limits: the
+ *      limits the tracking mode keeps to on this context, (v_max [m/s], omega_max
+ *      [rad/s], a_max [m/s^2], alpha_max [rad/s^2]), +inf where none (what a
+ *      reference must stay within to be followed). All: WMR_E_BAD_PARAM
  *      for a value out of range (the context is then unchanged), WMR_E_BAD_CTX on an
  *      uninitialised context or NULL. */
 int wmr_init(wmr_ctx *ctx, const double p[WMR_NP], const double k[WMR_NK]);
@@ -277,6 +290,7 @@ int wmr_set_motor(wmr_ctx *ctx, double tau_stall, double omega_free);
 int wmr_set_track_gains(wmr_ctx *ctx, const double kt[WMR_NKT]);
 int wmr_set_track_period(wmr_ctx *ctx, double h);
 int wmr_apply_limits(const wmr_ctx *ctx, const double x[WMR_NX], double tau[WMR_NTAU], double *sigma);
+int wmr_track_limits(const wmr_ctx *ctx, double lim[4]);
 int wmr_init_f(wmr_ctx_f *ctx, const float p[WMR_NP], const float k[WMR_NK]);
 int wmr_set_goal_f(wmr_ctx_f *ctx, const float goal[3]);
 int wmr_set_park_f(wmr_ctx_f *ctx, const float park[WMR_NPARK]);
@@ -287,6 +301,7 @@ int wmr_set_motor_f(wmr_ctx_f *ctx, float tau_stall, float omega_free);
 int wmr_set_track_gains_f(wmr_ctx_f *ctx, const float kt[WMR_NKT]);
 int wmr_set_track_period_f(wmr_ctx_f *ctx, float h);
 int wmr_apply_limits_f(const wmr_ctx_f *ctx, const float x[WMR_NX], float tau[WMR_NTAU], float *sigma);
+int wmr_track_limits_f(const wmr_ctx_f *ctx, float lim[4]);
 
 
 /* ---- wmr_ctrl_paper / wmr_ctrl_paper_f: Backstepping controller with the virtual-control derivatives as printed below eq. (58) (tracking; posture stabilization (69) with a zero reference).
@@ -447,10 +462,11 @@ int wmr_posture_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], 
  * gains ctx->kt (WMR_KT_*, wmr_set_track_gains), limits ctx->lim (wmr_set_torque_limit,
  * wmr_set_motor), state st (wmr_state_init; it restarts the mode).
  *   kinematic step: v_c = cos(theta) x_r' + sin(theta) y_r' + k_x e_x,
- *     omega_c = theta_r' + k_theta sin(e_theta) + k_y v_r e_y + k_iy chi_y (e_x, e_y the
+ *     omega_c = theta_r' + k_theta' sin(e_theta) + k_y v_r g e_y + k_iy chi_y (e_x, e_y the
  *     position error in the robot frame, e_theta in (-pi, pi], v_r the reference speed
- *     along its heading); no division anywhere, so no singular configuration;
- *   dynamic step: a = nu_f' - k_v z - k_i chi_nu + (e_x, sin(e_theta)/k_y), z = nu - nu_f,
+ *     along its heading, g = 1/sqrt(1 + |e|^2/l_y^2), k_theta' = sqrt(k_theta^2 + 4 k_y
+ *     v_r^2)); no division anywhere, so no singular configuration;
+ *   dynamic step: a = nu_f' - k_v z - k_i chi_nu + (g e_x, sin(e_theta)/k_y), z = nu - nu_f,
  *     tau = the inverse dynamics (12) of a;
  *   limits by design: |omega_c| <= sqrt(WMR_TRACK_PHI_C tau_b / c_c) (the centripetal
  *     force of the centre of mass), wheel speeds <= WMR_TRACK_WHEEL_FRACTION of the speed at
@@ -471,6 +487,76 @@ int wmr_posture_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], 
  */
 int wmr_track_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], const double ref[10], double tau[2], double *diag);
 int wmr_track_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], const float ref[10], float tau[2], float *diag);
+
+/* ---- wmr_approach_plan / wmr_approach_plan_f: Plan of a turn - drive - turn approach to a goal pose within the tracking mode's limits (extension, not in the paper).
+ * Equations: posture under limits (extension, derive/ext_track.py).
+ * Inputs:
+ *   pose[3]: pose the approach starts from
+ *     [0] x_s [m]
+ *     [1] y_s [m]
+ *     [2] theta_s [rad]
+ *   goal[3]: goal pose
+ *     [0] x_g [m]
+ *     [1] y_g [m]
+ *     [2] theta_g [rad]
+ *   lim[4]: limits of the tracking mode (wmr_track_limits); the plan uses a share of them
+ *     [0] v_max [m/s]
+ *     [1] omega_max [rad/s]
+ *     [2] a_max [m/s^2]
+ *     [3] alpha_max [rad/s^2]
+ *   dir[1]: 1: drive forward, -1: backward
+ *     [0] dir [-]
+ * Outputs:
+ *   plan[9]: turn by dtheta1, drive dist along the new heading, turn by dtheta2; the segments' times
+ *     [0] x_s [m]
+ *     [1] y_s [m]
+ *     [2] theta_s [rad]
+ *     [3] dtheta1 [rad]
+ *     [4] dist [m]
+ *     [5] dtheta2 [rad]
+ *     [6] T1 [s]
+ *     [7] T2 [s]
+ *     [8] T3 [s]
+ *   T[1]: duration of the approach
+ *     [0] T [s]
+ * Status: WMR_OK, WMR_E_NONFINITE_INPUT, WMR_E_BAD_PARAM, WMR_E_NONFINITE_OUTPUT.
+ *   On error every output entry is 0.
+ */
+int wmr_approach_plan(const double pose[3], const double goal[3], const double lim[4], const double dir[1], double plan[9], double T[1]);
+int wmr_approach_plan_f(const float pose[3], const float goal[3], const float lim[4], const float dir[1], float plan[9], float T[1]);
+
+/* ---- wmr_approach_ref / wmr_approach_ref_f: Reference jet of a planned approach at a time (rest to rest on each segment; extension, not in the paper).
+ * Equations: posture under limits (extension, derive/ext_track.py).
+ * Inputs:
+ *   t[1]: time since the plan's start
+ *     [0] t [s]
+ *   plan[9]: plan of wmr_approach_plan
+ *     [0] x_s [m]
+ *     [1] y_s [m]
+ *     [2] theta_s [rad]
+ *     [3] dtheta1 [rad]
+ *     [4] dist [m]
+ *     [5] dtheta2 [rad]
+ *     [6] T1 [s]
+ *     [7] T2 [s]
+ *     [8] T3 [s]
+ * Outputs:
+ *   ref[10]: reference jet in the order of the controller's ref input (its third heading derivative is 0: not provided)
+ *     [0] x_r [m]
+ *     [1] x_r_d [m/s]
+ *     [2] x_r_dd [m/s^2]
+ *     [3] y_r [m]
+ *     [4] y_r_d [m/s]
+ *     [5] y_r_dd [m/s^2]
+ *     [6] theta_r [rad]
+ *     [7] theta_r_d [rad/s]
+ *     [8] theta_r_dd [rad/s^2]
+ *     [9] theta_r_ddd [rad/s^3]
+ * Status: WMR_OK, WMR_E_NONFINITE_INPUT, WMR_E_NONFINITE_OUTPUT.
+ *   On error every output entry is 0.
+ */
+int wmr_approach_ref(const double t[1], const double plan[9], double ref[10]);
+int wmr_approach_ref_f(const float t[1], const float plan[9], float ref[10]);
 
 /* ---- wmr_ctrl_robust / wmr_ctrl_robust_f: EXTENSION (our design, not the paper's): robust tracking controller, the exact law with integral action on xi1e and eta_e, an adaptive estimate of b = r/(2L) with projection, a per-wheel torque limit by scaling and anti-windup.
  * Equations: extension beyond the paper: eq. (23), (27), (32) with integral backstepping, adaptation of b = r/(2L), torque limit and anti-windup (derive/ext_robust.py).

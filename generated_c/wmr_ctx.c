@@ -130,6 +130,11 @@ int wmr_state_init(const wmr_ctx *ctx, wmr_state *st)
   st->have_prev = 0;
   st->turned = 0;
   st->trk_init = 0;
+  st->have_apr = 0;
+  st->apr_T = 0;
+  st->apr_t = 0;
+  st->apr_hold = 0;
+  for (i = 0; i < 9; ++i) st->apr[i] = 0;
   for (i = 0; i < 3; ++i) {
     st->prev[i] = 0;
     st->turn[i] = 0;

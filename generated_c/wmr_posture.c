@@ -100,12 +100,88 @@ static int wmr_posture_kernel_eval(const double *xg, const double *park, const d
   return (isfinite(hold[0]) && isfinite(hold[1])) ? WMR_OK : WMR_E_NONFINITE_OUTPUT;
 }
 
+/* Under limits (a finite torque limit or a motor line on the context): a planned approach
+ * tracked by the tracking mode instead of the law (62) (bounded by design; the paper's law
+ * asks tens of N m).  Plan (wmr_approach_plan, forward or backward, whichever is shorter):
+ * turn toward the goal position, drive to it, turn to the goal heading, each segment rest to
+ * rest within a share of wmr_track_limits; its reference jet (wmr_approach_ref) goes to
+ * wmr_track_step, which holds the final pose after the plan.  Replanned from the pose
+ * reached when, WMR_TRACK_SETTLE seconds after a plan ended, the robot is not within the
+ * inner tolerances, at once when it is pushed beyond the outer ones.  The mode is
+ * WMR_MODE_APPROACH while a plan runs, WMR_MODE_PARKED once within the inner tolerances. */
+#if defined(__GNUC__)
+#define WMR_POSTURE_NOINLINE __attribute__((noinline))
+#else
+#define WMR_POSTURE_NOINLINE
+#endif
+/* (a function of its own, kept out of the step's frame where the compiler allows it: the
+ * law path's stack does not pay for the approach's locals) */
+static WMR_POSTURE_NOINLINE int wmr_posture_approach(const wmr_ctx *ctx, wmr_state *st,
+                                               const double *x,
+                                               const double err[3], double tau[WMR_NTAU],
+                                               double *diag, int *mode)
+{
+  const double *park = ctx->park;
+  double ref[WMR_NREF], tdiag[WMR_NDIAG_TRACK];
+  int status = WMR_OK, i;
+  const int inner = err[0] <= park[WMR_PARK_POS_IN] && err[1] <= park[WMR_PARK_TH_IN];
+  const int outer = err[0] <= park[WMR_PARK_POS_OUT] && err[1] <= park[WMR_PARK_TH_OUT];
+  const int done = st->have_apr && st->apr_t >= st->apr_T;
+  if (!(ctx->h > 0)) {
+    return WMR_E_BAD_CTX;
+  }
+  if (!st->have_apr || (done && (!outer || (!inner && st->apr_hold >= (double)(WMR_TRACK_SETTLE))))) {
+    double lim[4], plan[2][9], T[2], dirs[2] = {1, -1};
+    int j, best = -1;
+    status = wmr_track_limits(ctx, lim);
+    for (i = 0; i < 4 && status == WMR_OK; ++i) {
+      if (!(lim[i] <= (double)(WMR_TRACK_PLAN_CAP))) {
+        lim[i] = (double)(WMR_TRACK_PLAN_CAP);   /* no limit: plan fast, not instantly */
+      }
+    }
+    for (j = 0; j < 2 && status == WMR_OK; ++j) {
+      if (wmr_approach_plan(x, ctx->goal, lim, &dirs[j], plan[j], &T[j]) == WMR_OK
+          && (best < 0 || T[j] < T[best])) {
+        best = j;
+      }
+    }
+    if (status == WMR_OK && best < 0) {
+      status = WMR_E_NONFINITE_OUTPUT;
+    }
+    if (status == WMR_OK) {
+      for (i = 0; i < 9; ++i) st->apr[i] = plan[best][i];
+      st->apr_T = T[best];
+      st->apr_t = 0;
+      st->apr_hold = 0;
+      st->have_apr = 1;
+    }
+  }
+  if (status == WMR_OK) {
+    status = wmr_approach_ref(&st->apr_t, st->apr, ref);
+  }
+  if (status == WMR_OK) {
+    status = wmr_track_step(ctx, st, x, ref, tau, tdiag);
+  }
+  if (status == WMR_OK) {
+    if (st->apr_t < st->apr_T) {
+      st->apr_t += ctx->h;
+    } else {
+      st->apr_hold += ctx->h;
+    }
+    *mode = (st->apr_t >= st->apr_T && inner) ? WMR_MODE_PARKED : WMR_MODE_APPROACH;
+    if (diag != 0) {
+      for (i = 0; i < WMR_NDIAG; ++i) diag[i] = tdiag[i];
+    }
+  }
+  return status;
+}
+
 int wmr_posture_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], double tau[2], double *diag)
 {
   static const double zero_ref[WMR_NREF] = {0};
   int status, mode, i, ran = 0;
   if (ctx == 0 || ctx->valid != WMR_CTX_VALID || st == 0 || st->valid != WMR_STATE_VALID
-      || st->mode < WMR_MODE_LAW || st->mode > WMR_MODE_TURN || x == 0 || tau == 0) {
+      || st->mode < WMR_MODE_LAW || st->mode > WMR_MODE_APPROACH || x == 0 || tau == 0) {
     status = WMR_E_BAD_CTX;
     mode = WMR_MODE_LAW;
   } else {
@@ -134,7 +210,21 @@ int wmr_posture_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], doubl
     if (status == WMR_OK) {
       status = wmr_posture_kernel_eval(xg, park, ctx->p, ctx->k, err, hold, dn);
     }
-    if (status == WMR_OK) {
+    if (status == WMR_OK && (ctx->lim[WMR_LIM_TAU_MAX] < (double)HUGE_VAL
+                             || ctx->lim[WMR_LIM_TAU_STALL] > 0)) {
+      /* under limits: the planned approach, tracked within them */
+      status = wmr_posture_approach(ctx, st, x, err, tau, diag, &mode);
+      ran = 1;
+      if (status == WMR_OK) {
+        st->mode = mode;
+      } else {
+        tau[0] = 0;
+        tau[1] = 0;
+        if (diag != 0) {
+          for (i = 0; i < WMR_NDIAG; ++i) diag[i] = 0;
+        }
+      }
+    } else if (status == WMR_OK) {
       int within_outer = err[0] <= park[WMR_PARK_POS_OUT] && err[1] <= park[WMR_PARK_TH_OUT];
       /* |phi2| = |N / D| of (62) against phi2_park / phi2_turn, compared without dividing
        * (D = 0 included) */

@@ -3,7 +3,7 @@
  * wmr_track: EXTENSION (our design, not the paper's): tracking mode, a kinematic virtual control in the robot frame with exact derivatives, integral backstepping through the inverse dynamics (12), torque and motor limits by budgets, command filter and scaling.
  * Equations: extension beyond the paper: eq. (7), (12), (13); integral backstepping in the robot frame (derive/ext_track.py).
  * Precision: double.
- * CasADi work sizes: sz_arg 5, sz_res 6, sz_iw 0, sz_w 44; SX instructions: _kernel 305.
+ * CasADi work sizes: sz_arg 5, sz_res 6, sz_iw 0, sz_w 47; SX instructions: _kernel 314.
  */
 #include <math.h>
 
@@ -17,7 +17,7 @@ static int wmr_track_kernel(const double** arg, double** res, int* iw, double* w
   double a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   double a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   double a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
-  double a36, a37, a38, a39, a40, a41, a42, a43;
+  double a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46;
   a00=arg[1][1];
   a01=arg[0][2];
   a02=cos(a01);
@@ -45,32 +45,39 @@ static int wmr_track_kernel(const double** arg, double** res, int* iw, double* w
   a14=(a14*a15);
   a14=(a03+a14);
   a16=arg[3][1];
-  a17=arg[1][6];
-  a01=(a01-a17);
-  a18=sin(a01);
-  a19=(a16*a18);
-  a14=(a14-a19);
-  a19=arg[3][2];
-  a20=1.;
-  a21=wmr_track_sq(a10);
-  a22=(a13*a02);
-  a23=(a09*a05);
-  a22=(a22-a23);
-  a23=wmr_track_sq(a22);
+  a16=wmr_track_sq(a16);
+  a17=4.;
+  a18=arg[3][2];
+  a17=(a17*a18);
+  a19=arg[1][6];
+  a20=cos(a19);
+  a21=(a00*a20);
+  a22=sin(a19);
+  a23=(a04*a22);
   a21=(a21+a23);
-  a23=arg[3][3];
-  a24=wmr_track_sq(a23);
-  a21=(a21/a24);
-  a21=(a20+a21);
-  a25=sqrt(a21);
-  a26=(a19/a25);
-  a27=cos(a17);
-  a28=(a00*a27);
-  a17=sin(a17);
-  a29=(a04*a17);
-  a28=(a28+a29);
-  a29=(a26*a28);
-  a30=(a29*a22);
+  a23=wmr_track_sq(a21);
+  a17=(a17*a23);
+  a16=(a16+a17);
+  a16=sqrt(a16);
+  a01=(a01-a19);
+  a19=sin(a01);
+  a17=(a16*a19);
+  a14=(a14-a17);
+  a17=1.;
+  a23=wmr_track_sq(a10);
+  a24=(a13*a02);
+  a25=(a09*a05);
+  a24=(a24-a25);
+  a25=wmr_track_sq(a24);
+  a23=(a23+a25);
+  a25=arg[3][3];
+  a26=wmr_track_sq(a25);
+  a23=(a23/a26);
+  a23=(a17+a23);
+  a27=sqrt(a23);
+  a28=(a18/a27);
+  a29=(a28*a21);
+  a30=(a29*a24);
   a14=(a14+a30);
   res[0][1]=a14;
   a14=arg[1][2];
@@ -94,7 +101,7 @@ static int wmr_track_kernel(const double** arg, double** res, int* iw, double* w
   a39=(a37-a38);
   a36=(a36*a39);
   a40=(a04*a02);
-  a41=(a06*a22);
+  a41=(a06*a24);
   a40=(a40+a41);
   a41=(a00*a05);
   a40=(a40-a41);
@@ -115,126 +122,144 @@ static int wmr_track_kernel(const double** arg, double** res, int* iw, double* w
   res[0][2]=a30;
   a30=arg[1][8];
   a01=cos(a01);
-  a16=(a16*a01);
-  a06=(a04*a27);
-  a41=(a00*a17);
-  a06=(a06-a41);
-  a26=(a26*a06);
-  a26=(a26*a22);
-  a26=(a16+a26);
-  a03=(a03*a26);
+  a06=(a16*a01);
+  a41=(a04*a20);
+  a43=(a00*a22);
+  a41=(a41-a43);
+  a41=(a28*a41);
+  a41=(a41*a24);
+  a41=(a06+a41);
+  a43=-2.;
+  a44=(a43*a18);
+  a44=(a44/a16);
+  a44=(a44*a21);
+  a45=(a43*a00);
+  a45=(a45*a22);
+  a46=(2.*a04);
+  a46=(a46*a20);
+  a45=(a45+a46);
+  a44=(a44*a45);
+  a44=(a44*a19);
+  a41=(a41+a44);
+  a03=(a03*a41);
   a30=(a30+a03);
-  a03=(a40*a19);
-  a03=(a03/a24);
-  a21=(a25*a21);
-  a03=(a03/a21);
-  a03=(a03*a28);
-  a03=(a03*a22);
-  a21=-2.;
-  a24=(a21*a22);
-  a26=(a24*a05);
-  a06=(2.*a10);
-  a41=(a06*a02);
-  a26=(a26+a41);
+  a03=(a40*a18);
+  a03=(a03/a26);
+  a23=(a27*a23);
+  a03=(a03/a23);
+  a03=(a03*a21);
+  a03=(a03*a24);
+  a23=(a43*a24);
+  a26=(a23*a05);
+  a41=(2.*a10);
+  a44=(a41*a02);
+  a26=(a26+a44);
   a26=(a03*a26);
-  a41=(a29*a05);
-  a26=(a26-a41);
+  a44=(a29*a05);
+  a26=(a26-a44);
   a00=(a00*a26);
   a30=(a30+a00);
-  a00=(a29*a02);
-  a06=(a06*a05);
-  a26=(2.*a22);
-  a43=(a26*a02);
-  a06=(a06+a43);
-  a06=(a03*a06);
-  a06=(a00+a06);
-  a04=(a04*a06);
+  a28=(a28*a24);
+  a00=(a28*a20);
+  a26=-4.;
+  a26=(a26*a18);
+  a26=(a26/a16);
+  a26=(a26*a21);
+  a20=(a26*a20);
+  a20=(a20*a19);
+  a00=(a00+a20);
+  a14=(a14*a00);
+  a30=(a30+a14);
+  a14=(a29*a02);
+  a41=(a41*a05);
+  a00=(2.*a24);
+  a20=(a00*a02);
+  a41=(a41+a20);
+  a41=(a03*a41);
+  a41=(a14+a41);
+  a04=(a04*a41);
   a30=(a30+a04);
-  a15=(a15*a28);
-  a15=(a15*a22);
+  a28=(a28*a22);
+  a26=(a26*a22);
+  a26=(a26*a19);
+  a28=(a28+a26);
+  a31=(a31*a28);
+  a30=(a30+a31);
+  a15=(a15*a21);
+  a15=(a15*a24);
   a30=(a30+a15);
-  a09=(a21*a09);
+  a09=(a43*a09);
   a15=(a09*a05);
-  a04=(2.*a13);
-  a04=(a04*a02);
-  a15=(a15+a04);
+  a31=(2.*a13);
+  a31=(a31*a02);
+  a15=(a15+a31);
   a15=(a10*a15);
   a09=(a09*a02);
-  a13=(a21*a13);
+  a13=(a43*a13);
   a13=(a13*a05);
   a09=(a09+a13);
-  a09=(a22*a09);
+  a09=(a24*a09);
   a15=(a15+a09);
   a15=(a03*a15);
   a29=(a29*a10);
-  a16=(a16+a29);
-  a15=(a15-a16);
+  a06=(a06+a29);
+  a15=(a15-a06);
   a36=(a36*a15);
   a30=(a30+a36);
   a34=(a34*a42);
-  a36=(a21*a10);
+  a36=(a43*a10);
   a15=(a36*a02);
-  a26=(a26*a05);
-  a15=(a15+a26);
+  a00=(a00*a05);
+  a15=(a15+a00);
   a15=(a03*a15);
-  a41=(a41+a15);
-  a41=(a34*a41);
-  a41=(a41*a02);
-  a30=(a30+a41);
+  a44=(a44+a15);
+  a44=(a34*a44);
+  a44=(a44*a02);
+  a30=(a30+a44);
   a36=(a36*a05);
-  a24=(a24*a02);
-  a36=(a36+a24);
+  a23=(a23*a02);
+  a36=(a36+a23);
   a03=(a03*a36);
-  a03=(a03-a00);
+  a03=(a03-a14);
   a34=(a34*a03);
   a34=(a34*a05);
   a30=(a30+a34);
-  a14=(a14*a19);
-  a14=(a14/a25);
-  a14=(a14*a22);
-  a14=(a14*a27);
-  a30=(a30+a14);
-  a31=(a31*a19);
-  a31=(a31/a25);
-  a31=(a31*a22);
-  a31=(a31*a17);
-  a30=(a30+a31);
   res[0][3]=a30;
   res[1][0]=a10;
-  res[1][1]=a22;
-  a30=(-a18);
+  res[1][1]=a24;
+  a30=(-a19);
   a30=atan2(a30,a01);
   res[1][2]=a30;
-  a10=(a10/a25);
+  a10=(a10/a27);
   res[1][3]=a10;
-  a18=(a18/a19);
-  a18=(-a18);
-  res[1][4]=a18;
-  a28=(a28*a22);
-  res[1][5]=a28;
-  a28=(a32*a33);
-  a42=(a28*a42);
+  a19=(a19/a18);
+  a19=(-a19);
+  res[1][4]=a19;
+  a21=(a21*a24);
+  res[1][5]=a21;
+  a21=(a32*a33);
+  a42=(a21*a42);
   res[2][0]=a42;
-  a28=(a28/a35);
-  a28=(a28*a39);
-  res[2][1]=a28;
-  a28=arg[2][2];
-  a39=(a32*a28);
+  a21=(a21/a35);
+  a21=(a21*a39);
+  res[2][1]=a21;
+  a21=arg[2][2];
+  a39=(a32*a21);
   a39=(a39*a33);
   res[3][0]=a39;
   a42=2.5000000000000000e-01;
-  a22=(a42*a33);
-  a18=wmr_track_sq(a35);
-  a22=(a22/a18);
+  a24=(a42*a33);
+  a19=wmr_track_sq(a35);
+  a24=(a24/a19);
   a10=arg[2][3];
-  a25=(a28*a18);
-  a30=(a10+a25);
-  a31=(a35*a30);
-  a25=(a10-a25);
-  a17=(a35*a25);
-  a31=(a31+a17);
-  a31=(a22*a31);
-  res[3][1]=a31;
+  a27=(a21*a19);
+  a30=(a10+a27);
+  a34=(a35*a30);
+  a27=(a10-a27);
+  a05=(a35*a27);
+  a34=(a34+a05);
+  a34=(a24*a34);
+  res[3][1]=a34;
   res[3][2]=a39;
   a40=(a40*a10);
   a40=(a40*a33);
@@ -243,65 +268,49 @@ static int wmr_track_kernel(const double** arg, double** res, int* iw, double* w
   a42=(a42*a38);
   a40=arg[2][4];
   a42=(a42*a40);
-  a42=(a42*a28);
-  a42=(a42/a18);
-  a31=wmr_track_sq(a33);
-  a17=(a33*a31);
-  a42=(a42*a17);
-  a17=(a38-a37);
-  a42=(a42*a17);
+  a42=(a42*a21);
+  a42=(a42/a19);
+  a19=wmr_track_sq(a33);
+  a34=(a33*a19);
+  a42=(a42*a34);
+  a34=(a38-a37);
+  a42=(a42*a34);
   res[3][4]=a42;
-  a42=(a40*a28);
-  a14=wmr_track_sq(a37);
-  a42=(a42*a14);
-  a42=(a42*a31);
-  a14=(a38*a37);
-  a14=(a14*a40);
-  a14=(a14*a28);
-  a14=(a14*a31);
-  a42=(a42-a14);
-  a22=(a22*a42);
-  res[3][5]=a22;
-  a22=(1./a10);
-  a22=(a22/a28);
-  a22=(a22/a31);
-  a31=(a22*a30);
-  res[3][6]=a31;
-  a22=(a22*a25);
-  res[3][7]=a22;
-  res[3][8]=a22;
-  res[3][9]=a31;
-  a31=-2.5000000000000000e-01;
-  a31=(a31*a40);
-  a31=(a31*a33);
-  a31=(a31/a10);
-  a31=(a31/a18);
-  a31=(a31*a17);
-  a17=(a38*a30);
-  a18=(a37*a25);
-  a17=(a17-a18);
-  a17=(a31*a17);
-  res[3][10]=a17;
-  a38=(a38*a25);
-  a37=(a37*a30);
-  a38=(a38-a37);
-  a31=(a31*a38);
-  res[3][11]=a31;
+  a42=(a40*a21);
+  a34=wmr_track_sq(a37);
+  a42=(a42*a34);
+  a42=(a42*a19);
+  a38=(a38*a37);
+  a38=(a38*a40);
+  a38=(a38*a21);
+  a38=(a38*a19);
+  a42=(a42-a38);
+  a24=(a24*a42);
+  res[3][5]=a24;
+  a24=(1./a10);
+  a24=(a24/a21);
+  a24=(a24/a19);
+  a30=(a24*a30);
+  res[3][6]=a30;
+  a24=(a24*a27);
+  res[3][7]=a24;
+  res[3][8]=a24;
+  res[3][9]=a30;
   res[4][0]=a39;
   a10=(a32*a10);
   a10=(a10*a33);
   a10=(a10/a35);
   res[4][1]=a10;
   a32=(a32*a40);
-  a32=(a32*a28);
+  a32=(a32*a21);
   a32=(a32*a33);
   res[4][2]=a32;
   a32=(1./a33);
   res[4][3]=a32;
   a35=(a35/a33);
   res[4][4]=a35;
-  a20=(a20-a01);
-  a01=(a19*a23);
+  a17=(a17-a01);
+  a01=(a18*a25);
   a35=wmr_track_sq(a08);
   a33=wmr_track_sq(a07);
   a35=(a35+a33);
@@ -309,20 +318,20 @@ static int wmr_track_kernel(const double** arg, double** res, int* iw, double* w
   a35=(a35+a33);
   a33=wmr_track_sq(a11);
   a35=(a35+a33);
-  a33=wmr_track_sq(a23);
+  a33=wmr_track_sq(a25);
   a35=(a35+a33);
-  a08=(a21*a08);
+  a08=(a43*a08);
   a08=(a08*a07);
   a35=(a35+a08);
-  a21=(a21*a12);
-  a21=(a21*a11);
-  a35=(a35+a21);
+  a43=(a43*a12);
+  a43=(a43*a11);
+  a35=(a35+a43);
   a35=sqrt(a35);
-  a35=(a35-a23);
+  a35=(a35-a25);
   a01=(a01*a35);
-  a20=(a20+a01);
-  a20=(a20/a19);
-  res[5][0]=a20;
+  a17=(a17+a01);
+  a17=(a17/a18);
+  res[5][0]=a17;
   return 0;
 }
 
@@ -343,7 +352,7 @@ static int wmr_track_kernel(const double** arg, double** res, int* iw, double* w
  *      omega_hat prediction. */
 static int wmr_track_kernel_eval(const double *xh, const double *ref, const double *p,
                           const double *kt, const double *chi, double cmd[4], double err[6],
-                          double nu[2], double dyn[12], double bud[5], double V[1])
+                          double nu[2], double dyn[10], double bud[5], double V[1])
 {
   const double *arg[5];
   double *res[6];
@@ -364,6 +373,13 @@ static int wmr_track_kernel_eval(const double *xh, const double *ref, const doub
   (void)wmr_track_kernel(arg, res, iw, w, 0);
   return WMR_OK;
 }
+
+/* keep a helper out of its caller's frame where the compiler allows it (GCC, clang) */
+#if defined(__GNUC__)
+#define WMR_TRACK_NOINLINE __attribute__((noinline))
+#else
+#define WMR_TRACK_NOINLINE
+#endif
 
 static double wmr_track_clamp(double v, double lim, int *hit)
 {
@@ -389,10 +405,161 @@ static int wmr_track_finite(const double *v, int n)
   return 1;
 }
 
+/* The budgets of the context's limits (derive/ext_track.py): the torque tau_b per wheel
+ * they leave, the acceleration limits of v_f' and omega_f', the heading-rate limit and the
+ * wheel-speed limit (+inf where there is no limit), from the model's coefficients bud. */
+static void wmr_track_budgets(const wmr_ctx *ctx, const double bud[5], double *tau_b,
+                          double *a_lim, double *al_lim, double *w_lim, double *ww_lim)
+{
+  double cc;
+  *tau_b = ctx->lim[WMR_LIM_TAU_MAX];
+  *ww_lim = (double)HUGE_VAL;
+  if (ctx->lim[WMR_LIM_TAU_STALL] > 0) {
+    double share = (double)(WMR_TRACK_STALL_SHARE) * ctx->lim[WMR_LIM_TAU_STALL];
+    if (share < *tau_b) {
+      *tau_b = share;
+    }
+    *ww_lim = (double)(WMR_TRACK_WHEEL_FRACTION) * ctx->lim[WMR_LIM_OMEGA_FREE]
+              * (1 - *tau_b / ctx->lim[WMR_LIM_TAU_STALL]);
+    if (!(*ww_lim > 0)) {
+      *ww_lim = 0;
+    }
+  }
+  *a_lim = (double)(WMR_TRACK_PHI_A) * *tau_b / bud[0];
+  *al_lim = (double)(WMR_TRACK_PHI_W) * *tau_b / bud[1];
+  cc = fabs(bud[2]);
+  *w_lim = cc > 0 ? sqrt((double)(WMR_TRACK_PHI_C) * *tau_b / cc) : (double)HUGE_VAL;
+  if (*ww_lim < (double)HUGE_VAL) {
+    double wl = (double)(WMR_TRACK_TURN_SHARE) * *ww_lim / bud[4];
+    if (wl < *w_lim) {
+      *w_lim = wl;
+    }
+  }
+}
+
+int wmr_track_limits(const wmr_ctx *ctx, double lim[4])
+{
+  static const double zero_x[WMR_NX] = {0}, zero_ref[WMR_NREF] = {0}, zero_chi[1] = {0};
+  double cmd[4], err[6], nu[2], dyn[10], bud[5], V[1], tau_b, a_lim, al_lim, w_lim, ww_lim;
+  if (ctx == 0 || ctx->valid != WMR_CTX_VALID || lim == 0) {
+    if (lim != 0) {
+      int i;
+      for (i = 0; i < 4; ++i) lim[i] = 0;
+    }
+    return WMR_E_BAD_CTX;
+  }
+  (void)wmr_track_kernel_eval(zero_x, zero_ref, ctx->p, ctx->kt, zero_chi, cmd, err, nu, dyn, bud, V);
+  wmr_track_budgets(ctx, bud, &tau_b, &a_lim, &al_lim, &w_lim, &ww_lim);
+  lim[0] = ww_lim < (double)HUGE_VAL ? ww_lim / bud[3] : (double)HUGE_VAL;
+  lim[1] = w_lim;
+  lim[2] = a_lim;
+  lim[3] = al_lim;
+  return WMR_OK;
+}
+
+/* Steps 3-6 of a sample on the model's quantities at it (a function of its own so that its
+ * locals do not share a frame with the kernel's: the M4F stack budget). */
+static WMR_TRACK_NOINLINE int wmr_track_finish(const wmr_ctx *ctx, wmr_state *st,
+                                           const double *x, const double xh[WMR_NX],
+                                           const double cmd[4], const double err[6],
+                                           const double nu[2], const double dyn[10],
+                                           const double bud[5], const double V[1], double chi_y,
+                                           double t[2], double *diag)
+{
+  const double *kt = ctx->kt;
+  const double h = ctx->h;
+  double nuf[2], chi_nu[2], tau_b, a_lim, al_lim, w_lim, ww_lim, v_lim;
+  double wc, vc, dvc, dwc, nd[2], z[2], a[2], sigma = 1;
+  int hit_w = 0, hit_v = 0, hit_a = 0, status, i;
+  if (st->trk_init) {
+    nuf[0] = st->trk_nuf[0];
+    nuf[1] = st->trk_nuf[1];
+    chi_nu[0] = st->trk_chi[0];
+    chi_nu[1] = st->trk_chi[1];
+  } else {
+    nuf[0] = nu[0];
+    nuf[1] = nu[1];
+    chi_nu[0] = 0;
+    chi_nu[1] = 0;
+  }
+  /* 3. budgets of the torque limit (+inf: none) and of the motor line */
+  wmr_track_budgets(ctx, bud, &tau_b, &a_lim, &al_lim, &w_lim, &ww_lim);
+  /* the virtual control within the heading-rate and wheel-speed limits */
+  wc = wmr_track_clamp(cmd[1], w_lim, &hit_w);
+  v_lim = (double)HUGE_VAL;
+  if (ww_lim < (double)HUGE_VAL) {
+    v_lim = (ww_lim - bud[4] * fabs(wc)) / bud[3];
+    if (!(v_lim > 0)) {
+      v_lim = 0;
+    }
+  }
+  vc = wmr_track_clamp(cmd[0], v_lim, &hit_v);
+  dvc = hit_v ? 0 : cmd[2];
+  dwc = hit_w ? 0 : cmd[3];
+  /* command filter within the acceleration budgets */
+  nd[0] = wmr_track_clamp(dvc + kt[WMR_KT_L_F] * (vc - nuf[0]), a_lim, &hit_a);
+  nd[1] = wmr_track_clamp(dwc + kt[WMR_KT_L_F] * (wc - nuf[1]), al_lim, &hit_a);
+  /* 4. the dynamic step: commanded body acceleration, its torques */
+  for (i = 0; i < 2; ++i) {
+    z[i] = nu[i] - nuf[i];
+    a[i] = nd[i] - kt[WMR_KT_K_V] * z[i] - kt[WMR_KT_K_I] * chi_nu[i] + err[3 + i];
+  }
+  t[0] = dyn[0] * a[0] + dyn[1] * a[1] + dyn[4];
+  t[1] = dyn[2] * a[0] + dyn[3] * a[1] + dyn[5];
+  /* 5. the contract: every wheel within tau_max and the motor line */
+  if (!wmr_track_finite(t, 2) || !wmr_track_finite(cmd, 4) || !wmr_track_finite(err, 6)) {
+    status = WMR_E_NONFINITE_OUTPUT;
+  } else {
+    status = wmr_apply_limits(ctx, x, t, &sigma);
+  }
+  if (status == WMR_OK) {
+    /* 6. the state, advanced only on success */
+    double b_nu[2], b_y;
+    b_nu[0] = (double)(WMR_TRACK_CHI_NU_SHARE) * a_lim / kt[WMR_KT_K_I];
+    b_nu[1] = (double)(WMR_TRACK_CHI_NU_SHARE) * al_lim / kt[WMR_KT_K_I];
+    b_y = kt[WMR_KT_K_IY] > 0 ? (double)(WMR_TRACK_CHI_Y_SHARE) * w_lim / kt[WMR_KT_K_IY]
+                              : 0;
+    for (i = 0; i < 2; ++i) {
+      int dummy = 0;
+      st->trk_chi[i] = wmr_track_clamp(chi_nu[i] + h * sigma * z[i], b_nu[i], &dummy);
+      st->trk_nuf[i] = nuf[i] + h * nd[i];
+      /* the observer's prediction for the next sample: the plant (13) under tau, whose
+       * wheel accelerations are G (tau - tau0) (tau0 accelerates nothing, record T1) */
+      st->trk_wh[i] = xh[3 + i] + h * (dyn[6 + 2 * i] * (t[0] - dyn[4])
+                                       + dyn[7 + 2 * i] * (t[1] - dyn[5]));
+    }
+    {
+      int dummy = 0;
+      st->trk_chi[2] = wmr_track_clamp(chi_y + h * sigma * err[5], b_y, &dummy);
+    }
+    if (!wmr_track_finite(st->trk_wh, 2) || !wmr_track_finite(st->trk_nuf, 2)) {
+      /* a prediction that overflowed restarts from the measurement next time */
+      st->trk_init = 0;
+    } else {
+      st->trk_init = 1;
+    }
+    if (diag != 0) {
+      diag[WMR_TDIAG_EX] = err[0];
+      diag[WMR_TDIAG_EY] = err[1];
+      diag[WMR_TDIAG_ETH] = err[2];
+      diag[WMR_TDIAG_VF] = nuf[0];
+      diag[WMR_TDIAG_WF] = nuf[1];
+      diag[WMR_TDIAG_ZV] = z[0];
+      diag[WMR_TDIAG_ZW] = z[1];
+      diag[WMR_TDIAG_SIGMA] = sigma;
+      diag[WMR_TDIAG_V] = V[0];
+      diag[WMR_TDIAG_FLAGS] = (double)((hit_w ? WMR_TRACK_FLAG_TURN : 0)
+                                        | (hit_v ? WMR_TRACK_FLAG_SPEED : 0)
+                                        | (hit_a ? WMR_TRACK_FLAG_ACCEL : 0)
+                                        | (sigma < 1 ? WMR_TRACK_FLAG_TORQUE : 0));
+    }
+  }
+  return status;
+}
+
 int wmr_track_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], const double ref[10], double tau[2], double *diag)
 {
-  double out_tau[WMR_NTAU] = {0, 0};
-  double out_diag[WMR_NDIAG_TRACK] = {0};
+  double t[2] = {0, 0};
   int status = WMR_OK, i;
   if (ctx == 0 || ctx->valid != WMR_CTX_VALID || st == 0 || st->valid != WMR_STATE_VALID
       || x == 0 || ref == 0 || tau == 0 || !(ctx->h > 0)) {
@@ -402,140 +569,34 @@ int wmr_track_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], const d
   } else {
     const double *kt = ctx->kt;
     const double h = ctx->h;
-    double xh[WMR_NX], cmd[4], err[6], nu[2], dyn[12], bud[5], V[1];
-    double wh[2], nuf[2], chi_nu[2], chi_y, tau_b, a_lim, w_lim, ww_lim, v_lim, cc;
-    double wc, vc, dvc, dwc, nd[2], z[2], a[2], t[2], sigma = 1;
-    int hit_w = 0, hit_v = 0, hit_a = 0;
+    double xh[WMR_NX], cmd[4], err[6], nu[2], dyn[10], bud[5], V[1], chi_y;
     /* 1. wheel speeds: the observer's prediction corrected toward the measurement */
+    for (i = 0; i < WMR_NX; ++i) xh[i] = x[i];
     if (st->trk_init) {
       double g = h * kt[WMR_KT_L_W];
       if (g > 1) {
         g = 1;
       }
       for (i = 0; i < 2; ++i) {
-        wh[i] = st->trk_wh[i] + g * (x[3 + i] - st->trk_wh[i]);
+        xh[3 + i] = st->trk_wh[i] + g * (x[3 + i] - st->trk_wh[i]);
       }
-    } else {
-      wh[0] = x[3];
-      wh[1] = x[4];
     }
-    for (i = 0; i < 3; ++i) xh[i] = x[i];
-    xh[3] = wh[0];
-    xh[4] = wh[1];
     chi_y = st->trk_init ? st->trk_chi[2] : 0;
     /* 2. the model's quantities at this sample */
     (void)wmr_track_kernel_eval(xh, ref, ctx->p, kt, &chi_y, cmd, err, nu, dyn, bud, V);
-    if (st->trk_init) {
-      nuf[0] = st->trk_nuf[0];
-      nuf[1] = st->trk_nuf[1];
-      chi_nu[0] = st->trk_chi[0];
-      chi_nu[1] = st->trk_chi[1];
-    } else {
-      nuf[0] = nu[0];
-      nuf[1] = nu[1];
-      chi_nu[0] = 0;
-      chi_nu[1] = 0;
-    }
-    /* 3. budgets of the torque limit (+inf: none) and of the motor line */
-    tau_b = ctx->lim[WMR_LIM_TAU_MAX];
-    ww_lim = (double)HUGE_VAL;
-    if (ctx->lim[WMR_LIM_TAU_STALL] > 0) {
-      double share = (double)(WMR_TRACK_STALL_SHARE) * ctx->lim[WMR_LIM_TAU_STALL];
-      if (share < tau_b) {
-        tau_b = share;
-      }
-      ww_lim = (double)(WMR_TRACK_WHEEL_FRACTION) * ctx->lim[WMR_LIM_OMEGA_FREE]
-               * (1 - tau_b / ctx->lim[WMR_LIM_TAU_STALL]);
-      if (!(ww_lim > 0)) {
-        ww_lim = 0;
-      }
-    }
-    a_lim = (double)(WMR_TRACK_PHI_A) * tau_b / bud[0];
-    cc = fabs(bud[2]);
-    w_lim = cc > 0 ? sqrt((double)(WMR_TRACK_PHI_C) * tau_b / cc) : (double)HUGE_VAL;
-    if (ww_lim < (double)HUGE_VAL) {
-      double wl = (double)(WMR_TRACK_TURN_SHARE) * ww_lim / bud[4];
-      if (wl < w_lim) {
-        w_lim = wl;
-      }
-    }
-    /* the virtual control within the heading-rate and wheel-speed limits */
-    wc = wmr_track_clamp(cmd[1], w_lim, &hit_w);
-    v_lim = (double)HUGE_VAL;
-    if (ww_lim < (double)HUGE_VAL) {
-      v_lim = (ww_lim - bud[4] * fabs(wc)) / bud[3];
-      if (!(v_lim > 0)) {
-        v_lim = 0;
-      }
-    }
-    vc = wmr_track_clamp(cmd[0], v_lim, &hit_v);
-    dvc = hit_v ? 0 : cmd[2];
-    dwc = hit_w ? 0 : cmd[3];
-    /* command filter within the acceleration budgets */
-    nd[0] = wmr_track_clamp(dvc + kt[WMR_KT_L_F] * (vc - nuf[0]), a_lim, &hit_a);
-    nd[1] = wmr_track_clamp(dwc + kt[WMR_KT_L_F] * (wc - nuf[1]),
-                        (double)(WMR_TRACK_PHI_W) * tau_b / bud[1], &hit_a);
-    /* 4. the dynamic step: commanded body acceleration, its torques */
-    for (i = 0; i < 2; ++i) {
-      z[i] = nu[i] - nuf[i];
-      a[i] = nd[i] - kt[WMR_KT_K_V] * z[i] - kt[WMR_KT_K_I] * chi_nu[i] + err[3 + i];
-    }
-    t[0] = dyn[0] * a[0] + dyn[1] * a[1] + dyn[4];
-    t[1] = dyn[2] * a[0] + dyn[3] * a[1] + dyn[5];
-    /* 5. the contract: every wheel within tau_max and the motor line */
-    if (!wmr_track_finite(t, 2) || !wmr_track_finite(cmd, 4) || !wmr_track_finite(err, 6)) {
-      status = WMR_E_NONFINITE_OUTPUT;
-    } else {
-      status = wmr_apply_limits(ctx, x, t, &sigma);
-    }
-    if (status == WMR_OK) {
-      /* 6. the state, advanced only on success */
-      double b_nu[2], b_y;
-      b_nu[0] = (double)(WMR_TRACK_CHI_NU_SHARE) * a_lim / kt[WMR_KT_K_I];
-      b_nu[1] = (double)(WMR_TRACK_CHI_NU_SHARE) * (double)(WMR_TRACK_PHI_W) * tau_b
-                / bud[1] / kt[WMR_KT_K_I];
-      b_y = kt[WMR_KT_K_IY] > 0 ? (double)(WMR_TRACK_CHI_Y_SHARE) * w_lim / kt[WMR_KT_K_IY]
-                                : 0;
-      for (i = 0; i < 2; ++i) {
-        int dummy = 0;
-        st->trk_chi[i] = wmr_track_clamp(chi_nu[i] + h * sigma * z[i], b_nu[i], &dummy);
-        st->trk_nuf[i] = nuf[i] + h * nd[i];
-        /* the observer's prediction for the next sample: the plant (13) under tau */
-        st->trk_wh[i] = wh[i] + h * (dyn[10 + i] + dyn[6 + 2 * i] * t[0] + dyn[7 + 2 * i] * t[1]);
-      }
-      {
-        int dummy = 0;
-        st->trk_chi[2] = wmr_track_clamp(chi_y + h * sigma * err[5], b_y, &dummy);
-      }
-      if (!wmr_track_finite(st->trk_wh, 2) || !wmr_track_finite(st->trk_nuf, 2)) {
-        /* a prediction that overflowed restarts from the measurement next time */
-        st->trk_init = 0;
-      } else {
-        st->trk_init = 1;
-      }
-      out_tau[0] = t[0];
-      out_tau[1] = t[1];
-      out_diag[WMR_TDIAG_EX] = err[0];
-      out_diag[WMR_TDIAG_EY] = err[1];
-      out_diag[WMR_TDIAG_ETH] = err[2];
-      out_diag[WMR_TDIAG_VF] = nuf[0];
-      out_diag[WMR_TDIAG_WF] = nuf[1];
-      out_diag[WMR_TDIAG_ZV] = z[0];
-      out_diag[WMR_TDIAG_ZW] = z[1];
-      out_diag[WMR_TDIAG_SIGMA] = sigma;
-      out_diag[WMR_TDIAG_V] = V[0];
-      out_diag[WMR_TDIAG_FLAGS] = (double)((hit_w ? WMR_TRACK_FLAG_TURN : 0)
-                                            | (hit_v ? WMR_TRACK_FLAG_SPEED : 0)
-                                            | (hit_a ? WMR_TRACK_FLAG_ACCEL : 0)
-                                            | (sigma < 1 ? WMR_TRACK_FLAG_TORQUE : 0));
+    status = wmr_track_finish(ctx, st, x, xh, cmd, err, nu, dyn, bud, V, chi_y, t, diag);
+  }
+  if (status != WMR_OK) {
+    /* safe outputs (the state was not advanced) */
+    t[0] = 0;
+    t[1] = 0;
+    if (diag != 0) {
+      for (i = 0; i < WMR_NDIAG_TRACK; ++i) diag[i] = 0;
     }
   }
   if (tau != 0) {
-    tau[0] = out_tau[0];
-    tau[1] = out_tau[1];
-  }
-  if (diag != 0) {
-    for (i = 0; i < WMR_NDIAG_TRACK; ++i) diag[i] = out_diag[i];
+    tau[0] = t[0];
+    tau[1] = t[1];
   }
   return status;
 }

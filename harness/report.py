@@ -17,14 +17,16 @@ from derive import params as P
 from . import csim, metrics
 from .scenarios import (AICARDI_GAINS, BASELINE, INNER_KW, KANAYAMA_GAINS, NOISE_POWER,
                         NOISE_SEED, POSTURE_HORIZON, SCENARIOS, scenario)
-from .sim import TAU_MAX_SIM
+from .sim import TAU_MAX_SIM, TAU_MAX_TRACTION
 
 DOC = csim.ROOT / "docs" / "results.md"
 CTRL_NAME = {"paper": "paper", "exact": "exact", "kanayama": "Kanayama", "aicardi": "Aicardi",
              "exact_raw": "exact raw, singularity test",
              "exact_dmin": "exact raw, abs(D) < 1e-6 (former guard)",
              "robust": "robust (extension)",
-             "robust_sat": f"robust (extension), {TAU_MAX_SIM:g} N m limit"}
+             "robust_sat": f"robust (extension), {TAU_MAX_SIM:g} N m limit",
+             "track": f"tracking mode (shipped), {TAU_MAX_TRACTION:g} N m, wrapped heading",
+             "exact_lim": f"exact, posture mode under {TAU_MAX_TRACTION:g} N m (planned approach)"}
 
 
 def _ctrl_name(name, ctrl):
@@ -196,14 +198,17 @@ def _two_plants(w, summary, smj, trac):
       "`tests/test_mujoco.py`); with a real floor every Sec. 6 start spins the wheels out:")
     w("")
     w("| trajectory | quantity | paper's Table 3 | exact, derived | exact, MuJoCo | robust "
-      f"{TAU_MAX_SIM:g} N m, derived | robust {TAU_MAX_SIM:g} N m, MuJoCo |")
-    w("|---|---|---|---|---|---|---|")
+      f"{TAU_MAX_SIM:g} N m, derived | robust {TAU_MAX_SIM:g} N m, MuJoCo | tracking mode "
+      f"{TAU_MAX_TRACTION:g} N m, derived | tracking mode {TAU_MAX_TRACTION:g} N m, MuJoCo |")
+    w("|---|---|---|---|---|---|---|---|---|")
     for name in ("circle", "lemniscate"):
         for q, key in (("x (m)", "x"), ("y (m)", "y"), ("theta (rad)", "theta")):
             w(f"| {name} | {q} | {t3_value(name, key):g} | {_fmt(summary[name]['exact']['rmse_' + key])} "
               f"| {_fmt(smj[name]['exact']['rmse_' + key])} | "
               f"{_fmt(summary[name]['robust_sat']['rmse_' + key])} | "
-              f"{_fmt(smj[name]['robust_sat']['rmse_' + key])} |")
+              f"{_fmt(smj[name]['robust_sat']['rmse_' + key])} | "
+              f"{_fmt(summary[name]['track']['rmse_' + key])} | "
+              f"{_fmt(smj[name]['track']['rmse_' + key])} |")
     w("")
     w("RMSE over the run until it stops (a diverged MuJoCo run stops early, so its RMSE "
       "covers only the first fraction of a second).")

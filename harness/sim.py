@@ -6,7 +6,8 @@ library's singularity test (``exact_raw``) and with the former |D| < 1e-6 thresh
 (``exact_dmin``), and the scenario's baseline, in double; and the same without the baseline
 with the float controller (for the float-vs-double check, ``build/sim/float_check.json``).
 On the tracking scenarios also the ``robust`` extension (our design, not the paper's),
-unlimited and with 1.5 N m per wheel (``robust_sat``).  Every double run again on MuJoCo
+unlimited and with 1.5 N m per wheel (``robust_sat``), and the tracking mode at 0.5 N m
+(``track``); on the posture scenarios the posture mode at 0.5 N m (``exact_lim``).  Every double run again on MuJoCo
 (:data:`MUJOCO`: the paper robot of ``robots/``, floor friction 1; ``summary_mujoco.json``).
 The tracking mode's target runs on MuJoCo (:mod:`harness.targets`, ``targets.json``).
 Runs go two at a time (one per core); each writes
@@ -27,26 +28,34 @@ from .scenarios import BASELINE, SCENARIOS, TAU_MAX_LIMITED, scenario
 OUT = csim.ROOT / "build" / "sim"
 
 
+#: torque limit per wheel of the limited ``robust`` run of ``make sim`` (N m)
+TAU_MAX_SIM = TAU_MAX_LIMITED
+#: the Table 1 robot's traction-limited torque under acceleration at floor friction 1 (N m),
+#: the limit of the shipped modes' runs (``track``, ``exact_lim``)
+TAU_MAX_TRACTION = 0.5
+
+
 #: Posture variants of ``make sim`` beside the controllers: label -> (controller, overrides).
 #: ``exact`` on a posture scenario is the shipped posture mode (wmr_posture_step, wheel
 #: speeds from successive poses); ``exact_raw`` the law (62)/(69) alone with the library's
 #: singularity test on the measured speeds; ``exact_dmin`` the same with the former
-#: absolute threshold |D| < 1e-6 (emulated by the harness).
+#: absolute threshold |D| < 1e-6 (emulated by the harness); ``exact_lim`` the posture mode
+#: under the traction-limited torque (its planned approach), the heading wrapped.
 POSTURE_VARIANTS = {
+    "exact_lim": ("exact", {"tau_max": TAU_MAX_TRACTION, "heading_sensor": "wrapped"}),
     "exact_raw": ("exact", {"posture_mode": "raw", "speed_estimate": "measured"}),
     "exact_dmin": ("exact", {"posture_mode": "raw", "speed_estimate": "measured",
                              "d_min": 1e-6}),
 }
 
 
-#: torque limit per wheel of the limited ``robust`` run of ``make sim`` (N m)
-TAU_MAX_SIM = TAU_MAX_LIMITED
-
-#: Tracking runs of the ``robust`` extension (our design, not the paper's): label ->
-#: (controller, overrides); ``robust_sat`` with the per-wheel limit TAU_MAX_SIM.
+#: Tracking runs of the extensions (our design, not the paper's): label -> (controller,
+#: overrides); ``robust_sat`` with the per-wheel limit TAU_MAX_SIM; ``track`` the shipped
+#: tracking mode under the traction-limited torque, the heading wrapped.
 TRACKING_VARIANTS = {
     "robust": ("robust", {}),
     "robust_sat": ("robust", {"tau_max": TAU_MAX_SIM}),
+    "track": ("track", {"tau_max": TAU_MAX_TRACTION, "heading_sensor": "wrapped"}),
 }
 
 

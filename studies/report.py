@@ -197,6 +197,37 @@ def _posture_goals(entries, lines):
     lines.append("")
 
 
+def _posture_limited(entries, lines):
+    lines += ["## Posture under limits, on MuJoCo", "",
+              "The library's posture mode (`wmr_posture_step`) on a context with a torque limit "
+              "below what the floor passes: its planned approach (turn, drive, turn within the "
+              "tracking mode's limits) tracked by `wmr_track_step`. The robot of `robots/` on "
+              "MuJoCo, wheel speeds from encoders, the heading wrapped, goals x_g, y_g uniform in "
+              "[-3, 3] m with any heading, starts within 2 m (a +-1.41 m box) with any heading, "
+              "at rest. **held**: within 1 cm / 1 deg at some row, never farther than "
+              f"{100 * HOLD_TOL:g} cm after that, within the tolerance at the last row; **by 90 "
+              "s**: held and first within the tolerance by 90 s.", "",
+              "| study | variant | floor mu | abs(tau) max [N m] | pairs | horizon [s] | held % | "
+              "held, reached by 90 s % | diverged | reached at p50 / max [s] | max error after "
+              "reach max [m] | table |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for p, tab, prov in entries:
+        c = _cols(tab)
+        st = prov["study"]
+        for v in dict.fromkeys(c["variant"].tolist()):
+            s = c["variant"] == v
+            ever, held, fin = _hold_stats(c, s)
+            ra = c["reached_at"][s].astype(float)
+            by90 = held & (np.nan_to_num(ra, nan=np.inf) <= 90.0)
+            lines.append(f"| {st['name']} | {v} | {st['overrides'].get('mu', 1.0):g} | "
+                         f"{st['overrides'].get('tau_max', 0.0):g} | {int(s.sum())} | "
+                         f"{st['horizon']:g} | {100 * held.mean():.1f} | {100 * by90.mean():.1f} | "
+                         f"{int(c['diverged'][s].sum())} | "
+                         f"{_f(float(np.nanmedian(ra)) if np.isfinite(ra).any() else None)} / "
+                         f"{_f(float(np.nanmax(ra)) if np.isfinite(ra).any() else None)} | "
+                         f"{_f(float(fin.max()) if fin.size else None)} | `{p.name}` |")
+    lines.append("")
+
+
 def _reference(st):
     """The reference of a mismatch study, in the words of the table."""
     where = ", MuJoCo" if st["overrides"].get("plant") == "mujoco" else ""
@@ -316,6 +347,9 @@ def main(out=None):
             _posture(sorted(found[name], key=lambda e: e[1].num_rows), lines, name)
     if "posture_goals" in found:
         _posture_goals(found["posture_goals"][-1:], lines)
+    lim = [e for k in sorted(found) if k.startswith("posture_limited_") for e in found[k][-1:]]
+    if lim:
+        _posture_limited(lim, lines)
     mm = [e for k in sorted(found) if k.startswith("mismatch_") for e in found[k][-2:]]
     if mm:
         _mismatch(mm, lines)
@@ -323,6 +357,13 @@ def main(out=None):
         _levels(found["saturation"], lines, "Torque saturation",
                 "circle (74) from perturbed starts (+-0.2 m, +-0.3 rad around the Sec. 6 start), "
                 "no noise, 20 s, abs(tau) <= tau_max per wheel (0 = none).", "tau_max", "tau_max [N m]")
+    for key, ref in (("saturation_track_circle", "circle (74), heading 5 rad/s"),
+                     ("saturation_track_lemniscate", "lemniscate (75), heading 5 rad/s")):
+        if key in found:
+            _levels(found[key], lines, f"The tracking mode under torque limits: {ref}",
+                    "the derived plant, the tracking mode (`wmr_track_step`) with the limit on "
+                    "its context, from perturbed starts (+-1 m, any heading around the Sec. 6 "
+                    "start), the heading wrapped, no noise, 60 s.", "tau_max", "tau_max [N m]")
     if "noise" in found:
         _levels(found["noise"], lines, "Measurement noise",
                 "lemniscate (75), Sec. 6 start, 20 s; band-limited white noise on both wheel-speed "

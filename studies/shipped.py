@@ -23,6 +23,12 @@
 ``mismatch_mujoco``  circle tracking under +-rel parameter mismatch on MuJoCo, without a
                 limit and at the paper robot's traction-limited torque under
                 acceleration (0.5 N m at friction 1, docs/results.md "Traction").
+``mismatch_track_mujoco`` the tracking mode under +-20 % mismatch on MuJoCo at 0.5 N m.
+``saturation_track*`` the tracking mode on the derived plant from perturbed starts at
+                0.15-1.5 N m (circle, lemniscate).
+``posture_limited_*`` the posture mode under the torque a floor passes (its planned
+                approach), on MuJoCo with encoders and a wrapped heading, random goals and
+                starts within 2 m: the paper robot and the Burger, floor friction 1 and 0.3.
 """
 from __future__ import annotations
 
@@ -149,7 +155,82 @@ def mismatch_tangent(cases=500, rel=0.2, controllers=BACKSTEPPING_VARIANTS, hori
                             "x0": x0})
 
 
+#: the torque limit per wheel of the limited posture studies: below what the floor passes
+#: under acceleration (docs/results.md "Traction"; the Burger: below the 0.069 N m that tips it)
+POSTURE_LIMIT = {("paper", 1.0): 0.5, ("paper", 0.3): 0.15, ("burger", 1.0): 0.06,
+                 ("burger", 0.3): 0.06}
+LIMITED_SEED = 20261217
+
+
+def _robot_overrides(robot):
+    """The scenario fields of a robot of robots/ (its p, axle inertias, motor, encoder)."""
+    sc = hs.with_robot(hs.scenario("forward_parking", "exact"), robot)
+    out = {"robot": robot, "p": list(sc.p), "wheel_J": sc.wheel_J, "rotor_J": sc.rotor_J,
+           "motor": list(sc.motor), "encoder": sc.encoder or 4096}
+    return out
+
+
+def posture_limited(robot="paper", mu=1.0, cases=500, controllers=("exact:park", "exact:park:float"),
+                    horizon=120.0, chunk=25):
+    """The posture mode under the torque a floor passes, on MuJoCo, with encoders and a
+    wrapped heading: random goals (x_g, y_g in [-3, 3] m) and starts within 2 m of them
+    (a +-1.41 m box), any headings."""
+    over = {"plant": "mujoco", "mu": float(mu), "tau_max": POSTURE_LIMIT[(robot, float(mu))],
+            "heading_sensor": "wrapped", **_robot_overrides(robot)}
+    tag = f"{robot}" + ("" if float(mu) == 1.0 else f"_mu{int(round(10 * mu)):02d}")
+    return Study(f"posture_limited_{tag}", "forward_parking", tuple(controllers),
+                 {"kind": "random_goals", "n": int(cases), "seed": LIMITED_SEED,
+                  "goal_half_width": 3.0, "start_radius": 2.0 / math.sqrt(2.0)},
+                 horizon=float(horizon), chunk=chunk, overrides=over)
+
+
+def posture_limited_paper(cases=500, **kw):
+    return posture_limited("paper", 1.0, cases, **kw)
+
+
+def posture_limited_burger(cases=500, **kw):
+    return posture_limited("burger", 1.0, cases, **kw)
+
+
+def posture_limited_paper_mu03(cases=200, controllers=("exact:park",), **kw):
+    return posture_limited("paper", 0.3, cases, controllers, **kw)
+
+
+def posture_limited_burger_mu03(cases=200, controllers=("exact:park",), **kw):
+    return posture_limited("burger", 0.3, cases, controllers, **kw)
+
+
+def mismatch_track_mujoco(cases=500, rel=0.2, controllers=("track",), horizon=60.0, chunk=25,
+                          tau_max=(TAU_MAX_TRACTION,)):
+    """The tracking mode under +-rel mismatch of all five parameters on MuJoCo, at the
+    paper robot's traction-limited torque, with encoders and a wrapped heading: the Sec. 6
+    circle from the Sec. 6 start."""
+    return _mismatch_study("mismatch_track_mujoco", "circle", cases, rel, controllers, horizon,
+                           chunk, tau_max, {"noise_power": [0.0, 0.0], "heading_sensor": "wrapped",
+                                            "encoder": 4096, **MUJOCO})
+
+
+def saturation_track(cases=500, controllers=("track",), horizon=60.0, chunk=100, scenario="circle"):
+    """The tracking mode on the derived plant from perturbed Sec. 6 starts (+-1 m, +-pi) at
+    torque limits 0.15-1.5 N m, heading wrapped: divergences and the error at the end."""
+    return Study(f"saturation_track_{scenario}", scenario, tuple(controllers),
+                 {"kind": "start_offsets", "n": int(cases), "radius": 1.0, "heading": math.pi,
+                  "seed": 17},
+                 levels={"tau_max": [1.5, 1.0, 0.5, 0.15]}, horizon=float(horizon), chunk=chunk,
+                 overrides={"noise_power": [0.0, 0.0], "heading_sensor": "wrapped"})
+
+
+def saturation_track_lemniscate(cases=500, **kw):
+    return saturation_track(cases, scenario="lemniscate", **kw)
+
+
 SHIPPED = {"posture": posture, "posture_hold": posture_hold, "posture_goals": posture_goals, "mismatch": mismatch,
            "mismatch_period": mismatch_period, "mismatch_lemniscate": mismatch_lemniscate,
            "mismatch_tangent": mismatch_tangent, "saturation": saturation, "noise": noise,
-           "posture_mujoco": posture_mujoco, "mismatch_mujoco": mismatch_mujoco}
+           "posture_mujoco": posture_mujoco, "mismatch_mujoco": mismatch_mujoco,
+           "posture_limited_paper": posture_limited_paper,
+           "posture_limited_burger": posture_limited_burger,
+           "posture_limited_paper_mu03": posture_limited_paper_mu03,
+           "posture_limited_burger_mu03": posture_limited_burger_mu03,
+           "mismatch_track_mujoco": mismatch_track_mujoco, "saturation_track": saturation_track,
+           "saturation_track_lemniscate": saturation_track_lemniscate}

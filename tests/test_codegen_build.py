@@ -53,7 +53,7 @@ int wmr_wheel_speeds(const double x[5], const double pose_prev[3], const double 
 #: the functions of the context file (no kernel of their own)
 CTX_API = ("wmr_init", "wmr_set_goal", "wmr_set_park", "wmr_set_period", "wmr_state_init",
            "wmr_set_torque_limit", "wmr_set_motor", "wmr_set_track_gains",
-           "wmr_set_track_period", "wmr_apply_limits")
+           "wmr_set_track_period", "wmr_apply_limits", "wmr_track_limits")
 MACROS = {"WMR_NX": "5", "WMR_NREF": "10", "WMR_NP": "5", "WMR_NK": "5", "WMR_NTAU": "2",
           "WMR_NDIAG": "7", "WMR_NZ": "5", "WMR_NRP": "4", "WMR_DIAG_D": "0",
           "WMR_DIAG_XI1E": "1", "WMR_DIAG_Z1": "2", "WMR_DIAG_Z2": "3", "WMR_DIAG_Z3": "4",

@@ -250,7 +250,10 @@ def test_overflow_gives_nonfinite_output(lib, name, real):
             v = huge * pattern[:port.size]
             if port.name in ("goal", "pose_prev"):   # opposite to x: the differences overflow
                 v = -v
-            ins[j][0, :] = np.abs(v) if port.name in ("p", "k") else v
+            # ports that must be positive (parameters, gains, the approach's limits) stay so
+            positive = port.name in ("p", "k") or any(r[0] == port.name and r[2] == "pos"
+                                                     for r in spec.rules)
+            ins[j][0, :] = np.abs(v) if positive else v
             if port.name == "p":       # a huge d would be refused (I < m d^2)
                 ins[j][0, port.names.index("d")] = 0.0
     status, outs = lib.call(name, ins, real)

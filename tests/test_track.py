@@ -254,3 +254,135 @@ def test_the_paper_laws_clipped_diverge_where_the_tracking_mode_does_not():
     tr = batch.run(_cases(base + ["controller=track"]))
     assert ex["diverged"][0] or ex["final_position_error"][0] > 0.1
     assert not tr["diverged"][0] and tr["final_position_error"][0] < 0.03
+
+
+# ----------------------------------------------------------------------------- posture under limits
+def _approach(api, pose, goal, lim, d):
+    plan, T = (api.ct * 9)(), (api.ct * 1)()
+    st = api.fn("approach_plan")(api.arr(pose), api.arr(goal), api.arr(lim), api.arr([d]), plan,
+                                 T)
+    return st, np.array(plan[:], float), float(T[0])
+
+
+def _ref_at(api, plan, t):
+    ref = (api.ct * 10)()
+    assert api.fn("approach_ref")(api.arr([t]), api.arr(plan), ref) == OK
+    return np.array(ref[:], float)
+
+
+def test_a_planned_approach_ends_at_the_goal_within_its_limits(lib):
+    """wmr_approach_plan / wmr_approach_ref (double): forward and backward plans end at the
+    goal pose; the jet's rates are the derivatives of its values (central differences);
+    speeds and accelerations stay within PLAN_SHARE of the limits."""
+    api = API(lib, "double")
+    rng = np.random.default_rng(8)
+    lim = [0.4, 1.5, 0.8, 0.3]
+    share = X.PLAN_SHARE
+    for _ in range(40):
+        pose = [rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-math.pi, math.pi)]
+        goal = [rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-math.pi, math.pi)]
+        for d in (1.0, -1.0):
+            st, plan, T = _approach(api, pose, goal, lim, d)
+            assert st == OK and T > 0
+            end = _ref_at(api, plan, T + 1.0)
+            assert math.hypot(end[0] - goal[0], end[3] - goal[1]) < 1e-9
+            assert abs(math.remainder(end[6] - goal[2], 2 * math.pi)) < 1e-9
+            assert np.abs(end[[1, 2, 4, 5, 7, 8]]).max() < 1e-12     # at rest after the plan
+            h = 1e-5
+            for t in rng.uniform(0, T, 20):
+                a, b, c = (_ref_at(api, plan, t + s) for s in (-h, 0.0, h))
+                for j in (0, 1, 3, 4, 6, 7):
+                    assert (c[j] - a[j]) / (2 * h) == pytest.approx(b[j + 1], abs=1e-4)
+                assert math.hypot(b[1], b[4]) <= share * lim[0] * (1 + 1e-9)
+                assert abs(b[7]) <= share * lim[1] * (1 + 1e-9)
+                assert math.hypot(b[2], b[5]) <= share * lim[2] * (1 + 1e-6)
+                assert abs(b[8]) <= share * lim[3] * (1 + 1e-6)
+
+
+def test_track_limits_follow_the_context(api):
+    """wmr_track_limits: finite where the context limits, +inf where it does not; a tighter
+    torque limit gives smaller accelerations; the motor line bounds the speed."""
+    lim = (api.ct * 4)()
+    c = api.ctx()
+    assert api.fn("track_limits")(c, lim) == OK
+    assert all(math.isinf(v) for v in lim[:])
+    c1, c2 = api.ctx(tau_max=0.5), api.ctx(tau_max=0.15, motor=(1.4, 20.0))
+    l1, l2 = (api.ct * 4)(), (api.ct * 4)()
+    assert api.fn("track_limits")(c1, l1) == OK and api.fn("track_limits")(c2, l2) == OK
+    assert math.isinf(l1[0]) and all(math.isfinite(v) for v in l1[1:])
+    assert all(math.isfinite(v) for v in l2[:])
+    assert l2[2] < l1[2] and l2[3] < l1[3] and l2[1] < l1[1]
+    assert api.fn("track_limits")(None, lim) == E_CTX and list(lim) == [0, 0, 0, 0]
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_posture_under_a_limit_parks_from_random_starts_on_the_derived_plant(precision):
+    """wmr_posture_step with 0.5 N m: the Sec. 6 parking starts and random start/goal pairs
+    (within 2 m, any headings) are reached within 1 cm / 1 deg and held, every torque within
+    the limit; without the limit the same starts ask tens of N m (the law (62))."""
+    rng = np.random.default_rng(21)
+    n = 8
+    rows = []
+    for name in ("forward_parking", "parallel_parking"):
+        keys = [f"scenario={name}", "controller=exact", "t_end=90", "tau_max=0.5",
+                "heading=wrapped", f"precision={precision}"]
+        goal = np.column_stack([rng.uniform(-3, 3, n), rng.uniform(-3, 3, n),
+                                rng.uniform(-math.pi, math.pi, n)])
+        r, a = 2 * np.sqrt(rng.uniform(0, 1, n)), rng.uniform(-math.pi, math.pi, n)
+        x0 = np.column_stack([goal[:, 0] + r * np.cos(a), goal[:, 1] + r * np.sin(a),
+                              rng.uniform(-math.pi, math.pi, n), np.zeros(n), np.zeros(n)])
+        goal[0], x0[0] = 0.0, _cases(keys)["x0"][0]        # the Sec. 6 start itself
+        rows.append(batch.run(batch.cases(parse_assignments(keys), n, goal=goal, x0=x0)))
+    for res in rows:
+        assert not res["diverged"].any()
+        assert (res["peak_abs_tau"] <= 0.5 * (1 + 1e-6)).all()
+        assert (res["reached_at"] <= 90).all()
+        assert (res["max_error_after_reach"] <= 0.02).all() and res["held_to_end"].all()
+    free = batch.run(_cases(["scenario=forward_parking", "controller=exact", "t_end=1"]))
+    assert free["peak_abs_tau"][0] > 10       # the check can fail: the law unlimited
+
+
+def _closed_loop(api, c, x0, ref_of_t, t_end, dt=1e-3):
+    """The derived plant (ten Euler sub-steps of wmr_plant, double) under wmr_track_step of
+    ``api``'s build, the heading wrapped as a sensor gives it; returns the final state and
+    the largest torque."""
+    plant = getattr(api.lib, "wmr_plant")
+    plant.restype = ctypes.c_int
+    p = (ctypes.c_double * 5)(*P.table1().as_tuple())
+    s = api.state(c)
+    x = np.array(x0, float)
+    peak = 0.0
+    D = ctypes.c_double
+    for i in range(int(round(t_end / dt))):
+        xm = x.copy()
+        xm[2] = math.atan2(math.sin(x[2]), math.cos(x[2]))
+        st, tau, _ = api.track(c, s, xm, ref_of_t(i * dt))
+        assert st == OK
+        peak = max(peak, float(np.max(np.abs(tau))))
+        td = (D * 2)(*tau)
+        for _ in range(10):
+            xd = (D * 5)(*x)
+            out = (D * 5)()
+            assert plant(xd, td, p, out) == OK
+            x = x + 0.1 * dt * np.array(out[:])
+    return x, peak
+
+
+@pytest.mark.parametrize("real", ["double", "float"])
+def test_a_straight_line_from_any_start(lib, real):
+    """A straight path with its tangent heading (theta_r' = 0: where the paper's law is
+    singular, T0) at 0.15 m/s under 0.5 N m and a motor line, from starts beside, behind
+    and facing away: reached within 1 cm in 40 s, every torque within the limit.  (The
+    Table 1 robot's heading-acceleration budget, 0.32 rad/s^2 from its I = 2.5 kg m^2, bounds
+    how fast a path it joins from any start: at 0.29 m/s a start facing away ends in a
+    heading limit cycle; measured, not claimed.)"""
+    api = API(lib, real)
+    c = api.ctx(tau_max=0.5, motor=(1.4, 20.0))
+    v = 0.15
+
+    def line(t):
+        return [v * t, v, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    for x0 in ([0.0, 0.0, 0.0, 0, 0], [-0.5, 1.2, 2.5, 0, 0], [0.3, -0.4, -3.0, 0, 0]):
+        x, peak = _closed_loop(api, c, x0, line, 40.0)
+        assert peak <= 0.5 + 1e-6
+        assert math.hypot(x[0] - v * 40.0, x[1] - 0.5) < 0.01

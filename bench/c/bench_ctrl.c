@@ -107,6 +107,21 @@ STEP_D(loop_gen_exact_step_diag, wmr_ctrl_exact_step, diag)
 STEP_F(loop_gen_paper_step_f, wmr_ctrl_paper_step_f)
 STEP_F(loop_gen_exact_step_f, wmr_ctrl_exact_step_f)
 
+/* the tracking mode on contexts with a torque limit, a motor line and the period; one state
+ * carried through the calls (its filter, integrators and observer advance) */
+static wmr_ctx tctx[NSET];
+static wmr_state tst;
+static __attribute__((noinline)) void loop_gen_track_step(long n)
+{
+  double tau[2];
+  long i;
+  for (i = 0; i < n; ++i) {
+    const double *r = din[i & (NSET - 1)];
+    (void)wmr_track_step(&tctx[i & (NSET - 1)], &tst, r, r + 5, tau, 0);
+    sink += tau[0] + tau[1];
+  }
+}
+
 #define DIRECT(FN)                                                         \
   do {                                                                     \
     const double *arg[4];                                                  \
@@ -154,6 +169,7 @@ static const struct { const char *name; void (*fn)(long); } IMPLS[] = {
   {"gen_paper_step", loop_gen_paper_step}, {"gen_exact_step", loop_gen_exact_step},
   {"gen_exact_step_diag", loop_gen_exact_step_diag},
   {"gen_paper_step_f", loop_gen_paper_step_f}, {"gen_exact_step_f", loop_gen_exact_step_f},
+  {"gen_track_step", loop_gen_track_step},
   {"direct_paper", loop_direct_paper}, {"direct_exact", loop_direct_exact},
 #ifdef BENCH_KERNELS
   {"kern_paper", loop_kern_paper}, {"kern_exact", loop_kern_exact},
@@ -187,6 +203,14 @@ int main(int argc, char **argv)
   for (i = 0; i < NSET; ++i)
     for (j = 0; j < ROW; ++j) fin[i][j] = (float)din[i][j];
   for (i = 0; i < NSET; ++i) {
+    if (wmr_init(&tctx[i], din[i] + 15, din[i] + 20) != WMR_OK
+        || wmr_set_torque_limit(&tctx[i], 0.5) != WMR_OK
+        || wmr_set_motor(&tctx[i], 1.4, 20.0) != WMR_OK
+        || wmr_set_track_period(&tctx[i], 1e-3) != WMR_OK
+        || wmr_state_init(&tctx[i], &tst) != WMR_OK) {
+      fprintf(stderr, "bench_ctrl: tracking context failed on row %lu\n", (unsigned long)i);
+      return 2;
+    }
     if (wmr_init(&dctx[i], din[i] + 15, din[i] + 20) != WMR_OK ||
         wmr_init_f(&fctx[i], fin[i] + 15, fin[i] + 20) != WMR_OK) {
       fprintf(stderr, "bench_ctrl: wmr_init failed on row %lu\n", (unsigned long)i);

@@ -120,9 +120,10 @@ int wmr_loop_ctrl_init(const wmr_case *c, wmr_loop_ctrl *cs)
         if ((st = wmr_set_period(&cs->c, c->dt_ctrl)) != WMR_OK) return st;
         if ((st = wmr_set_period_f(&cs->cf, (float)c->dt_ctrl)) != WMR_OK) return st;
     }
-    if (c->controller == WMR_LOOP_TRACK) {
-        if ((st = wmr_set_track_period(&cs->c, c->dt_ctrl)) != WMR_OK) return st;
-        if ((st = wmr_set_track_period_f(&cs->cf, (float)c->dt_ctrl)) != WMR_OK) return st;
+    /* the period of the stateful modes (the tracking mode, the posture mode under limits) */
+    if ((st = wmr_set_track_period(&cs->c, c->dt_ctrl)) != WMR_OK) return st;
+    if ((st = wmr_set_track_period_f(&cs->cf, (float)c->dt_ctrl)) != WMR_OK) return st;
+    if (c->controller == WMR_LOOP_TRACK || c->park_mode) {
         if (c->have_track_gains) {
             float ktf[WMR_NKT];
             for (i = 0; i < WMR_NKT; i++) ktf[i] = (float)c->track_gains[i];
