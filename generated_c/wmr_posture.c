@@ -225,7 +225,12 @@ int wmr_posture_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], doubl
         }
       }
     } else if (status == WMR_OK) {
-      int within_outer = err[0] <= park[WMR_PARK_POS_OUT] && err[1] <= park[WMR_PARK_TH_OUT];
+      /* no limit: the approach of a limited context (a state carried over) is not resumed */
+      int within_outer;
+      if (mode == WMR_MODE_APPROACH) {
+        mode = WMR_MODE_LAW;
+      }
+      within_outer = err[0] <= park[WMR_PARK_POS_OUT] && err[1] <= park[WMR_PARK_TH_OUT];
       /* |phi2| = |N / D| of (62) against phi2_park / phi2_turn, compared without dividing
        * (D = 0 included) */
       int ill = !(fabs(dn[1]) <= park[WMR_PARK_PHI2] * fabs(dn[0]));

@@ -386,3 +386,18 @@ def test_a_straight_line_from_any_start(lib, real):
         x, peak = _closed_loop(api, c, x0, line, 40.0)
         assert peak <= 0.5 + 1e-6
         assert math.hypot(x[0] - v * 40.0, x[1] - 0.5) < 0.01
+
+
+def test_a_state_from_a_limited_approach_is_not_resumed_without_a_limit(api):
+    """The posture mode's approach belongs to a limited context: a state left in
+    WMR_MODE_APPROACH, stepped on a context whose limits were removed, runs the paper's law
+    (a mode 0, 1 or 2), never reports the approach (a regression the fuzzer found)."""
+    c = api.ctx(tau_max=0.5)
+    s = api.state(c)
+    st, tau = api.posture(c, s, [1.0, -1.0, 0.5, 0.0, 0.0])
+    assert st == OK
+    mode = ctypes.c_int.from_buffer(s, 4).value      # wmr_state: valid word, then mode
+    assert mode == 3                                  # WMR_MODE_APPROACH
+    assert api.fn("set_torque_limit")(c, api.ct(math.inf)) == OK
+    st, tau = api.posture(c, s, [1.0, -1.0, 0.5, 0.0, 0.0])
+    assert st == OK and ctypes.c_int.from_buffer(s, 4).value in (0, 1, 2)
