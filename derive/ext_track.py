@@ -120,7 +120,6 @@ chi_y = sp.Symbol("chi_y", real=True)
 a_v, a_w = sp.symbols("a_v a_w", real=True)          # commanded body accelerations
 z_v, z_w = sp.symbols("z_v z_w", real=True)          # velocity errors nu - nu_f
 chi_v, chi_w = sp.symbols("chi_v chi_w", real=True)  # their integrals
-e_th = sp.Symbol("e_theta", real=True)
 
 
 def body_velocity():
