@@ -135,7 +135,9 @@ def seed_corpus(path=CORPUS):
         blobs.append(_encode(0x40 | sel, [-p[0]] + p[1:] + k + x + ref, dbl))   # refused init
         blobs.append(_encode(0x40 | sel, p + k + [float("nan")] + x[1:] + ref, dbl))
         blobs.append(bytes([0x40 | 0x08 | sel]) + bytes(range(200)))          # garbage image
-        blobs.append(bytes([0x40 | 0x18 | sel]) + bytes(200))                 # zeros, marked valid
+        blobs.append(bytes([0x40 | 0x08 | sel]) + bytes(200))                 # zeros: before init
+        for pick in (0, 7, 45, 79):                                           # changed after init
+            blobs.append(_encode(0x40 | 0x10 | sel, p + k + x + ref, dbl) + bytes([pick, 0, 0x40]))
     # posture mode (selector bits 6 and 5): p, k, goal, park, period, four states
     from derive import params as P
     pk = list(P.table1().as_tuple()) + list(P.table2("posture").as_tuple())
@@ -144,8 +146,6 @@ def seed_corpus(path=CORPUS):
     near = [1.001, -2.002, 0.701, 0.01, -0.01]
     far = [-1.0, 1.0, 2.0, 0.0, 0.0]
     side = [1.0 - 2.0 * math.sin(0.7), -2.0 + 2.0 * math.cos(0.7), 0.7, 0.0, 0.0]   # turns first
-    header = (common.ROOT / "generated_c" / "wmr.h").read_text()
-    valid_word = int(re.search(r"#define WMR_STATE_VALID (0x[0-9a-fA-F]+)u", header).group(1), 16)
     for sel in (0x00, 0x02, 0x04, 0x06):
         dbl = not (sel & 2)
         body = pk + goal + park + [1e-3] + far + near + near + far
@@ -156,10 +156,10 @@ def seed_corpus(path=CORPUS):
             + near + far
         blobs.append(_encode(0x60 | sel, bad, dbl))                              # bad setters, NaN
         blobs.append(bytes([0x60 | 0x08 | sel]) + bytes(range(64)))              # garbage state
-        blobs.append(bytes([0x60 | 0x18 | sel]) + bytes(range(255, 191, -1)))    # marked valid
-        # a garbage image that holds the validity word by itself (mode LAW, no pose)
-        image = struct.pack("<III", valid_word, 0, 0) + bytes(52 if dbl else 28)
-        blobs.append(bytes([0x60 | 0x08 | sel]) + image + _encode(0, body, dbl)[1:])
+        blobs.append(bytes([0x60 | 0x08 | sel]) + bytes(200))                    # zeros: before init
+        for which, field in ((1, 0), (1, 3), (0, 0), (0, 3), (0, 12)):        # changed after init
+            blobs.append(_encode(0x60 | 0x10 | sel, body, dbl)
+                         + bytes([which, field, 1, 0, 0x08]))
     # robust variant (selector bit 4, bits 5, 6 clear): x, ref, p, k, g, cs, lim
     spec = model.function("ctrl_robust")
     names = [q.name for q in spec.inputs]

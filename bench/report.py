@@ -150,20 +150,47 @@ def _cycles(cy, m):
     return lines
 
 
-def _pil(p):
+#: The step function each PIL scenario calls on the target (harness/c/pil_ctrl.c).
+PIL_STEP = {"circle": "wmr_ctrl_exact_step_f", "forward_parking": "wmr_posture_step_f"}
+
+
+def _pil(p, cy=None):
     lines = ["## Processor-in-the-loop (`make pil`)", "",
              "The float step functions on QEMU `mps2-an386` (firmware `harness/c/pil_fw.c`, "
              "UART0), in closed loop with the host plant (RK4 of the closed loop, `wmr_loop_rk4`, 1 ms, "
              "zero-order hold), against the same controller code compiled for the host "
-             f"(float). Tolerance on the position deviation: {p['tol_m']:g} m.", "",
-             "| scenario | periods | max position deviation [m] | max heading deviation [rad] "
-             "| max torque deviation [N m] | status mismatches | verdict |",
-             "|---|---|---|---|---|---|---|"]
+             f"(float). Tolerance on the position deviation: {p['tol_m']:g} m. QEMU runs with "
+             "`-icount shift=0` and the firmware restarts SysTick before each call, so the ticks "
+             "of every call are the same in every run; instructions per call = ticks x the "
+             "instructions per tick of a calibration block of nops run by the firmware "
+             "(resolution one tick, 40 instructions, per call; the mean over the run is finer).",
+             "", "| scenario | step on the target | periods | max position deviation [m] | "
+             "max heading deviation [rad] | max torque deviation [N m] | status mismatches | "
+             "instructions/call, mean / largest | verdict |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for n, r in p["scenarios"].items():
-        lines.append(f"| {n} | {r['steps']} | {r['max_position_deviation_m']:.3g} | "
+        ipc = (f"{r['instructions_per_call_mean']:.0f} / {r['instructions_per_call_max']:.0f}"
+               if "instructions_per_call_mean" in r else "-")
+        lines.append(f"| {n} | `{PIL_STEP.get(n, '?')}` | {r['steps']} | "
+                     f"{r['max_position_deviation_m']:.3g} | "
                      f"{r['max_heading_deviation_rad']:.3g} | {r['max_torque_deviation_Nm']:.3g} | "
-                     f"{r['status_mismatches']} | {_met(r['within_tol'])} |")
+                     f"{r['status_mismatches']} | {ipc} | {_met(r['within_tol'])} |")
     lines.append("")
+    steps = (cy or {}).get("steps", {})
+    rows = [(n, r, steps[PIL_STEP[n]]) for n, r in p["scenarios"].items()
+            if PIL_STEP.get(n) in steps and "instructions_per_call_mean" in r]
+    if rows:
+        lines += ["Against the estimate of the section above (llvm-mca's CPI of the step's code "
+                  "applied to the instructions executed):", "",
+                  "| step | PIL instructions/call (closed loop, mean) | QEMU instructions/call "
+                  "(benchmark inputs) | llvm-mca CPI | est. cycles/call from PIL | us at "
+                  f"{cy['f_cpu_hz'] / 1e6:.0f} MHz |", "|---|---|---|---|---|---|"]
+        for n, r, f in rows:
+            cyc = f["mca_cpi"] * r["instructions_per_call_mean"]
+            lines.append(f"| `{PIL_STEP[n]}` ({n}) | {r['instructions_per_call_mean']:.0f} | "
+                         f"{f['qemu_instructions_per_call']:.0f} | {f['mca_cpi']:.2f} | "
+                         f"{cyc:.0f} | {cyc / cy['f_cpu_hz'] * 1e6:.2f} |")
+        lines.append("")
     return lines
 
 
@@ -356,7 +383,7 @@ def render(res):
     if res.get("cycles") and m:
         lines += _cycles(res["cycles"], m)
     if res.get("pil"):
-        lines += _pil(res["pil"])
+        lines += _pil(res["pil"], res.get("cycles"))
     if w:
         lines += ["## Wall time of the pipeline steps", "", "| step | command | wall time | exit |",
                   "|---|---|---|---|"]

@@ -479,6 +479,81 @@ def run_qemu(elf, timeout=120):
     return p.returncode, p.stdout + p.stderr
 
 
+#: The minimal programs of codegen/c/mcu/programs.c whose linked size the README gives.
+PROGRAMS = ("step", "track", "posture", "macros")
+#: The flags of the generated toolchain file and the default build type (RelWithDebInfo:
+#: -O2 -g) with which the programs are built: the sizes a user of the CMake build gets.
+PROGRAM_CFLAGS = ARCH + ("-O2", "-g", "-DNDEBUG", "-std=c99", "-ffunction-sections",
+                         "-fdata-sections")
+PROGRAM_LDFLAGS = ("-nostartfiles", "-Wl,--gc-sections", "--specs=nano.specs",
+                   "--specs=nosys.specs")
+
+
+def code_symbols(obj):
+    """Names of the functions an object or archive defines (without .constprop-like suffixes)."""
+    out = set()
+    for ln in _run(["arm-none-eabi-nm", "--defined-only", obj]).stdout.splitlines():
+        parts = ln.split()
+        if len(parts) == 3 and parts[1] in "tT":
+            out.add(parts[2].split(".")[0])
+    return out
+
+
+def linked_text(elf, names):
+    """Bytes of the functions of ``names`` that an ELF holds (``nm -S``)."""
+    total = 0
+    for ln in _run(["arm-none-eabi-nm", "-S", "--defined-only", elf]).stdout.splitlines():
+        parts = ln.split()
+        if len(parts) == 4 and parts[2] in "tT" and parts[3].split(".")[0] in names:
+            total += int(parts[1], 16)
+    return total
+
+
+def macros_header(header_text, double=False):
+    """``WMR_USE(NAME_F)`` for every float macro of ``wmr.h`` (``NAME`` with ``double``)."""
+    names = re.findall(r"^#define (WMR_\w+)_F \(\(float\)", header_text, re.M)
+    return "".join(f"WMR_USE({n}{'' if double else '_F'})\n" for n in names)
+
+
+def programs(outdir, double_macros=False):
+    """Link the programs of codegen/c/mcu/programs.c against the float library.
+
+    Returns
+    -------
+    dict
+        per program: ``text``, ``data``, ``bss`` of the ELF (``arm-none-eabi-size``) and
+        ``double_helpers``, the double-precision helpers and double libm calls it holds.
+    """
+    outdir = pathlib.Path(outdir)
+    (outdir / "prog").mkdir(parents=True, exist_ok=True)
+    gen = ROOT / "generated_c"
+    (outdir / "prog" / "macros.h").write_text(
+        macros_header((gen / "wmr.h").read_text(), double_macros))
+    inc = ["-I", gen, "-I", MCU_SRC, "-I", outdir / "prog"]
+    lib, own = [], set()
+    for src in [*sorted(gen.glob("wmr_*_f.c")), MCU_SRC / "startup.c"]:
+        obj = outdir / "prog" / (src.stem + ".o")
+        _run(["arm-none-eabi-gcc", *PROGRAM_CFLAGS, *inc, "-c", src, "-o", obj])
+        lib.append(obj)
+        if src.name != "startup.c":
+            own |= code_symbols(obj)
+    out = {}
+    for name in PROGRAMS:
+        obj = outdir / "prog" / f"program_{name}.o"
+        _run(["arm-none-eabi-gcc", *PROGRAM_CFLAGS, f"-DWMR_PROGRAM_{name.upper()}", *inc,
+              "-c", MCU_SRC / "programs.c", "-o", obj])
+        elf = outdir / "prog" / f"program_{name}.elf"
+        _run(["arm-none-eabi-gcc", *ARCH, *PROGRAM_LDFLAGS, "-T", MCU_SRC / "link.ld", "-o", elf,
+              obj, *lib, "-lm"])
+        text, data, bss = sizes(elf)
+        syms = _run(["arm-none-eabi-nm", elf]).stdout.split()
+        out[name] = {"text": text, "data": data, "bss": bss,
+                     "library_text": linked_text(elf, own),
+                     "double_helpers": sorted({s for s in syms if FORBIDDEN.match(s)
+                                               or s.startswith("__aeabi_d")})}
+    return out
+
+
 def build(outdir, corrupt_golden=False):
     """Cross-compile, make goldens, link, run on QEMU, write ``size.json``.
 
@@ -544,6 +619,11 @@ def build(outdir, corrupt_golden=False):
           f"-Wl,-Map={outdir / 'wmr_mcu.map'}", "-o", elf, *objs, "-lm"])
     elf_syms = _run(["arm-none-eabi-nm", elf]).stdout.split()
     report["elf_double_helpers"] = sorted({s for s in elf_syms if FORBIDDEN.match(s)})
+    report["programs"] = programs(outdir)
+    report["program_flags"] = " ".join(PROGRAM_CFLAGS) + " | " + " ".join(PROGRAM_LDFLAGS)
+    for name, r in report["programs"].items():
+        if r["double_helpers"]:
+            problems.append(f"program {name} links {r['double_helpers']}")
     rc, out = run_qemu(elf)
     (outdir / "qemu.log").write_text(out)
     report["qemu_exit"] = rc

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import pathlib
+import re
 import string
 import tempfile
 from dataclasses import dataclass
@@ -326,6 +327,7 @@ class GenerateContext:
         spec = self._controller_spec()
         size = {p.name: p.size for p in spec.inputs}
         return _template("ctx.c.in").substitute(
+            checks=_checks(real, f"wmr_ctx{sfx}_", ("base", "defs")),
             banner=banner(), prec=prec, sfx=sfx, real=real, pfx=f"wmr_ctx{sfx}_",
             fabs="fabs" if real == "double" else "fabsf",
             NP=size["p"], NK=size["k"], param_conds=" &&\n        ".join(_conditions(spec)))
@@ -339,7 +341,8 @@ class GenerateContext:
                 " * gains once; wmr_set_goal / wmr_set_park change the posture mode's goal and\n"
                 " * terminal-mode parameters (validated; the context is unchanged on error). */\n"
                 "typedef struct {\n"
-                "  unsigned int valid;          /* WMR_CTX_VALID after a successful init */\n"
+                f"  {WORDS[real]} chk[2];          /* check words over p, k and over the rest"
+                " (wmr_init, setters) */\n"
                 f"  {real} p[WMR_NP];             /* (r, L, m, I, d) the controller uses */\n"
                 f"  {real} k[WMR_NK];             /* gains k1..k5 */\n"
                 f"  {real} goal[3];               /* posture goal (x_g, y_g, theta_g), default 0 */\n"
@@ -353,7 +356,8 @@ class GenerateContext:
                 f"}} wmr_ctx{sfx};\n\n"
                 f"/* caller-owned controller state of the {real} build (one per robot / run) */\n"
                 "typedef struct {\n"
-                "  unsigned int valid;          /* WMR_STATE_VALID after wmr_state_init */\n"
+                f"  {WORDS[real]} chk;             /* check word over the fields below"
+                " (wmr_state_init, steps) */\n"
                 "  int mode;                    /* WMR_MODE_LAW, WMR_MODE_PARKED or WMR_MODE_TURN */\n"
                 "  int have_prev;               /* prev holds the pose of the previous step */\n"
                 "  int turned;                  /* the turn in place of this approach is done */\n"
@@ -423,6 +427,7 @@ class GenerateContext:
             if cf.spec.kind == "controller":
                 protos += [cf.step_prototype("double"), cf.step_prototype("float")]
             blocks.append(_doc_block(cf) + "\n" + ";\n".join(protos) + ";\n")
+        blocks.append(_float_macros(head))
         return "\n".join(blocks) + (TEMPLATES / "wmr_tail.h.in").read_text()
 
     # ------------------------------------------------------------------ C source
@@ -524,6 +529,10 @@ class GenerateContext:
             entry = _template("generic.c.in").substitute(fields)
         common = ("" if spec.kind in ("posture", "track")
                   else _template("common.c.in").substitute(pfx=pfx, real=real))
+        if spec.kind in ("posture", "track"):
+            common += _checks(real, pfx, ("decls",))
+        elif cf.den is not None and spec.state_io is None:
+            common += _checks(real, pfx, ("base",))
         prec = "double" if real == "double" else "single precision (float only)"
         head = (f"/* {banner()}\n *\n * {cf.cname(real)}: {spec.doc}\n"
                 f" * Equations: {spec.equations}.\n * Precision: {prec}.\n"
@@ -536,6 +545,42 @@ class GenerateContext:
         kern_head = (f"/* ---- CasADi kernels of {spec.name} ({spec.equations}); "
                      f"arg/res/iw/w convention, generated */\n")
         return head + kern_head + kern + "\n" + common + "\n" + entry
+
+
+#: The integer type of a check word in each build: as wide as its real (codegen/c/check.c.in).
+WORDS = {"double": "uint64_t", "float": "uint32_t"}
+#: The even multiplier K of a check word, c = a + K b.
+_CHECK_K = {"double": "(uint64_t)0x9e3779b97f4a7c16u", "float": "(uint32_t)0x9e3779b8u"}
+
+
+def _checks(real, pfx, parts):
+    """The check-word functions of codegen/c/check.c.in, its ``parts``: ``base`` (the law's
+    word), ``defs`` (the context's and the state's words, wmr_ctx.c) or ``decls``."""
+    text = _template("check.c.in").substitute(
+        pfx=pfx, real=real, word=WORDS[real], K=_CHECK_K[real], sfx=PRECISIONS[real],
+        bits=64 if real == "double" else 32)
+    pieces = text.split("@@")
+    out = pieces[0]
+    for piece in pieces[1:]:
+        name, body = piece.split("\n", 1)
+        if name in parts:
+            out += body
+    return out
+
+
+def _float_macros(header):
+    """``NAME_F`` for every real-valued macro ``NAME`` of ``header``: its value as a float
+    constant (folded by the compiler), so that float firmware using the macros does no
+    double arithmetic (a float compared with a double literal is promoted to double)."""
+    names = re.findall(r"^#define (WMR_\w+) [-+]?(?:\d+\.\d*|\.\d+|\d+[eE])[\d.eE+-]*\b",
+                       header, re.M)
+    lines = ["/* ---- the real-valued macros above as float constants, for the float build: use",
+             " * NAME_F where float code would otherwise compute in double (no __aeabi_d* or",
+             " * __aeabi_f2d on a single-precision FPU).  Each follows its double macro, also",
+             " * when that is overridden (-DWMR_PHI2_MAX=...). */"]
+    for n in names:
+        lines.append(f"#define {n}_F ((float)({n}))")
+    return "\n".join(lines) + "\n"
 
 
 def _conditions(spec):

@@ -12,6 +12,19 @@ project(wmr VERSION 0.1.0 LANGUAGES C)
 
 option(WMR_INSTALL "Generate the install rules of wmr" ON)
 
+# Without a build type CMake adds no -O at all.  The default here is RelWithDebInfo
+# (-O2 -g -DNDEBUG with GCC and Clang): the flags the sizes and timings of README.md and
+# generated_c/README.md were measured with (Release is -O3: larger code).  Only for this
+# project at the top level; a parent project's choice is kept.
+if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR AND NOT CMAKE_BUILD_TYPE
+   AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type (default RelWithDebInfo)" FORCE)
+  message(STATUS "wmr: no CMAKE_BUILD_TYPE given, using RelWithDebInfo (-O2 -g)")
+endif()
+# As a subproject of a build without a build type: -O2 for these targets only.
+set(WMR_GNU_LIKE "$<OR:$<C_COMPILER_ID:GNU>,$<C_COMPILER_ID:Clang>,$<C_COMPILER_ID:AppleClang>>")
+set(WMR_NO_CONFIG "$<STREQUAL:$<CONFIG>,>")
+
 set(WMR_SOURCES_DOUBLE
   wmr_T.c
   wmr_Tinv.c
@@ -57,6 +70,7 @@ foreach(lib IN ITEMS wmr wmr_f)
     add_library(${lib} STATIC ${WMR_SOURCES_FLOAT})
   endif()
   add_library(wmr::${lib} ALIAS ${lib})
+  target_compile_options(${lib} PRIVATE $<$<AND:${WMR_NO_CONFIG},${WMR_GNU_LIKE}>:-O2>)
   target_include_directories(${lib} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

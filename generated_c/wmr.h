@@ -29,6 +29,8 @@
 #error "wmr.h: -ffast-math / -Ofast / -ffinite-math-only remove the NaN and Inf checks the status codes rely on; build without them"
 #endif
 
+#include <stdint.h>
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -92,11 +94,24 @@ extern "C" {
 #endif
 
 /* ---- context (initialised once by wmr_init) and caller-owned state (wmr_state_init).
- * A step checks the validity words, which only a successful init sets; a zeroed or garbage
- * struct gives WMR_E_BAD_CTX (never undefined behaviour: the floating-point members of a
- * garbage context with a matching validity word can at worst give a non-finite status). */
-#define WMR_CTX_VALID 0x574d5243u    /* "WMRC" */
-#define WMR_STATE_VALID 0x574d5253u  /* "WMRS" */
+ * Integrity: the context carries two check words, one over the law's fields p, k (set by
+ * wmr_init) and one over all its other fields (wmr_init and every setter); the state one
+ * over all its fields (wmr_state_init and every step that advances it).  Every function
+ * that takes a context or state recomputes the words of the fields it reads and refuses a
+ * mismatch with WMR_E_BAD_CTX and safe outputs (the exact and paper steps read p, k only;
+ * the tracking and posture steps, wmr_track_limits, wmr_apply_limits and the setters read
+ * all of the context).  Caught for certain: a zeroed struct (a step before init), any
+ * change of one field after init other than through a setter (ctx.p[0] = -0.05 or
+ * ctx.k[0] = 2.6: any new bit pattern), and a state field written by the caller.  Caught
+ * but for a chance of 2^-64 (double build) / 2^-32 (float build): garbage, and several
+ * fields changed at once.  Not caught (no check can tell them from an initialised
+ * struct): a byte copy of an initialised context or state (a copy is a valid context),
+ * and so an uninitialised struct that happens to hold such bytes, e.g. a local left
+ * where an earlier function's initialised context lay on the stack.  The word is a
+ * check against mistakes, not a security measure.  Seeds of the words: */
+#define WMR_CTX_VALID 0x574d5243u    /* "WMRC", p and k */
+#define WMR_CFG_VALID 0x574d5247u    /* "WMRG", the other fields of the context */
+#define WMR_STATE_VALID 0x574d5253u  /* "WMRS", the state */
 
 /* ---- posture mode: terminal ("parked") mode parameters, ctx->park[] (wmr_set_park) */
 #define WMR_NPARK 10
@@ -189,7 +204,7 @@ extern "C" {
  * gains once; wmr_set_goal / wmr_set_park change the posture mode's goal and
  * terminal-mode parameters (validated; the context is unchanged on error). */
 typedef struct {
-  unsigned int valid;          /* WMR_CTX_VALID after a successful init */
+  uint64_t chk[2];          /* check words over p, k and over the rest (wmr_init, setters) */
   double p[WMR_NP];             /* (r, L, m, I, d) the controller uses */
   double k[WMR_NK];             /* gains k1..k5 */
   double goal[3];               /* posture goal (x_g, y_g, theta_g), default 0 */
@@ -203,7 +218,7 @@ typedef struct {
 
 /* caller-owned controller state of the double build (one per robot / run) */
 typedef struct {
-  unsigned int valid;          /* WMR_STATE_VALID after wmr_state_init */
+  uint64_t chk;             /* check word over the fields below (wmr_state_init, steps) */
   int mode;                    /* WMR_MODE_LAW, WMR_MODE_PARKED or WMR_MODE_TURN */
   int have_prev;               /* prev holds the pose of the previous step */
   int turned;                  /* the turn in place of this approach is done */
@@ -222,7 +237,7 @@ typedef struct {
  * gains once; wmr_set_goal / wmr_set_park change the posture mode's goal and
  * terminal-mode parameters (validated; the context is unchanged on error). */
 typedef struct {
-  unsigned int valid;          /* WMR_CTX_VALID after a successful init */
+  uint32_t chk[2];          /* check words over p, k and over the rest (wmr_init, setters) */
   float p[WMR_NP];             /* (r, L, m, I, d) the controller uses */
   float k[WMR_NK];             /* gains k1..k5 */
   float goal[3];               /* posture goal (x_g, y_g, theta_g), default 0 */
@@ -236,7 +251,7 @@ typedef struct {
 
 /* caller-owned controller state of the float build (one per robot / run) */
 typedef struct {
-  unsigned int valid;          /* WMR_STATE_VALID after wmr_state_init */
+  uint32_t chk;             /* check word over the fields below (wmr_state_init, steps) */
   int mode;                    /* WMR_MODE_LAW, WMR_MODE_PARKED or WMR_MODE_TURN */
   int have_prev;               /* prev holds the pose of the previous step */
   int turned;                  /* the turn in place of this approach is done */
@@ -893,6 +908,42 @@ int wmr_ref_lemniscate_f(const float t[1], const float rp[4], float ref[10]);
  */
 int wmr_ref_lemniscate_tangent(const double t[1], const double rp[4], double ref[10]);
 int wmr_ref_lemniscate_tangent_f(const float t[1], const float rp[4], float ref[10]);
+
+/* ---- the real-valued macros above as float constants, for the float build: use
+ * NAME_F where float code would otherwise compute in double (no __aeabi_d* or
+ * __aeabi_f2d on a single-precision FPU).  Each follows its double macro, also
+ * when that is overridden (-DWMR_PHI2_MAX=...). */
+#define WMR_PHI2_MAX_F ((float)(WMR_PHI2_MAX))
+#define WMR_PARK_DEFAULT_POS_IN_F ((float)(WMR_PARK_DEFAULT_POS_IN))
+#define WMR_PARK_DEFAULT_POS_OUT_F ((float)(WMR_PARK_DEFAULT_POS_OUT))
+#define WMR_PARK_DEFAULT_TH_IN_F ((float)(WMR_PARK_DEFAULT_TH_IN))
+#define WMR_PARK_DEFAULT_TH_OUT_F ((float)(WMR_PARK_DEFAULT_TH_OUT))
+#define WMR_PARK_DEFAULT_W_IN_F ((float)(WMR_PARK_DEFAULT_W_IN))
+#define WMR_PARK_DEFAULT_K_D_F ((float)(WMR_PARK_DEFAULT_K_D))
+#define WMR_PARK_DEFAULT_K_P_F ((float)(WMR_PARK_DEFAULT_K_P))
+#define WMR_PARK_DEFAULT_PHI2_F ((float)(WMR_PARK_DEFAULT_PHI2))
+#define WMR_PARK_DEFAULT_PHI2_TURN_F ((float)(WMR_PARK_DEFAULT_PHI2_TURN))
+#define WMR_PARK_DEFAULT_TH_TURN_F ((float)(WMR_PARK_DEFAULT_TH_TURN))
+#define WMR_PARK_TH_TURN_MAX_F ((float)(WMR_PARK_TH_TURN_MAX))
+#define WMR_TRACK_DEFAULT_K_X_F ((float)(WMR_TRACK_DEFAULT_K_X))
+#define WMR_TRACK_DEFAULT_K_TH_F ((float)(WMR_TRACK_DEFAULT_K_TH))
+#define WMR_TRACK_DEFAULT_K_Y_F ((float)(WMR_TRACK_DEFAULT_K_Y))
+#define WMR_TRACK_DEFAULT_L_Y_F ((float)(WMR_TRACK_DEFAULT_L_Y))
+#define WMR_TRACK_DEFAULT_K_IY_F ((float)(WMR_TRACK_DEFAULT_K_IY))
+#define WMR_TRACK_DEFAULT_K_V_F ((float)(WMR_TRACK_DEFAULT_K_V))
+#define WMR_TRACK_DEFAULT_K_I_F ((float)(WMR_TRACK_DEFAULT_K_I))
+#define WMR_TRACK_DEFAULT_L_F_F ((float)(WMR_TRACK_DEFAULT_L_F))
+#define WMR_TRACK_DEFAULT_L_W_F ((float)(WMR_TRACK_DEFAULT_L_W))
+#define WMR_TRACK_PHI_A_F ((float)(WMR_TRACK_PHI_A))
+#define WMR_TRACK_PHI_W_F ((float)(WMR_TRACK_PHI_W))
+#define WMR_TRACK_PHI_C_F ((float)(WMR_TRACK_PHI_C))
+#define WMR_TRACK_WHEEL_FRACTION_F ((float)(WMR_TRACK_WHEEL_FRACTION))
+#define WMR_TRACK_TURN_SHARE_F ((float)(WMR_TRACK_TURN_SHARE))
+#define WMR_TRACK_CHI_NU_SHARE_F ((float)(WMR_TRACK_CHI_NU_SHARE))
+#define WMR_TRACK_CHI_Y_SHARE_F ((float)(WMR_TRACK_CHI_Y_SHARE))
+#define WMR_TRACK_STALL_SHARE_F ((float)(WMR_TRACK_STALL_SHARE))
+#define WMR_TRACK_SETTLE_F ((float)(WMR_TRACK_SETTLE))
+#define WMR_TRACK_PLAN_CAP_F ((float)(WMR_TRACK_PLAN_CAP))
 
 #ifdef __cplusplus
 } /* extern "C" */

@@ -283,6 +283,38 @@ static void wmr_ctrl_paper_put(double *dst, const double *src, int n, int ok)
     dst[i] = ok ? src[i] : 0;
   }
 }
+/* ---- check words (hand-written template codegen/c/check.c.in; no formulas)
+ * A check word over fields with bit patterns w_1..w_n (one uint64_t per double; an int as
+ * its unsigned value) is c = a + K b (mod 2^64), a = s + w_1 + ... + w_n (s the seed,
+ * WMR_CTX_VALID / WMR_CFG_VALID / WMR_STATE_VALID), b the sum of the partial sums of a.
+ * K is even, so a change of one field, whose pattern moves by d != 0, moves c by
+ * d (1 + m K) with 1 + m K odd: never 0, caught for certain.  The words of the whole
+ * context and of the state are computed in wmr_ctx.c only (internal symbols
+ * wmr_internal_*, not part of the API); a step of the law checks p, k with its own copy. */
+typedef union {
+  double r;
+  uint64_t w;
+} wmr_ctrl_paper_bits;
+
+/* check word of the law's fields p, k (set by wmr_init) */
+static uint64_t wmr_ctrl_paper_law_word(const wmr_ctx *ctx)
+{
+  uint64_t a = WMR_CTX_VALID, b = 0;
+  int i;
+  for (i = 0; i < WMR_NP; ++i) {
+    wmr_ctrl_paper_bits u;
+    u.r = ctx->p[i];
+    a += u.w;
+    b += a;
+  }
+  for (i = 0; i < WMR_NK; ++i) {
+    wmr_ctrl_paper_bits u;
+    u.r = ctx->k[i];
+    a += u.w;
+    b += a;
+  }
+  return a + (uint64_t)0x9e3779b97f4a7c16u * b;
+}
 
 /* ---- entry points (hand-written template codegen/c/ctrl.c.in; no formulas) */
 
@@ -344,7 +376,7 @@ int wmr_ctrl_paper_step(const wmr_ctx *ctx, const double x[5], const double ref[
   double out_diag[7] = {0};
   double den = 0;
   int status;
-  if (ctx == 0 || ctx->valid != WMR_CTX_VALID || x == 0 || ref == 0 || tau == 0) {
+  if (ctx == 0 || ctx->chk[0] != wmr_ctrl_paper_law_word(ctx) || x == 0 || ref == 0 || tau == 0) {
     status = WMR_E_BAD_CTX;
   } else if (!(wmr_ctrl_paper_all_finite(x, 5) && wmr_ctrl_paper_all_finite(ref, 10))) {
     status = WMR_E_NONFINITE_INPUT;

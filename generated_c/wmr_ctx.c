@@ -11,6 +11,105 @@
 
 #include "wmr.h"
 
+/* ---- check words (hand-written template codegen/c/check.c.in; no formulas)
+ * A check word over fields with bit patterns w_1..w_n (one uint64_t per double; an int as
+ * its unsigned value) is c = a + K b (mod 2^64), a = s + w_1 + ... + w_n (s the seed,
+ * WMR_CTX_VALID / WMR_CFG_VALID / WMR_STATE_VALID), b the sum of the partial sums of a.
+ * K is even, so a change of one field, whose pattern moves by d != 0, moves c by
+ * d (1 + m K) with 1 + m K odd: never 0, caught for certain.  The words of the whole
+ * context and of the state are computed in wmr_ctx.c only (internal symbols
+ * wmr_internal_*, not part of the API); a step of the law checks p, k with its own copy. */
+typedef union {
+  double r;
+  uint64_t w;
+} wmr_ctx_bits;
+
+/* check word of the law's fields p, k (set by wmr_init) */
+static uint64_t wmr_ctx_law_word(const wmr_ctx *ctx)
+{
+  uint64_t a = WMR_CTX_VALID, b = 0;
+  int i;
+  for (i = 0; i < WMR_NP; ++i) {
+    wmr_ctx_bits u;
+    u.r = ctx->p[i];
+    a += u.w;
+    b += a;
+  }
+  for (i = 0; i < WMR_NK; ++i) {
+    wmr_ctx_bits u;
+    u.r = ctx->k[i];
+    a += u.w;
+    b += a;
+  }
+  return a + (uint64_t)0x9e3779b97f4a7c16u * b;
+}
+uint64_t wmr_internal_cfg_word(const wmr_ctx *ctx);
+int wmr_internal_ctx_ok(const wmr_ctx *ctx);
+uint64_t wmr_internal_state_word(const wmr_state *st);
+
+#if defined(__GNUC__)
+#define WMR_CHECK_NOINLINE __attribute__((noinline))
+#else
+#define WMR_CHECK_NOINLINE
+#endif
+
+static WMR_CHECK_NOINLINE void wmr_ctx_sum(uint64_t s[2], const double *v, int n)
+{
+  int i;
+  for (i = 0; i < n; ++i) {
+    wmr_ctx_bits u;
+    u.r = v[i];
+    s[0] += u.w;
+    s[1] += s[0];
+  }
+}
+
+/* check word of the other fields of the context (wmr_init and the setters) */
+uint64_t wmr_internal_cfg_word(const wmr_ctx *ctx)
+{
+  uint64_t s[2];
+  s[0] = WMR_CFG_VALID;
+  s[1] = 0;
+  wmr_ctx_sum(s, ctx->goal, 3);
+  wmr_ctx_sum(s, ctx->park, WMR_NPARK);
+  wmr_ctx_sum(s, &ctx->dt, 1);
+  wmr_ctx_sum(s, ctx->kt, WMR_NKT);
+  wmr_ctx_sum(s, ctx->lim, WMR_NLIM);
+  wmr_ctx_sum(s, &ctx->h, 1);
+  return s[0] + (uint64_t)0x9e3779b97f4a7c16u * s[1];
+}
+
+/* 1 for a context made by wmr_init and changed by its setters only */
+int wmr_internal_ctx_ok(const wmr_ctx *ctx)
+{
+  return ctx->chk[0] == wmr_ctx_law_word(ctx) && ctx->chk[1] == wmr_internal_cfg_word(ctx);
+}
+
+
+/* check word of a state (wmr_state_init, and every step that advances it) */
+uint64_t wmr_internal_state_word(const wmr_state *st)
+{
+  uint64_t s[2];
+  s[0] = WMR_STATE_VALID;
+  s[1] = 0;
+  /* the five ints as one word, each with its own odd multiplier: a change of one by
+   * d != 0 moves it by d times an odd number, never 0 (mod 2^64) */
+  s[0] += (uint64_t)(unsigned int)st->mode + 3u * (uint64_t)(unsigned int)st->have_prev
+          + 5u * (uint64_t)(unsigned int)st->turned + 7u * (uint64_t)(unsigned int)st->have_apr
+          + 9u * (uint64_t)(unsigned int)st->trk_init;
+  s[1] += s[0];
+  wmr_ctx_sum(s, st->prev, 3);
+  wmr_ctx_sum(s, st->turn, 3);
+  wmr_ctx_sum(s, st->apr, 9);
+  wmr_ctx_sum(s, &st->apr_T, 1);
+  wmr_ctx_sum(s, &st->apr_t, 1);
+  wmr_ctx_sum(s, &st->apr_hold, 1);
+  wmr_ctx_sum(s, st->trk_nuf, 2);
+  wmr_ctx_sum(s, st->trk_chi, 3);
+  wmr_ctx_sum(s, st->trk_wh, 2);
+  return s[0] + (uint64_t)0x9e3779b97f4a7c16u * s[1];
+}
+
 static int wmr_ctx_finite(const double *v, int n)
 {
   int i;
@@ -22,13 +121,35 @@ static int wmr_ctx_finite(const double *v, int n)
   return 1;
 }
 
+/* a setter's change done: the word of the fields it may write */
+static int wmr_ctx_reseal(wmr_ctx *ctx)
+{
+  ctx->chk[1] = wmr_internal_cfg_word(ctx);
+  return WMR_OK;
+}
+
+/* the defaults wmr_init sets (WMR_PARK_DEFAULT_*, WMR_TRACK_DEFAULT_*) */
+static const double wmr_ctx_park_default[WMR_NPARK] = {
+  (double)(WMR_PARK_DEFAULT_POS_IN), (double)(WMR_PARK_DEFAULT_POS_OUT),
+  (double)(WMR_PARK_DEFAULT_TH_IN), (double)(WMR_PARK_DEFAULT_TH_OUT),
+  (double)(WMR_PARK_DEFAULT_W_IN), (double)(WMR_PARK_DEFAULT_K_D),
+  (double)(WMR_PARK_DEFAULT_K_P), (double)(WMR_PARK_DEFAULT_PHI2),
+  (double)(WMR_PARK_DEFAULT_PHI2_TURN), (double)(WMR_PARK_DEFAULT_TH_TURN)};
+static const double wmr_ctx_kt_default[WMR_NKT] = {
+  (double)(WMR_TRACK_DEFAULT_K_X), (double)(WMR_TRACK_DEFAULT_K_TH),
+  (double)(WMR_TRACK_DEFAULT_K_Y), (double)(WMR_TRACK_DEFAULT_L_Y),
+  (double)(WMR_TRACK_DEFAULT_K_IY), (double)(WMR_TRACK_DEFAULT_K_V),
+  (double)(WMR_TRACK_DEFAULT_K_I), (double)(WMR_TRACK_DEFAULT_L_F),
+  (double)(WMR_TRACK_DEFAULT_L_W)};
+
 int wmr_init(wmr_ctx *ctx, const double p[5], const double k[5])
 {
   int i;
   if (ctx == 0) {
     return WMR_E_BAD_CTX;
   }
-  ctx->valid = 0;
+  ctx->chk[0] = 0;
+  ctx->chk[1] = 0;
   if (p == 0 || k == 0 || !wmr_ctx_finite(p, 5) || !wmr_ctx_finite(k, 5)
       || !(p[0] > 0 &&
         p[1] > 0 &&
@@ -47,51 +168,34 @@ int wmr_init(wmr_ctx *ctx, const double p[5], const double k[5])
   for (i = 0; i < 5; ++i) ctx->p[i] = p[i];
   for (i = 0; i < 5; ++i) ctx->k[i] = k[i];
   for (i = 0; i < 3; ++i) ctx->goal[i] = 0;
-  ctx->park[WMR_PARK_POS_IN] = (double)(WMR_PARK_DEFAULT_POS_IN);
-  ctx->park[WMR_PARK_POS_OUT] = (double)(WMR_PARK_DEFAULT_POS_OUT);
-  ctx->park[WMR_PARK_TH_IN] = (double)(WMR_PARK_DEFAULT_TH_IN);
-  ctx->park[WMR_PARK_TH_OUT] = (double)(WMR_PARK_DEFAULT_TH_OUT);
-  ctx->park[WMR_PARK_W_IN] = (double)(WMR_PARK_DEFAULT_W_IN);
-  ctx->park[WMR_PARK_K_D] = (double)(WMR_PARK_DEFAULT_K_D);
-  ctx->park[WMR_PARK_K_P] = (double)(WMR_PARK_DEFAULT_K_P);
-  ctx->park[WMR_PARK_PHI2] = (double)(WMR_PARK_DEFAULT_PHI2);
-  ctx->park[WMR_PARK_PHI2_TURN] = (double)(WMR_PARK_DEFAULT_PHI2_TURN);
-  ctx->park[WMR_PARK_TH_TURN] = (double)(WMR_PARK_DEFAULT_TH_TURN);
+  for (i = 0; i < WMR_NPARK; ++i) ctx->park[i] = wmr_ctx_park_default[i];
   ctx->dt = 0;
-  ctx->kt[WMR_KT_K_X] = (double)(WMR_TRACK_DEFAULT_K_X);
-  ctx->kt[WMR_KT_K_TH] = (double)(WMR_TRACK_DEFAULT_K_TH);
-  ctx->kt[WMR_KT_K_Y] = (double)(WMR_TRACK_DEFAULT_K_Y);
-  ctx->kt[WMR_KT_L_Y] = (double)(WMR_TRACK_DEFAULT_L_Y);
-  ctx->kt[WMR_KT_K_IY] = (double)(WMR_TRACK_DEFAULT_K_IY);
-  ctx->kt[WMR_KT_K_V] = (double)(WMR_TRACK_DEFAULT_K_V);
-  ctx->kt[WMR_KT_K_I] = (double)(WMR_TRACK_DEFAULT_K_I);
-  ctx->kt[WMR_KT_L_F] = (double)(WMR_TRACK_DEFAULT_L_F);
-  ctx->kt[WMR_KT_L_W] = (double)(WMR_TRACK_DEFAULT_L_W);
+  for (i = 0; i < WMR_NKT; ++i) ctx->kt[i] = wmr_ctx_kt_default[i];
   ctx->lim[WMR_LIM_TAU_MAX] = (double)HUGE_VAL;
   ctx->lim[WMR_LIM_TAU_STALL] = 0;
   ctx->lim[WMR_LIM_OMEGA_FREE] = 0;
   ctx->h = 0;
-  ctx->valid = WMR_CTX_VALID;
-  return WMR_OK;
+  ctx->chk[0] = wmr_ctx_law_word(ctx);
+  return wmr_ctx_reseal(ctx);
 }
 
 int wmr_set_goal(wmr_ctx *ctx, const double goal[3])
 {
   int i;
-  if (ctx == 0 || ctx->valid != WMR_CTX_VALID || goal == 0) {
+  if (ctx == 0 || !wmr_internal_ctx_ok(ctx) || goal == 0) {
     return WMR_E_BAD_CTX;
   }
   if (!wmr_ctx_finite(goal, 3)) {
     return WMR_E_NONFINITE_INPUT;
   }
   for (i = 0; i < 3; ++i) ctx->goal[i] = goal[i];
-  return WMR_OK;
+  return wmr_ctx_reseal(ctx);
 }
 
 int wmr_set_park(wmr_ctx *ctx, const double park[WMR_NPARK])
 {
   int i;
-  if (ctx == 0 || ctx->valid != WMR_CTX_VALID || park == 0) {
+  if (ctx == 0 || !wmr_internal_ctx_ok(ctx) || park == 0) {
     return WMR_E_BAD_CTX;
   }
   if (!wmr_ctx_finite(park, WMR_NPARK)
@@ -104,19 +208,19 @@ int wmr_set_park(wmr_ctx *ctx, const double park[WMR_NPARK])
     return WMR_E_BAD_PARAM;
   }
   for (i = 0; i < WMR_NPARK; ++i) ctx->park[i] = park[i];
-  return WMR_OK;
+  return wmr_ctx_reseal(ctx);
 }
 
 int wmr_set_period(wmr_ctx *ctx, double dt)
 {
-  if (ctx == 0 || ctx->valid != WMR_CTX_VALID) {
+  if (ctx == 0 || !wmr_internal_ctx_ok(ctx)) {
     return WMR_E_BAD_CTX;
   }
   if (!isfinite(dt) || !(dt >= 0)) {
     return WMR_E_BAD_PARAM;
   }
   ctx->dt = dt;
-  return WMR_OK;
+  return wmr_ctx_reseal(ctx);
 }
 
 int wmr_state_init(const wmr_ctx *ctx, wmr_state *st)
@@ -125,7 +229,7 @@ int wmr_state_init(const wmr_ctx *ctx, wmr_state *st)
   if (st == 0) {
     return WMR_E_BAD_CTX;
   }
-  st->valid = 0;
+  st->chk = 0;
   st->mode = WMR_MODE_LAW;
   st->have_prev = 0;
   st->turned = 0;
@@ -144,28 +248,28 @@ int wmr_state_init(const wmr_ctx *ctx, wmr_state *st)
     st->trk_nuf[i] = 0;
     st->trk_wh[i] = 0;
   }
-  if (ctx == 0 || ctx->valid != WMR_CTX_VALID) {
+  if (ctx == 0 || !wmr_internal_ctx_ok(ctx)) {
     return WMR_E_BAD_CTX;
   }
-  st->valid = WMR_STATE_VALID;
+  st->chk = wmr_internal_state_word(st);
   return WMR_OK;
 }
 
 int wmr_set_torque_limit(wmr_ctx *ctx, double tau_max)
 {
-  if (ctx == 0 || ctx->valid != WMR_CTX_VALID) {
+  if (ctx == 0 || !wmr_internal_ctx_ok(ctx)) {
     return WMR_E_BAD_CTX;
   }
   if (isnan(tau_max) || !(tau_max > 0)) {
     return WMR_E_BAD_PARAM;
   }
   ctx->lim[WMR_LIM_TAU_MAX] = tau_max;
-  return WMR_OK;
+  return wmr_ctx_reseal(ctx);
 }
 
 int wmr_set_motor(wmr_ctx *ctx, double tau_stall, double omega_free)
 {
-  if (ctx == 0 || ctx->valid != WMR_CTX_VALID) {
+  if (ctx == 0 || !wmr_internal_ctx_ok(ctx)) {
     return WMR_E_BAD_CTX;
   }
   /* (0, 0) turns the line off; written without == (the library builds with -Wfloat-equal) */
@@ -175,13 +279,13 @@ int wmr_set_motor(wmr_ctx *ctx, double tau_stall, double omega_free)
   }
   ctx->lim[WMR_LIM_TAU_STALL] = tau_stall;
   ctx->lim[WMR_LIM_OMEGA_FREE] = omega_free;
-  return WMR_OK;
+  return wmr_ctx_reseal(ctx);
 }
 
 int wmr_set_track_gains(wmr_ctx *ctx, const double kt[WMR_NKT])
 {
   int i;
-  if (ctx == 0 || ctx->valid != WMR_CTX_VALID || kt == 0) {
+  if (ctx == 0 || !wmr_internal_ctx_ok(ctx) || kt == 0) {
     return WMR_E_BAD_CTX;
   }
   for (i = 0; i < WMR_NKT; ++i) {
@@ -190,19 +294,19 @@ int wmr_set_track_gains(wmr_ctx *ctx, const double kt[WMR_NKT])
     }
   }
   for (i = 0; i < WMR_NKT; ++i) ctx->kt[i] = kt[i];
-  return WMR_OK;
+  return wmr_ctx_reseal(ctx);
 }
 
 int wmr_set_track_period(wmr_ctx *ctx, double h)
 {
-  if (ctx == 0 || ctx->valid != WMR_CTX_VALID) {
+  if (ctx == 0 || !wmr_internal_ctx_ok(ctx)) {
     return WMR_E_BAD_CTX;
   }
   if (!isfinite(h) || !(h > 0)) {
     return WMR_E_BAD_PARAM;
   }
   ctx->h = h;
-  return WMR_OK;
+  return wmr_ctx_reseal(ctx);
 }
 
 /* The torque each wheel may have at its speed om: min(tau_max, the motor line). */
@@ -224,9 +328,9 @@ static double wmr_ctx_available(const wmr_ctx *ctx, double om)
 int wmr_apply_limits(const wmr_ctx *ctx, const double x[WMR_NX], double tau[WMR_NTAU],
                       double *sigma)
 {
-  double s = 1;
+  double s = 1, lim[WMR_NTAU];
   int i;
-  if (ctx == 0 || ctx->valid != WMR_CTX_VALID || x == 0 || tau == 0) {
+  if (ctx == 0 || !wmr_internal_ctx_ok(ctx) || x == 0 || tau == 0) {
     if (tau != 0) {
       tau[0] = 0;
       tau[1] = 0;
@@ -245,22 +349,19 @@ int wmr_apply_limits(const wmr_ctx *ctx, const double x[WMR_NX], double tau[WMR_
     return WMR_E_NONFINITE_INPUT;
   }
   for (i = 0; i < WMR_NTAU; ++i) {
-    double lim = wmr_ctx_available(ctx, x[3 + i]);
     double mag = fabs(tau[i]);
-    if (mag > lim && mag * s > lim) {
-      s = lim / mag;
+    lim[i] = wmr_ctx_available(ctx, x[3 + i]);
+    if (mag > lim[i] && mag * s > lim[i]) {
+      s = lim[i] / mag;
     }
   }
   for (i = 0; i < WMR_NTAU; ++i) {
     tau[i] = tau[i] * s;
     /* rounding of the product must not leave a wheel above its limit */
-    {
-      double lim = wmr_ctx_available(ctx, x[3 + i]);
-      if (tau[i] > lim) {
-        tau[i] = lim;
-      } else if (tau[i] < -lim) {
-        tau[i] = -lim;
-      }
+    if (tau[i] > lim[i]) {
+      tau[i] = lim[i];
+    } else if (tau[i] < -lim[i]) {
+      tau[i] = -lim[i];
     }
   }
   if (sigma != 0) {

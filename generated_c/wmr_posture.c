@@ -64,6 +64,17 @@ static int wmr_posture_kernel(const double** arg, double** res, int* iw, double*
   return 0;
 }
 
+/* ---- check words (hand-written template codegen/c/check.c.in; no formulas)
+ * A check word over fields with bit patterns w_1..w_n (one uint64_t per double; an int as
+ * its unsigned value) is c = a + K b (mod 2^64), a = s + w_1 + ... + w_n (s the seed,
+ * WMR_CTX_VALID / WMR_CFG_VALID / WMR_STATE_VALID), b the sum of the partial sums of a.
+ * K is even, so a change of one field, whose pattern moves by d != 0, moves c by
+ * d (1 + m K) with 1 + m K odd: never 0, caught for certain.  The words of the whole
+ * context and of the state are computed in wmr_ctx.c only (internal symbols
+ * wmr_internal_*, not part of the API); a step of the law checks p, k with its own copy. */
+/* the words of the whole context and of the state (wmr_ctx.c) */
+int wmr_internal_ctx_ok(const wmr_ctx *ctx);
+uint64_t wmr_internal_state_word(const wmr_state *st);
 
 /* ---- entry point (hand-written template codegen/c/posture.c.in; no formulas) */
 /* State machine around the exact law (62)/(69) in the goal frame:
@@ -160,6 +171,7 @@ static WMR_POSTURE_NOINLINE int wmr_posture_approach(const wmr_ctx *ctx, wmr_sta
     status = wmr_approach_ref(&st->apr_t, st->apr, ref);
   }
   if (status == WMR_OK) {
+    st->chk = wmr_internal_state_word(st);    /* the tracking step checks it */
     status = wmr_track_step(ctx, st, x, ref, tau, tdiag);
   }
   if (status == WMR_OK) {
@@ -180,7 +192,7 @@ int wmr_posture_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], doubl
 {
   static const double zero_ref[WMR_NREF] = {0};
   int status, mode, i, ran = 0;
-  if (ctx == 0 || ctx->valid != WMR_CTX_VALID || st == 0 || st->valid != WMR_STATE_VALID
+  if (ctx == 0 || !wmr_internal_ctx_ok(ctx) || st == 0 || st->chk != wmr_internal_state_word(st)
       || st->mode < WMR_MODE_LAW || st->mode > WMR_MODE_APPROACH || x == 0 || tau == 0) {
     status = WMR_E_BAD_CTX;
     mode = WMR_MODE_LAW;
@@ -283,6 +295,7 @@ int wmr_posture_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], doubl
       }
       st->mode = mode;
     }
+    st->chk = wmr_internal_state_word(st);
   }
   if (status != WMR_OK && !ran) {
     /* refused before the law ran: safe output */

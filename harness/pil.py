@@ -14,6 +14,11 @@ Scenarios (Sec. 6, :func:`harness.scenarios.scenario`, exact variant, float): ``
 The controller's parameters and gains are the scenario's rounded to float; the plant uses
 them in double.  Noise-free.
 
+QEMU runs with ``-icount shift=0``: the SysTick ticks of every controller call are the same
+in every run; the report gives the instructions per call (mean and largest over the run,
+from the ticks and a calibration block of nops) next to the llvm-mca estimate of
+``make bench``.
+
 Exit status 0 when every run stays within the tolerance and every controller call
 returned the same status on both sides, 1 otherwise, 2 on bad options.
 """
@@ -40,6 +45,13 @@ SCENARIOS = ("circle", "forward_parking")
 TOL = 1e-5
 #: Clock of the real-chip estimate (STM32F4-class Cortex-M4F) for the cycle report [Hz].
 F_CPU = 168e6
+#: The emulator: instruction counting (-icount shift=0: one instruction per virtual ns),
+#: so that the SysTick ticks of a call are the same in every run.
+QEMU = ["qemu-system-arm", "-machine", "mps2-an386", "-cpu", "cortex-m4", "-display", "none",
+        "-monitor", "none", "-serial", "stdio", "-icount", "shift=0", "-semihosting-config",
+        "enable=on,target=native"]
+#: Length of the firmware's calibration block of nops (PIL_CAL_NOPS of pil_fw.c).
+CAL_NOPS = 20000
 
 _F = np.float32
 _D = ctypes.POINTER(ctypes.c_double)
@@ -95,9 +107,7 @@ class Target:
 
     def __init__(self, elf):
         self.proc = subprocess.Popen(
-            ["qemu-system-arm", "-machine", "mps2-an386", "-cpu", "cortex-m4", "-display",
-             "none", "-monitor", "none", "-serial", "stdio", "-semihosting-config",
-             "enable=on,target=native", "-kernel", str(elf)],
+            QEMU + ["-kernel", str(elf)],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, bufsize=0)
 
     def _read(self, n):
@@ -131,8 +141,15 @@ class Target:
         return self._reply()
 
     def ticks(self):
+        """SysTick ticks of the controller calls: (last, calls, sum, largest)."""
         self._send(b"C")
-        return struct.unpack("<I", self._read(4))[0]
+        return struct.unpack("<IIII", self._read(16))
+
+    def instructions_per_tick(self):
+        """Instructions per SysTick tick, from a block of CAL_NOPS nops (with -icount
+        shift=0 every instruction takes the same virtual time)."""
+        self._send(b"K")
+        return CAL_NOPS / struct.unpack("<I", self._read(4))[0]
 
     def close(self):
         try:
@@ -233,7 +250,17 @@ def compare(name, target, host, t_end):
             "status_mismatches": int((a["status"] != b["status"]).sum()),
             "nonzero_status_steps": int((a["status"] != 0).sum()),
             "final_position_m": [float(v) for v in a["x"][-1, :2]],
-            "last_call_ticks": target.ticks()}
+            **_cost(target)}
+
+
+def _cost(target):
+    """Ticks and instructions per controller call on the target (deterministic: -icount)."""
+    last, calls, total, most = target.ticks()
+    per_tick = target.instructions_per_tick()
+    return {"last_call_ticks": last, "calls": calls, "ticks_sum": total, "ticks_max": most,
+            "instructions_per_tick": per_tick,
+            "instructions_per_call_mean": total / max(calls, 1) * per_tick,
+            "instructions_per_call_max": most * per_tick}
 
 
 def run(scenarios=SCENARIOS, t_end=10.0, tol=TOL, outdir=OUT, log=print):
@@ -257,8 +284,9 @@ def run(scenarios=SCENARIOS, t_end=10.0, tol=TOL, outdir=OUT, log=print):
         log(f"pil: {name:16s} {r['steps']} periods, max position deviation "
             f"{r['max_position_deviation_m']:.3g} m (tol {tol:g}), heading "
             f"{r['max_heading_deviation_rad']:.3g} rad, torque {r['max_torque_deviation_Nm']:.3g}"
-            f" N m, status mismatches {r['status_mismatches']}: "
-            f"{'ok' if r['within_tol'] else 'FAIL'}")
+            f" N m, status mismatches {r['status_mismatches']}, "
+            f"{r['instructions_per_call_mean']:.0f} instructions/call (mean; largest "
+            f"{r['instructions_per_call_max']:.0f}): {'ok' if r['within_tol'] else 'FAIL'}")
     report["ok"] = bool(ok)
     (outdir / "pil.json").write_text(json.dumps(report, indent=2, sort_keys=True) + "\n")
     return report

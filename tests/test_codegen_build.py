@@ -80,6 +80,12 @@ def exported_api():
     return {n + s for n in names for s in ("", "_f")}
 
 
+#: The library's internal symbols (not in wmr.h): the check words of the context and the
+#: state, defined once in wmr_ctx.c and called by the tracking and posture steps.
+INTERNAL = {n + s for n in ("wmr_internal_ctx_ok", "wmr_internal_cfg_word",
+                            "wmr_internal_state_word") for s in ("", "_f")}
+
+
 def _compile(cc, srcs, flags, outdir):
     subprocess.run([cc, *flags, "-I", str(GEN), "-c", *map(str, srcs)], check=True,
                    cwd=outdir, capture_output=True, text=True)
@@ -112,7 +118,8 @@ def test_only_math_h_and_no_heap():
     for src in sorted(GEN.glob("wmr*.[ch]")):
         text = src.read_text()
         includes = re.findall(r"#\s*include\s*([<\"][^>\"]+[>\"])", text)
-        assert set(includes) <= {"<math.h>", '"wmr.h"'}, (src.name, includes)
+        # <stdint.h> is a freestanding header (the check words' exact-width integers)
+        assert set(includes) <= {"<math.h>", "<stdint.h>", '"wmr.h"'}, (src.name, includes)
         for word in ("malloc", "calloc", "realloc", "free(", "alloca", "casadi_mem"):
             assert word not in text, (src.name, word)
 
@@ -130,7 +137,7 @@ def test_no_mutable_globals_and_only_api_exported(host_objects):
                 exported.add(sym)
             if kind == "U":
                 if sym.startswith("wmr_"):          # the posture mode calls the library
-                    assert sym in exported_api(), line
+                    assert sym in exported_api() | INTERNAL, line
                     assert sym.endswith("_f") == obj.stem.endswith("_f"), (obj.name, sym)
                     continue
                 assert re.fullmatch(r"(sin|cos|sincos|sqrt|fabs|tan|atan2|fmax|fmin|ceil)f?"
@@ -138,7 +145,9 @@ def test_no_mutable_globals_and_only_api_exported(host_objects):
                 if obj.stem.endswith("_f"):
                     assert sym in ("sinf", "cosf", "sincosf", "sqrtf", "fabsf", "tanf",
                                    "atan2f", "fmaxf", "fminf", "memset", "memcpy"), (obj.name, sym)
-    assert exported == exported_api()
+    assert exported == exported_api() | INTERNAL
+    header = (GEN / "wmr.h").read_text()
+    assert not any(n in header for n in INTERNAL)        # not part of the API
 
 
 @pytest.mark.parametrize("opt", ["-O2", "-Os", "-O0"])

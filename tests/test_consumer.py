@@ -101,3 +101,49 @@ def test_cross_compile_cortex_m4f(tmp_path):
     lib = tmp_path / "b" / "wmr" / "libwmr_f.a"
     undef = _run(["arm-none-eabi-nm", "-u", lib])
     assert not re.search(r"__aeabi_d|__aeabi_f2d|\b(sin|cos)\b", undef), undef
+
+
+def _compile_commands(build):
+    import json
+    return {pathlib.Path(c["file"]).name: c["command"]
+            for c in json.loads((build / "compile_commands.json").read_text())}
+
+
+def test_no_build_type_gives_the_documented_flags(tmp_path):
+    """Without CMAKE_BUILD_TYPE the library is built with -O2 (RelWithDebInfo at the top
+    level; -O2 on the wmr targets as a subproject of a build without a type)."""
+    _run(["cmake", "-S", GEN, "-B", tmp_path / "top", "-DCMAKE_EXPORT_COMPILE_COMMANDS=ON"])
+    cmd = _compile_commands(tmp_path / "top")["wmr_track_f.c"]
+    assert " -O2 " in cmd and " -O3" not in cmd, cmd
+    assert "RelWithDebInfo" in (tmp_path / "top" / "CMakeCache.txt").read_text()
+    _run(["cmake", "-S", CONSUMER, "-B", tmp_path / "sub", "-DWMR_VIA=subdir",
+          "-DCMAKE_EXPORT_COMPILE_COMMANDS=ON"])
+    cmds = _compile_commands(tmp_path / "sub")
+    assert " -O2" in cmds["wmr_track_f.c"], cmds["wmr_track_f.c"]
+    assert " -O2" not in cmds["control_loop.c"]       # the parent's own targets: its choice
+
+
+def test_cross_build_defaults_give_the_documented_program_sizes(tmp_path):
+    """The toolchain file and the default build type, as a user runs them: sections per
+    function and --gc-sections; a tracking-only program linked against the installed
+    float archive holds exactly the library code codegen/mcu.py measures (size.json,
+    the README's table)."""
+    from codegen import mcu
+    b = tmp_path / "m4f"
+    _run(["cmake", "-S", GEN, "-B", b, f"-DCMAKE_TOOLCHAIN_FILE={TOOLCHAIN}",
+          "-DCMAKE_EXPORT_COMPILE_COMMANDS=ON"])
+    _run(["cmake", "--build", b, "-j", "2"])
+    cmd = _compile_commands(b)["wmr_track_f.c"]
+    for flag in ("-O2", "-ffunction-sections", "-fdata-sections", "-mfloat-abi=hard"):
+        assert flag in cmd, (flag, cmd)
+    cache = (b / "CMakeCache.txt").read_text()
+    assert "--gc-sections" in cache
+    lib = b / "libwmr_f.a"
+    ref = mcu.programs(tmp_path / "ref")
+    for name in ("track", "posture"):
+        elf = tmp_path / f"{name}.elf"
+        _run(["arm-none-eabi-gcc", *mcu.ARCH, "-O2", "-g", "-DNDEBUG", "-std=c99",
+              "-ffunction-sections", "-fdata-sections", f"-DWMR_PROGRAM_{name.upper()}",
+              "-I", GEN, mcu.MCU_SRC / "programs.c", lib, "--specs=nano.specs",
+              "--specs=nosys.specs", "-Wl,--gc-sections", "-lm", "-o", elf])
+        assert mcu.linked_text(elf, mcu.code_symbols(lib)) == ref[name]["library_text"], name

@@ -66,3 +66,33 @@ def test_readme_reports_the_measured_sizes(mcu_build):
         r = rep[name]
         assert [int(v) for v in vals] == [r["text"], r["data"], r["bss"], r["stack_static"],
                                           r["stack_measured"]], name
+
+
+def test_float_firmware_with_every_macro_links_no_double_helper(mcu_build, tmp_path):
+    """The programs of codegen/c/mcu/programs.c, one of them using every real-valued
+    macro of wmr.h (the NAME_F forms), link no double helper (nm of the ELF); the same
+    program with the double macros does -- the check can fail."""
+    _, out = mcu_build
+    progs = json.loads((out / "size.json").read_text())["programs"]
+    assert set(progs) == set(mcu.PROGRAMS)
+    for name, r in progs.items():
+        assert r["double_helpers"] == [], (name, r["double_helpers"])
+        assert 0 < r["library_text"] < r["text"], name
+    header = (mcu.ROOT / "generated_c" / "wmr.h").read_text()
+    used = mcu.macros_header(header).count("WMR_USE(")
+    assert used >= 30 and "WMR_USE(WMR_PHI2_MAX_F)" in mcu.macros_header(header)
+    bad = mcu.programs(tmp_path, double_macros=True)["macros"]["double_helpers"]
+    assert "__aeabi_f2d" in bad and any(s.startswith("__aeabi_dcmp") for s in bad), bad
+
+
+def test_readme_reports_the_program_sizes(mcu_build):
+    import pathlib
+    import re
+    _, out = mcu_build
+    progs = json.loads((out / "size.json").read_text())["programs"]
+    readme = (pathlib.Path(__file__).resolve().parents[1] / "generated_c" / "README.md").read_text()
+    for name in ("step", "track", "posture"):
+        r = progs[name]
+        row = re.search(rf"^\| `{name}` program \|[^|]*\| (\d+) B \| (\d+) B \|", readme, re.M)
+        assert row, name
+        assert (int(row.group(1)), int(row.group(2))) == (r["library_text"], r["text"]), name

@@ -27,7 +27,22 @@ def test_pil_matches_host_float_run(built, name):
     assert r["steps"] == int(T_END / 1e-3)
     assert r["status_mismatches"] == 0 and r["nonzero_status_steps"] == 0
     assert r["max_position_deviation_m"] <= pil.TOL
-    assert r["last_call_ticks"] > 0
+    assert r["last_call_ticks"] > 0 and r["calls"] == r["steps"]
+    assert 500 < r["instructions_per_call_mean"] <= r["instructions_per_call_max"] < 20000
+
+
+def test_pil_cycles_are_the_same_in_every_run(built):
+    """-icount: two runs of the same scenario count the same SysTick ticks per call."""
+    elf, host = built
+    sums = []
+    for _ in range(2):
+        target = pil.Target(elf)
+        try:
+            r = pil.compare("circle", target, host, 0.05)
+        finally:
+            target.close()
+        sums.append((r["ticks_sum"], r["ticks_max"], r["instructions_per_tick"]))
+    assert sums[0] == sums[1], sums
 
 
 def test_the_loop_moves_the_robot(built):

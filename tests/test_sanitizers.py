@@ -118,9 +118,10 @@ def test_fuzzer_catches_a_broken_contract(tmp_path):
 
 @needs_clang
 def test_fuzzer_catches_a_step_that_accepts_a_bad_context(tmp_path):
-    """A copy whose exact step skips the validity word must crash the fuzzer on the
-    committed init + step seeds (refused init, garbage context image)."""
-    res = _fuzz_broken_copy(tmp_path, "wmr_ctrl_exact.c", "ctx->valid != WMR_CTX_VALID", "0")
+    """A copy whose exact step skips the check word must crash the fuzzer on the
+    committed init + step seeds (refused init, a context changed after init)."""
+    res = _fuzz_broken_copy(tmp_path, "wmr_ctrl_exact.c",
+                            "ctx->chk[0] != wmr_ctrl_exact_law_word(ctx)", "0")
     assert res.returncode != 0
     assert "fuzz_wmr: wmr_ctrl_exact_step returned" in res.stderr
 

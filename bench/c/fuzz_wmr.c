@@ -17,22 +17,26 @@
  * Byte 0 with bit 6 set selects the init + step mode instead (fuzz_step below): bit 0 the
  * variant (paper / exact), bit 1 the build (double / float), bit 2 diag (NULL / a buffer),
  * bit 3 the context (made by wmr_init from decoded p, k / the next sizeof(ctx) input bytes
- * as a raw, garbage context image), bit 4 (garbage image only) overwrite its validity word
- * with WMR_CTX_VALID (a corrupted context that still looks initialised), bit 7 the decoding.
+ * as a raw, garbage context image), bit 4 (made by wmr_init only) change one byte of p or k
+ * after init (the two bytes after the values pick it and its xor mask), bit 7 the decoding.
  * Asserted: wmr_init returns 4 exactly for non-finite or out-of-range p, k and 0 otherwise;
- * a step on a context that init refused, or on an image without the validity word, returns
- * WMR_E_BAD_CTX (5) with zero torque (and zero diag); a step on an initialised context
- * follows the contract above (status 0..3, 1 exactly for non-finite x or ref); a step on
- * a corrupted context marked valid returns some status 0..5, finite torque on 0 and zero
- * torque otherwise -- and never undefined behaviour (sanitizers).
+ * a step on a context that init refused, or changed after init, returns WMR_E_BAD_CTX (5)
+ * with zero torque (and zero diag); a step on an initialised context follows the contract
+ * above (status 0..3, 1 exactly for non-finite x or ref); a step on a garbage image returns
+ * some status 0..5 (5 but for a matching check word, which the fuzzer may construct from
+ * the compares it traces), finite torque on 0 and zero torque otherwise -- and never
+ * undefined behaviour (sanitizers).
  * Byte 0 with bits 6 and 5 set selects the posture mode (fuzz_posture below): bit 1 the
  * build, bit 2 diag (NULL / a buffer), bit 3 the state (wmr_state_init / a garbage image),
- * bit 4 (garbage state only) mark it valid, bit 7 the decoding; then p, k, goal, park,
- * period and up to four states, stepped through one context and state. Asserted: the
+ * bit 4 (wmr_state_init's state only) change one byte of one field of the context or the
+ * state after the first step (the two bytes after the values: field and mask), bit 7 the
+ * decoding; then p, k, goal, park, period and up to four states, stepped through one
+ * context and state. Asserted: the
  * setters' status codes follow their rules (wmr_set_goal 1 exactly for a non-finite goal,
  * wmr_set_park 4 exactly outside 0 <= in < out, w_in >= 0, k_d > 0, k_p >= 0, phi2_park >
  * 0 or non-finite, wmr_set_period 4 exactly for dt < 0 or non-finite), a refused context
- * or an unmarked state gives 5 with zero torque, an initialised context and state give
+ * or a context or state changed after init gives 5 with zero torque, a garbage state any
+ * status (5 but for a matching check word), an initialised context and state give
  * 1 exactly for a non-finite state, status 0..5, finite torque and mode 0/1/2 on 0, zero
  * torque on any error.
  * Byte 0 with bit 4 set and bits 5, 6 clear selects the robust variant (fuzz_robust below,
@@ -226,6 +230,17 @@ static double next_value(const uint8_t *data, size_t size, size_t *pos, int scal
   }
 }
 
+/* A change after init: xor one byte of [off, off + len) of obj with a non-zero mask (two
+ * input bytes at pos pick it), so that one field's bit pattern differs. */
+static void tamper(void *obj, size_t off, size_t len, const uint8_t *data, size_t size,
+                   size_t pos)
+{
+  const unsigned pick = pos + 1 < size ? (unsigned)data[pos] | (unsigned)data[pos + 1] << 8 : 0;
+  const unsigned mask = pos + 2 < size ? data[pos + 2] : 0;
+  unsigned char *b = (unsigned char *)obj + off + pick % len;
+  *b = (unsigned char)(*b ^ (mask | 1u));
+}
+
 static void fuzz_step(const uint8_t *data, size_t size)
 {
   const int exact = data[0] & 1, flt = (data[0] >> 1) & 1, want_diag = (data[0] >> 2) & 1;
@@ -243,10 +258,6 @@ static void fuzz_step(const uint8_t *data, size_t size)
     size_t avail = size > pos ? size - pos : 0;
     memcpy(flt ? (void *)&fc : (void *)&dc, data + pos, avail < n ? avail : n);
     pos += n;
-    if (force) {
-      dc.valid = WMR_CTX_VALID;
-      fc.valid = WMR_CTX_VALID;
-    }
   } else {
     for (j = 0; j < 10; ++j) {
       pk[j] = next_value(data, size, &pos, scaled, !flt);
@@ -262,6 +273,7 @@ static void fuzz_step(const uint8_t *data, size_t size)
   for (j = 0; j < WMR_NDIAG; ++j) diag[j] = NAN;
   if (!flt) {
     if (!garbage) init_st = wmr_init(&dc, pk, pk + 5);
+    if (!garbage && force) tamper(&dc, offsetof(wmr_ctx, p), 10 * sizeof(double), data, size, pos);
     st = (exact ? wmr_ctrl_exact_step : wmr_ctrl_paper_step)(&dc, xr, xr + 5, tau,
                                                              want_diag ? diag : 0);
   } else {
@@ -276,6 +288,7 @@ static void fuzz_step(const uint8_t *data, size_t size)
         if (!isfinite(fpk[j]) || (j != 4 && !(fpk[j] > 0))) bad_pk = 1;
       if (!bad_pk && !inertia_ok(pk, 1)) bad_pk = 1;
       init_st = wmr_init_f(&fc, fpk, fpk + 5);
+      if (force) tamper(&fc, offsetof(wmr_ctx_f, p), 10 * sizeof(float), data, size, pos);
     }
     nonfinite = 0;
     for (j = 0; j < 15; ++j)
@@ -303,16 +316,15 @@ static void fuzz_step(const uint8_t *data, size_t size)
   if (!garbage) {
     if (init_st != (bad_pk ? WMR_E_BAD_PARAM : WMR_OK))
       step_fail(fn, init_st, "wmr_init status does not match the parameters and gains");
-    if (bad_pk) {
-      if (st != WMR_E_BAD_CTX) step_fail(fn, st, "step on a refused context not reported as 5");
+    if (bad_pk || force) {
+      if (st != WMR_E_BAD_CTX) step_fail(fn, st, bad_pk ? "step on a refused context not reported as 5"
+                                                        : "context changed after init not reported as 5");
       if (want_diag && diag[WMR_DIAG_D] != 0.0) step_fail(fn, st, "diag[D] on a refused context");
     } else {
       if (st == WMR_E_BAD_CTX || st == WMR_E_BAD_PARAM) step_fail(fn, st, "valid context refused");
       if (nonfinite != (st == WMR_E_NONFINITE_INPUT))
         step_fail(fn, st, "non-finite x/ref and status 1 disagree");
     }
-  } else if ((flt ? fc.valid : dc.valid) != WMR_CTX_VALID) {
-    if (st != WMR_E_BAD_CTX) step_fail(fn, st, "uninitialised context not reported as 5");
   }
 }
 
@@ -411,6 +423,26 @@ static int park_ok(const double *pk)
          && pk[WMR_PARK_TH_TURN] <= WMR_PARK_TH_TURN_MAX;
 }
 
+/* the fields of a state (offset, size): a change must land in one, not in padding */
+#define STATE_FIELDS(T) {{offsetof(T, mode), sizeof(int)}, {offsetof(T, have_prev), sizeof(int)}, \
+  {offsetof(T, turned), sizeof(int)}, {offsetof(T, prev), sizeof(((T *)0)->prev)},          \
+  {offsetof(T, turn), sizeof(((T *)0)->turn)}, {offsetof(T, have_apr), sizeof(int)},        \
+  {offsetof(T, apr), sizeof(((T *)0)->apr)}, {offsetof(T, apr_T), sizeof(((T *)0)->apr_T)}, \
+  {offsetof(T, apr_t), sizeof(((T *)0)->apr_t)},                                            \
+  {offsetof(T, apr_hold), sizeof(((T *)0)->apr_hold)}, {offsetof(T, trk_init), sizeof(int)}, \
+  {offsetof(T, trk_nuf), sizeof(((T *)0)->trk_nuf)},                                        \
+  {offsetof(T, trk_chi), sizeof(((T *)0)->trk_chi)},                                        \
+  {offsetof(T, trk_wh), sizeof(((T *)0)->trk_wh)}}
+static const size_t DS_FIELDS[14][2] = STATE_FIELDS(wmr_state);
+static const size_t FS_FIELDS[14][2] = STATE_FIELDS(wmr_state_f);
+
+static void tamper_state(void *st, const size_t fields[14][2], const uint8_t *data, size_t size,
+                         size_t pos)
+{
+  const unsigned f = pos < size ? data[pos] % 14u : 0;
+  tamper(st, fields[f][0], fields[f][1], data, size, pos + 1);
+}
+
 static void fuzz_posture(const uint8_t *data, size_t size)
 {
   const int flt = (data[0] >> 1) & 1, want_diag = (data[0] >> 2) & 1;
@@ -422,7 +454,7 @@ static void fuzz_posture(const uint8_t *data, size_t size)
   wmr_state ds;
   wmr_state_f fs;
   size_t pos = 1;
-  int j, s, st, init_st, bad_pk = 0, ctx_ok, marked;
+  int j, s, st, init_st, bad_pk = 0, ctx_ok, tampered = 0;
   memset(&dc, 0, sizeof dc);
   memset(&fc, 0, sizeof fc);
   memset(&ds, 0, sizeof ds);
@@ -432,14 +464,7 @@ static void fuzz_posture(const uint8_t *data, size_t size)
     size_t avail = size > pos ? size - pos : 0;
     memcpy(flt ? (void *)&fs : (void *)&ds, data + pos, avail < n ? avail : n);
     pos += n;
-    if (force) {
-      ds.valid = WMR_STATE_VALID;
-      fs.valid = WMR_STATE_VALID;
-    }
   }
-  /* a garbage image whose bytes happen to hold the validity word is, to the library,
-   * a marked state (the word is the only mark a state carries) */
-  marked = !garbage || (flt ? fs.valid : ds.valid) == WMR_STATE_VALID;
   for (j = 0; j < nv; ++j) {
     v[j] = next_value(data, size, &pos, scaled, !flt);
     if (flt) v[j] = (double)(float)v[j];
@@ -486,6 +511,20 @@ static void fuzz_posture(const uint8_t *data, size_t size)
   }
   for (s = 0; s < 4; ++s) {
     const double *x = v + 10 + 3 + WMR_NPARK + 1 + s * WMR_NX;
+    if (s == 1 && force && !garbage) {
+      /* one field of the context (its reals p .. h) or of the state, after the first step */
+      const unsigned which = pos < size ? data[pos] : 0;
+      if (!flt) {
+        if (which & 1) tamper(&dc, offsetof(wmr_ctx, p), offsetof(wmr_ctx, h) + sizeof dc.h
+                              - offsetof(wmr_ctx, p), data, size, pos + 1);
+        else tamper_state(&ds, DS_FIELDS, data, size, pos + 1);
+      } else {
+        if (which & 1) tamper(&fc, offsetof(wmr_ctx_f, p), offsetof(wmr_ctx_f, h) + sizeof fc.h
+                              - offsetof(wmr_ctx_f, p), data, size, pos + 1);
+        else tamper_state(&fs, FS_FIELDS, data, size, pos + 1);
+      }
+      tampered = 1;
+    }
     double tau[2] = {7.0, 7.0}, diag[WMR_NDIAG_POSTURE];
     int nonfinite = 0, mode;
     for (j = 0; j < WMR_NX; ++j)
@@ -513,9 +552,9 @@ static void fuzz_posture(const uint8_t *data, size_t size)
     } else if (tau[0] != 0.0 || tau[1] != 0.0) {
       posture_fail(flt, st, "non-zero torque on an error status");
     }
-    if (!ctx_ok || !marked) {
-      if (st != WMR_E_BAD_CTX) posture_fail(flt, st, "refused context or unmarked state not reported as 5");
-    } else if (!garbage) {
+    if (!ctx_ok || tampered) {
+      if (st != WMR_E_BAD_CTX) posture_fail(flt, st, "refused context, or one changed after init, not reported as 5");
+    } else if (!garbage && !tampered) {
       if (st == WMR_E_BAD_CTX || st == WMR_E_BAD_PARAM) posture_fail(flt, st, "valid context and state refused");
       if (nonfinite != (st == WMR_E_NONFINITE_INPUT)) posture_fail(flt, st, "non-finite x and status 1 disagree");
     }

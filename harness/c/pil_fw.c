@@ -4,7 +4,9 @@
  *   'I' p[5] k[5]        -> int32 status                    (pil_ctrl_init)
  *   'T' x[5] ref[10]     -> int32 status, float tau[2]      (pil_ctrl_track)
  *   'P' x[5]             -> int32 status, float tau[2]      (pil_ctrl_posture)
- *   'C'                  -> uint32 SysTick ticks of the last controller call
+ *   'C'                  -> uint32 SysTick ticks of the last controller call, the number
+ *                           of calls, their sum and their largest (four uint32)
+ *   'K'                  -> uint32 ticks of a calibration block of PIL_CAL_NOPS nops
  *   'Q'                  -> exit (semihosting, status 0)
  * floats are IEEE 754 binary32.  The host (harness/pil.py) integrates the plant. */
 #include <stdint.h>
@@ -24,6 +26,8 @@
 #define SYST_CSR (*(volatile uint32_t *)0xE000E010u)
 #define SYST_RVR (*(volatile uint32_t *)0xE000E014u)
 #define SYST_CVR (*(volatile uint32_t *)0xE000E018u)
+
+#define PIL_CAL_NOPS 20000
 
 static uint8_t get_byte(void)
 {
@@ -69,7 +73,7 @@ int main(void)
 {
   pil_ctrl c;
   float p[WMR_NP], k[WMR_NK], x[WMR_NX], ref[WMR_NREF], tau[WMR_NTAU];
-  uint32_t ticks = 0;
+  uint32_t ticks = 0, calls = 0, sum = 0, most = 0;
   memset(&c, 0, sizeof c);
   UART_BAUDDIV = 16u;
   UART_CTRL = 0x3u; /* TX and RX enabled */
@@ -90,20 +94,38 @@ int main(void)
     case 'T':
       get_floats(x, WMR_NX);
       get_floats(ref, WMR_NREF);
+      SYST_CVR = 0u; /* restart the count: the phase no longer depends on the UART waits */
       t0 = SYST_CVR;
       st = pil_ctrl_track(&c, x, ref, tau);
       ticks = (t0 - SYST_CVR) & 0xFFFFFFu;
       reply(st, tau);
+      ++calls;
+      sum += ticks;
+      most = ticks > most ? ticks : most;
       break;
     case 'P':
       get_floats(x, WMR_NX);
+      SYST_CVR = 0u; /* restart the count: the phase no longer depends on the UART waits */
       t0 = SYST_CVR;
       st = pil_ctrl_posture(&c, x, tau);
       ticks = (t0 - SYST_CVR) & 0xFFFFFFu;
       reply(st, tau);
+      ++calls;
+      sum += ticks;
+      most = ticks > most ? ticks : most;
       break;
     case 'C':
       put_word(&ticks);
+      put_word(&calls);
+      put_word(&sum);
+      put_word(&most);
+      break;
+    case 'K':
+      SYST_CVR = 0u; /* restart the count: the phase no longer depends on the UART waits */
+      t0 = SYST_CVR;
+      __asm__ volatile(".rept 20000\n\tnop\n\t.endr" ::: "memory");
+      t0 = (t0 - SYST_CVR) & 0xFFFFFFu;
+      put_word(&t0);
       break;
     case 'Q':
       mcu_exit(0);
