@@ -8,9 +8,20 @@ STAMP := $(VENV)/.installed-$(shell cat requirements.txt | md5sum | cut -c1-12)
 export PYTHONPATH := $(CURDIR)
 export PYTHONHASHSEED := 0
 
-.PHONY: all venv sysdeps derive codegen check-generated sim figures bench mcu pil fuzz studies test clean
+.PHONY: all model products venv sysdeps derive codegen check-generated sim figures bench mcu pil fuzz studies test clean
 
-all: derive codegen sim figures
+# The model is built (or loaded from build/cache, keyed by the hash of derive/) first; then
+# the derivation checks and the products (codegen -> sim -> figures) run side by side.
+all: model
+	@$(MAKE) --no-print-directory -j2 --output-sync=target derive products
+
+model: venv
+	$(PY) -m derive.model
+
+products: venv
+	@$(MAKE) --no-print-directory codegen
+	@$(MAKE) --no-print-directory sim
+	@$(MAKE) --no-print-directory figures
 
 venv: $(STAMP)
 $(STAMP): requirements.txt
@@ -84,10 +95,13 @@ FUZZ_SECONDS ?= 60
 fuzz: venv sysdeps
 	$(PY) -m bench.fuzz --seconds $(FUZZ_SECONDS)
 
+# pytest on PYTEST_JOBS processes (pytest-xdist; whole test files per process, so module
+# fixtures are built once); PYTEST_JOBS=0 runs in this process.
+PYTEST_JOBS ?= 2
 test: venv sysdeps
 	$(MAKE) --no-print-directory check-generated
 	$(MAKE) --no-print-directory mcu
-	$(PY) -m pytest
+	$(PY) -m pytest $(if $(filter 0,$(PYTEST_JOBS)),,-n $(PYTEST_JOBS) --dist loadfile)
 
 clean:
 	rm -rf build

@@ -9,6 +9,11 @@ numbers for the generated-C comments.
 from __future__ import annotations
 
 import functools
+import hashlib
+import os
+import pathlib
+import pickle
+import sys
 
 import sympy as sp
 from dataclasses import dataclass, field
@@ -137,8 +142,51 @@ def _posture_spec():
                         kind="posture")
 
 
+#: Where :func:`build_model` keeps its result between processes (``WMR_MODEL_CACHE=0``
+#: turns the cache off).
+CACHE_DIR = pathlib.Path(__file__).resolve().parents[1] / "build" / "cache"
+
+
+def source_digest(folder=None) -> str:
+    """Hash of everything the model is made of: the sources of :mod:`derive` (or of
+    ``folder``) and the versions of Python and SymPy."""
+    h = hashlib.sha256()
+    for f in sorted(pathlib.Path(folder or pathlib.Path(__file__).parent).glob("*.py")):
+        h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    h.update(f"{sys.version}|{sp.__version__}".encode())
+    return h.hexdigest()[:20]
+
+
 @functools.lru_cache(maxsize=None)
 def build_model() -> WMRModel:
+    """The pipeline's model object: built once per source version, shared by every process.
+
+    Notes
+    -----
+    The result is pickled to ``build/cache/model-<source_digest()>.pkl`` and loaded from
+    there by later processes (derive, codegen, mcu, figures, the tests), with SymPy's
+    evaluation off while loading: the expressions come back with the structure they were
+    built with (``srepr`` equal; evaluating them again would take longer than building).
+    A changed source in ``derive/`` gives a new digest and a new build.
+    """
+    if os.environ.get("WMR_MODEL_CACHE", "1") == "0":
+        return _build_model()
+    path = CACHE_DIR / f"model-{source_digest()}.pkl"
+    if path.exists():
+        try:
+            with sp.evaluate(False):
+                return pickle.loads(path.read_bytes())
+        except Exception:           # a cache from another environment: rebuild it
+            pass
+    model = _build_model()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".{os.getpid()}.tmp")
+    tmp.write_bytes(pickle.dumps(model, protocol=pickle.HIGHEST_PROTOCOL))
+    os.replace(tmp, path)           # atomic: concurrent builders leave one whole file
+    return model
+
+
+def _build_model() -> WMRModel:
     """Build the pipeline's model object from the derivation."""
     xdot = sec2_model.xdot()
     plant = FunctionSpec(
@@ -350,3 +398,12 @@ def _reference_specs():
         "Reference jet of the lemniscate (75) with its tangent heading atan2(y_r', x_r') (a "
         "reference that obeys (31)), in (-pi, pi]."))
     return tuple(specs)
+
+
+if __name__ == "__main__":
+    import time
+    t0 = time.perf_counter()
+    fresh = not (CACHE_DIR / f"model-{source_digest()}.pkl").exists()
+    m = build_model()
+    print(f"model: {len(m.functions)} functions, {'built' if fresh else 'loaded'} "
+          f"(build/cache/model-{source_digest()}.pkl) in {time.perf_counter() - t0:.1f} s")

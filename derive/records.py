@@ -6,6 +6,7 @@ from :mod:`derive.paper`, the derived ones from the section modules.
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import sympy as sp
@@ -788,8 +789,48 @@ SECTIONS = (("2", "Sec. 2 - kinematic and dynamic model", section2),
                 "derive.ext_track", fromlist=["records"]).records()))
 
 
-def all_records():
-    out = []
-    for _, _, fn in SECTIONS:
-        out.extend(fn())
-    return out
+def _warm():
+    """The derivation steps several sections build on (cached in the process), computed
+    before the fork so that every section process inherits them instead of redoing them;
+    the model itself is loaded (or built) from its cache."""
+    from .model import build_model
+    s2.state_space()
+    s3.normal_form_rhs()
+    s3.inverse_T()
+    s3.jacobian_determinant()
+    s3.normal_form_closed()
+    for variant in ("paper", "exact"):
+        s4.controller(variant)
+        s5.posture_laws(variant)
+    build_model()
+
+
+def _section(i):
+    return SECTIONS[i][2]()
+
+
+#: Sections in the order of their cost (measured, longest first): how the parallel run
+#: hands them out.
+_COST_ORDER = ("T", "4", "3", "P", "2", "X", "5", "6")
+
+
+def all_records(jobs=None):
+    """Every record, in the order of :data:`SECTIONS`.
+
+    The sections are independent: with ``jobs`` > 1 (default: the CPUs this process may
+    use, at most the number of sections) they run in that many forked processes, longest
+    first; the records are the same as in one process.
+    """
+    if jobs is None:
+        jobs = min(len(SECTIONS), len(os.sched_getaffinity(0)))
+    if jobs <= 1:
+        return [r for i in range(len(SECTIONS)) for r in _section(i)]
+    import concurrent.futures as cf
+    import multiprocessing as mp
+    keys = [k for k, _, _ in SECTIONS]
+    order = sorted(range(len(SECTIONS)),
+                   key=lambda i: _COST_ORDER.index(keys[i]) if keys[i] in _COST_ORDER else 99)
+    _warm()
+    with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork")) as ex:
+        futs = {i: ex.submit(_section, i) for i in order}
+        return [r for i in range(len(SECTIONS)) for r in futs[i].result()]

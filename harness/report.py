@@ -2,7 +2,7 @@
 
 Written by ``make figures`` from ``build/sim`` (the runs of ``make sim``), a few extra C
 runs that explain the differences (feasible heading, noise readings, horizons; into
-``build/sim/extra``) and a short C-vs-Python cross-check.  Everything in the note is
+``build/sim/extra``) and a pointer to the C-vs-Python cross-check of the tests.  Everything in the note is
 computed; only the prose is typed here.
 """
 from __future__ import annotations
@@ -78,25 +78,6 @@ def _extra_run(tag, sc, force=False):
     meta = csim.run(sc, out, force=force)
     data = csim.load_csv(meta["csv"])
     return data, meta, metrics.compute(data, meta)
-
-
-def crosscheck(horizon=2.0):
-    """Max |C - Python| of the state and torques over ``horizon`` s of every run (double)."""
-    from . import pysim
-    rows = []
-    for name in SCENARIOS:
-        for ctrl in ("paper", "exact", BASELINE[name]):
-            sc = scenario(name, ctrl, t_end=horizon)
-            meta = csim.run(sc, csim.ROOT / "build" / "sim" / "xcheck" / f"{name}_{ctrl}.csv")
-            d = csim.load_csv(meta["csv"])
-            py = pysim.simulate(sc)
-            xc = np.column_stack([d[k] for k in ("x0", "y0", "theta", "omega_r", "omega_l")])
-            tc = np.column_stack([d["tau_r"], d["tau_l"]])
-            n = min(len(xc), len(py["x"]))
-            rows.append((name, ctrl, len(xc) == len(py["x"]),
-                         float(np.abs(xc[:n] - py["x"][:n]).max()),
-                         float(np.abs(tc[:n] - py["tau"][:n]).max())))
-    return rows
 
 
 def _two_plants(w, summary, smj, trac):
@@ -643,14 +624,11 @@ def write(out):
     w("## C closed loop vs independent Python closed loop")
     w("")
     w("`harness/pysim.py` re-implements the loop (RK4, zero-order hold, noise generator, "
-      "status handling, baselines) in Python on the CasADi functions of the model. Max "
-      "absolute difference over the first 2 s (double; required <= 1e-9, "
-      "`tests/test_harness_crosscheck.py`):")
-    w("")
-    w("| scenario | controller | same rows | max state diff | max tau diff |")
-    w("|---|---|---|---|---|")
-    for name, ctrl, same, ex, et in crosscheck():
-        w(f"| {name} | {ctrl} | {'yes' if same else 'NO'} | {ex:.2e} | {et:.2e} |")
+      "status handling, baselines) in Python on the CasADi functions of the model. "
+      "`tests/test_harness_crosscheck.py` (in `make test`) runs every scenario with the "
+      "paper, exact and baseline controllers for 2 s in both and requires the same rows, "
+      "times and statuses, states equal to 1e-9 and torques to 1e-9 (1 + |tau|) (double), "
+      "and the same for a multirate, saturated, noisy run.")
     w("")
 
     # ---------------------------------------------------------------- figures

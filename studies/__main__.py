@@ -14,6 +14,7 @@ option, 1 when the engine fails (e.g. the scheduler is unreachable).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import pathlib
 import sys
@@ -46,6 +47,12 @@ def _study(args):
                            f"or a JSON file)")
     try:
         d = json.loads(p.read_text())
+        if not isinstance(d, dict):
+            raise ValueError("expected a JSON object")
+        known = {f.name for f in dataclasses.fields(Study)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise InvalidStudy(f"{p}: unknown key {unknown[0]!r} (expected {', '.join(sorted(known))})")
         d["controllers"] = tuple(d["controllers"])
         return Study(**d)
     except (ValueError, KeyError, TypeError) as exc:

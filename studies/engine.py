@@ -7,15 +7,18 @@ Engine
     its scheduler address (``tcp://HOST:8786``; ``tls://HOST:PORT`` with
     :class:`distributed.security.Security` from ``--tls-ca/--tls-cert/--tls-key``).
     Workers of an existing cluster need this checkout (same commit) on their
-    ``PYTHONPATH`` and a C compiler; each task reports the hash of the generated C it
-    linked, and a worker with other generated C is refused.
+    ``PYTHONPATH`` and a C compiler; each task reports the code identity of its worker
+    (:func:`code_identity`: generated C with ``sim/``, loop sources and flags, the Python
+    that makes cases, robots, package versions), and a worker whose identity differs from
+    the client's is refused, naming the worker and what differs.
 Chunks and cache
     Chunk ``k`` holds cases ``[k chunk, (k + 1) chunk)``.  Its key is the sha256 of the
-    study (canonical JSON), ``k``, and the hashes of the generated C and of the loop
-    sources; its result is written to ``build/studies/cache/<study>-<hash>/`` as soon as it
+    study (canonical JSON), ``k``, and the hash of the code identity; its result is written to ``build/studies/cache/<study>-<hash>/`` as soon as it
     arrives (atomic rename), so an interrupted study resumes with the chunks it lacks and
-    none twice.  At most ``2 x workers`` chunks are in flight, so memory stays flat in
-    the number of cases.
+    none twice.  At most two chunks per thread of the cluster are in flight (recounted
+    after every chunk: workers that join get chunks, a worker that leaves is reported and
+    its chunks rescheduled), so memory stays flat in the number of cases.  An existing
+    scheduler without workers is a timeout (``--connect-timeout``) with a message.
 Table
     ``build/studies/<name>-<hash>.parquet``: the chunks in case order, one row per case
     (inputs and metrics, :mod:`studies.table`), provenance in the schema metadata.
@@ -40,32 +43,97 @@ class StudyError(RuntimeError):
     """The engine could not run the study (scheduler unreachable, worker mismatch, ...)."""
 
 
-def code_hash():
-    """Hash of what decides the results: generated C, the loop sources, the module that
-    turns a study into its cases (studies/spec.py: how starts, goals and draws are made) and
-    the robots (descriptions and their MuJoCo models)."""
-    from robots.description import ROOT as ROBOTS
-    h = hashlib.sha256(batch.generated_hash().encode())
-    robots = sorted(p for p in ROBOTS.rglob("*") if p.suffix in (".xml", ".toml", ".urdf", ".yaml"))
-    for p in sorted([*batch.BATCH_SOURCES, *batch.C_DIR.glob("*.h")]) + [pathlib.Path(S.__file__)] + robots:
-        h.update(p.name.encode())
-        h.update(p.read_bytes())
-    h.update(" ".join(batch.CFLAGS).encode())
+#: The Python modules whose code shapes a study's cases and results: how a study becomes
+#: cases (studies/), the scenarios, the batch driver and its build, the metrics.
+_PY_SOURCES = ("studies/*.py", "harness/scenarios.py", "harness/batch.py", "harness/csim.py",
+               "harness/metrics.py", "harness/traction.py", "robots/*.py")
+#: Packages whose versions are part of the identity.
+_PACKAGES = ("numpy", "pyarrow", "mujoco", "casadi", "sympy")
+
+
+def _files_hash(paths):
+    h = hashlib.sha256()
+    for p in sorted(set(paths)):
+        h.update(str(p.relative_to(csim.ROOT)).encode() + b"\0" + p.read_bytes() + b"\0")
     return h.hexdigest()
+
+
+def code_identity():
+    """What decides a study's results, component by component (sha256 each):
+
+    ``generated_c`` every file of generated_c/ (``sim/`` included: the lane kernels),
+    ``loop`` the C loop and batch sources and headers of harness/c/ and the flags they are
+    built with, ``python`` the modules that turn a study into cases and results
+    (:data:`_PY_SOURCES`), ``robots`` the robot descriptions and their MuJoCo models,
+    ``packages`` the Python version and the versions of :data:`_PACKAGES`.
+    """
+    from importlib import metadata
+    from robots.description import ROOT as ROBOTS
+    gen = csim.generated_dir()
+    ident = {
+        "generated_c": _files_hash(q for q in gen.rglob("*") if q.is_file()
+                                   and q.suffix in (".c", ".h", ".in", ".txt", ".cmake")),
+        "loop": _files_hash([*batch.BATCH_SOURCES, *batch.C_DIR.glob("*.h"),
+                             *batch.C_DIR.glob("*.c")]),
+        "python": _files_hash(q for pat in _PY_SOURCES for q in csim.ROOT.glob(pat)),
+        "robots": _files_hash(q for q in ROBOTS.rglob("*") if q.is_file()
+                              and q.suffix in (".xml", ".toml", ".urdf", ".yaml", ".json", ".stl", ".obj")),
+    }
+    pk = [f"python {sys.version.split()[0]}", "cflags " + " ".join(batch.CFLAGS)]
+    for name in _PACKAGES:
+        try:
+            pk.append(f"{name} {metadata.version(name)}")
+        except metadata.PackageNotFoundError:
+            pk.append(f"{name} -")
+    ident["packages"] = hashlib.sha256("\n".join(pk).encode()).hexdigest()
+    ident["versions"] = "; ".join(pk)
+    return ident
+
+
+def code_hash(ident=None):
+    """One hash of :func:`code_identity` (the chunk cache key and every chunk's check)."""
+    ident = ident or code_identity()
+    return hashlib.sha256("|".join(f"{k}={ident[k]}" for k in sorted(ident)).encode()).hexdigest()
+
+
+def identity_difference(mine, theirs):
+    """The components in which two identities differ (with the versions when they do)."""
+    out = [k for k in sorted(mine) if k != "versions" and mine.get(k) != theirs.get(k)]
+    if "packages" in out:
+        out[out.index("packages")] = f"packages ({theirs.get('versions')} vs {mine.get('versions')})"
+    return out
 
 
 def chunk_key(study_json, k, code):
     return hashlib.sha256(f"{study_json}|{k}|{code}|{T.FORMAT}".encode()).hexdigest()
 
 
+_IDENTITY = {}
+
+
+def _worker_identity():
+    """The code identity of this process (computed once per process: the files do not
+    change under a running worker that matters; a new worker computes its own)."""
+    if not _IDENTITY:
+        _IDENTITY.update(code_identity())
+    return dict(_IDENTITY)
+
+
 def run_chunk(study_json, k):
-    """Worker side: the table of chunk ``k`` and the generated-C hash linked."""
+    """Worker side: the table of chunk ``k``, this worker's code identity and who ran it."""
+    import socket
     study = S.Study.from_json(study_json)
     n = S.n_cases(study)
     lo, hi = k * study.chunk, min((k + 1) * study.chunk, n)
     inputs, arr = S.case_block(study, range(lo, hi))
     res = batch.run(arr)
-    return T.chunk_table(inputs, res), batch.generated_hash(), os.getpid(), _peak_rss_mb()
+    try:
+        from distributed import get_worker
+        where = get_worker().address
+    except (ImportError, ValueError):
+        where = "local"
+    return (T.chunk_table(inputs, res), _worker_identity(), os.getpid(), _peak_rss_mb(),
+            f"{socket.gethostname()} {where}")
 
 
 def _peak_rss_mb():
@@ -132,7 +200,22 @@ def connect(scheduler=None, workers=2, security=None, timeout=10):
         client = Client(scheduler, security=security, timeout=timeout)
     except (OSError, TimeoutError) as exc:
         raise StudyError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
+    try:
+        client.wait_for_workers(1, timeout=timeout)
+    except (OSError, TimeoutError):
+        client.close()
+        raise StudyError(f"the Dask scheduler at {scheduler} has no worker (none joined within "
+                         f"{timeout:g} s, --connect-timeout); start workers with "
+                         f"`dask worker {scheduler}`") from None
     return client, None
+
+
+def _threads(client):
+    """{worker address: threads} of the cluster now."""
+    try:
+        return dict(client.nthreads())
+    except (OSError, TimeoutError):
+        return {}
 
 
 def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, log=None,
@@ -162,7 +245,8 @@ def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, lo
     out = pathlib.Path(out)
     sj = study.to_json()
     batch.build()                        # compile once here; local workers find it built
-    code = code_hash()
+    ident = code_identity()
+    code = code_hash(ident)
     n = S.n_cases(study)
     nchunks = -(-n // study.chunk)
     cdir = out / "cache" / f"{study.name}-{study.digest()[:12]}"
@@ -175,11 +259,16 @@ def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, lo
     load0 = list(os.getloadavg())
     pids = set()
     worker_rss = 0.0
+    steps_run = cases_run = 0
     if todo:
         client, cluster = connect(scheduler, workers, security, timeout)
         try:
-            nw = max(1, len(client.scheduler_info(n_workers=-1)["workers"]))
-            window = 2 * nw
+            # chunks in flight: two per thread of the cluster, followed as workers join or
+            # leave (an adaptive cluster grows the window, a lost worker is reported)
+            seen = _threads(client)
+            window = 2 * max(1, sum(seen.values()))
+            log(f"studies: {len(seen)} workers, {sum(seen.values())} threads: up to {window} "
+                f"chunks in flight")
             bar = Progress(len(todo), f"study {study.name}")
             pending = list(todo)
             futs = {}
@@ -194,22 +283,34 @@ def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, lo
             for fut in ac:
                 k = futs.pop(fut.key)
                 try:
-                    tab, ghash, pid, rss = fut.result()
+                    tab, wident, pid, rss, where = fut.result()
                 except Exception as exc:
                     raise StudyError(f"chunk {k} failed: {type(exc).__name__}: {exc}") from exc
                 fut.release()
-                if ghash != batch.generated_hash():
-                    raise StudyError(f"a worker (pid {pid}) linked other generated C "
-                                     f"({ghash[:12]} != {batch.generated_hash()[:12]}): run "
-                                     f"the workers from the same checkout")
+                diff = identity_difference(ident, wident)
+                if diff:
+                    raise StudyError(f"worker {where} (pid {pid}) runs other code than this "
+                                     f"client: {', '.join(diff)} differ; run every worker from "
+                                     f"the same checkout (commit, generated C, robots, package "
+                                     f"versions); its result for chunk {k} was not kept")
                 pids.add(pid)
                 worker_rss = max(worker_rss, rss)
                 T.write_atomic(tab, files[k])
+                steps_run += int(sum(tab.column("steps").to_pylist()))
+                cases_run += tab.num_rows
                 bar.step()
                 got += 1
                 if stop_after is not None and got >= stop_after:
                     break
-                if pending:
+                now = _threads(client)
+                for w in sorted(set(seen) - set(now)):
+                    log(f"studies: worker {w} left the cluster (its chunks are rescheduled)")
+                for w in sorted(set(now) - set(seen)):
+                    log(f"studies: worker {w} joined ({now[w]} threads)")
+                if now:
+                    seen = now
+                    window = 2 * max(1, sum(now.values()))
+                while pending and len(futs) < window:
                     ac.add(submit(pending.pop(0)))
             bar.close()
         finally:
@@ -228,10 +329,17 @@ def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, lo
         + (f"; peak RSS: client {_peak_rss_mb():.0f} MB, worker {worker_rss:.0f} MB"
            if pids else ""))
     run.last = {"wall_s": wall, "chunks_run": len(todo), "chunks": nchunks,
+                "cases_run": cases_run, "steps_run": steps_run,
+                "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
                 "worker_processes": len(pids), "client_peak_rss_mb": _peak_rss_mb(),
                 "worker_peak_rss_mb": worker_rss, "cases": n,
                 "engine": "LocalCluster" if scheduler is None else str(scheduler),
                 "load_average_start": load0, "load_average_end": list(os.getloadavg())}
     import json
-    path.with_suffix(".run.json").write_text(json.dumps(run.last, indent=1) + "\n")
+    # every invocation is appended to the run log; .run.json keeps the last one that ran
+    # chunks (a rerun from the cache does not hide the run that made the table)
+    with open(path.with_suffix(".runs.jsonl"), "a") as fh:
+        fh.write(json.dumps(run.last, sort_keys=True) + "\n")
+    if todo:
+        path.with_suffix(".run.json").write_text(json.dumps(run.last, indent=1) + "\n")
     return path

@@ -316,7 +316,8 @@ def _runs(found, lines):
               "Each row is one `python -m studies run` on this 2-core VM, shared with other jobs "
               "while it ran (load average at start and end given: a load of 2 means both cores "
               "busy with other work, so the study got a fraction of them). RK4 steps/s = "
-              "simulated steps of all cases / wall time of the engine. Peak RSS: resident "
+              "simulated steps of the cases the run computed (a resumed run: the chunks it ran) / "
+              "wall time of the engine. Peak RSS: resident "
               "memory high-water mark of the client process and of the largest worker.", "",
               "| table | cases | chunks run | engine | workers | wall [s] | RK4 steps/s | "
               "peak RSS client / worker [MB] | load avg start / end |",
@@ -326,7 +327,8 @@ def _runs(found, lines):
             r = _run_record(p)
             if not r or not r.get("chunks_run"):
                 continue
-            steps = int(np.sum(tab.column("steps").to_numpy()))
+            # steps of the chunks this run computed (a resumed run: only those)
+            steps = r.get("steps_run") or int(np.sum(tab.column("steps").to_numpy()))
             lines.append(f"| `{p.name}` | {r['cases']} | {r['chunks_run']} / {r['chunks']} | "
                          f"{r['engine']} | {r['worker_processes']} | {r['wall_s']:.0f} | "
                          f"{steps / r['wall_s']:.3g} | {r['client_peak_rss_mb']:.0f} / "

@@ -43,6 +43,12 @@ from harness import batch
 from harness import scenarios as hs
 
 SAMPLE_KINDS = ("posture_grid", "mismatch", "start_offsets", "seeds", "random_goals")
+#: The keys each kind of ``samples`` takes besides ``kind`` (any other is refused).
+SAMPLE_KEYS = {"posture_grid": ("nxy", "nth", "half_width"),
+               "mismatch": ("draws", "rel", "seed", "params"),
+               "start_offsets": ("n", "radius", "heading", "seed"),
+               "seeds": ("n", "seed"),
+               "random_goals": ("n", "seed", "goal_half_width", "start_radius")}
 LEVEL_KEYS = ("tau_max", "noise_power", "dt_ctrl")
 PARAM_NAMES = ("r", "L", "m", "I", "d")
 POSTURE_MODES = ("park", "raw")
@@ -249,6 +255,8 @@ def _sample_problems(s):
         return [f"samples: kind must be one of {', '.join(SAMPLE_KINDS)}, got "
                 f"{s.get('kind') if isinstance(s, dict) else s!r}"]
     k, out = s["kind"], []
+    for key in sorted(set(s) - {"kind", *SAMPLE_KEYS[k]}):
+        out.append(f"samples {k}: unknown key {key!r} (expected {', '.join(SAMPLE_KEYS[k])})")
 
     def need_int(name, lo=1):
         v = s.get(name)

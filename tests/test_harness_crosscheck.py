@@ -26,7 +26,7 @@ def _compare(sc, tmp_path):
 
 @pytest.mark.parametrize("name,ctrl", CASES)
 def test_c_equals_python(name, ctrl, tmp_path):
-    d = _compare(scenario(name, ctrl, t_end=1.5), tmp_path)
+    d = _compare(scenario(name, ctrl, t_end=2.0), tmp_path)
     assert np.all(np.isfinite(d["x0"]))
 
 

@@ -215,3 +215,21 @@ def test_absolute_threshold_loses_the_goal_the_posture_mode_holds_it():
     old = var == "exact:raw:d_min=1e-6"
     assert (res["status_count"][old, 2] > 0).any() and not held[old].all()
     assert (res["worst_status"][var == "aicardi"] == 0).all()
+
+
+def test_unknown_keys_are_refused_with_exit_2(tmp_path):
+    """A typo changes nothing silently: an unknown key in samples (e.g. "param" for
+    "params") or at the top level of a study file exits 2 naming the key."""
+    base = {"name": "typo", "scenario": "circle", "controllers": ["exact"],
+            "samples": {"kind": "mismatch", "draws": 3, "rel": 0.2, "seed": 1, "params": ["r"]},
+            "horizon": 0.5}
+    for change, key in (({"samples": dict(base["samples"], param=["r"])}, "'param'"),
+                        ({"horizn": 2.0}, "'horizn'")):
+        f = tmp_path / "study.json"
+        f.write_text(json.dumps({**base, **change}))
+        res = _cli("run", str(f), "--out", str(tmp_path / "out"))
+        assert res.returncode == 2, res.stderr
+        assert f"unknown key {key}" in res.stderr, res.stderr
+    assert not list(tmp_path.rglob("*.parquet"))
+    with pytest.raises(spec.InvalidStudy, match="unknown key 'nn'"):
+        spec.validate(spec.Study("s", "circle", ("exact",), {"kind": "seeds", "n": 2, "seed": 0, "nn": 3}))

@@ -36,7 +36,7 @@ def _port():
 class Cluster:
     """``dask scheduler`` + ``dask worker`` processes on 127.0.0.1."""
 
-    def __init__(self, tmp, nworkers=2, tls=None):
+    def __init__(self, tmp, nworkers=2, tls=None, worker_root=None):
         self.port = _port()
         proto = "tls" if tls else "tcp"
         self.address = f"{proto}://127.0.0.1:{self.port}"
@@ -47,10 +47,12 @@ class Cluster:
             [str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(self.port),
              "--no-dashboard", *(["--protocol", "tls"] if tls else []), *sec],
             cwd=csim.ROOT, env=ENV, stdout=self.log, stderr=subprocess.STDOUT))
+        wroot = worker_root or csim.ROOT
         self.workers = [subprocess.Popen(
             [str(BIN / "dask"), "worker", self.address, "--nthreads", "1", "--no-nanny",
              "--no-dashboard", "--host", "127.0.0.1", *sec],
-            cwd=csim.ROOT, env=ENV, stdout=self.log, stderr=subprocess.STDOUT)
+            cwd=wroot, env={**ENV, "PYTHONPATH": str(wroot)}, stdout=self.log,
+            stderr=subprocess.STDOUT)
             for _ in range(nworkers)]
         self.procs += self.workers
         self.security = None
@@ -60,7 +62,8 @@ class Cluster:
                                      tls_client_key=tls["key"], require_encryption=True)
         from distributed import Client
         with Client(self.address, security=self.security, timeout=60) as c:
-            c.wait_for_workers(nworkers, timeout=60)
+            if nworkers:
+                c.wait_for_workers(nworkers, timeout=60)
 
     def close(self):
         for p in self.procs:
@@ -190,3 +193,72 @@ def test_local_cluster_binds_loopback_only():
     finally:
         client.close()
         cluster.close()
+
+
+@pytest.mark.parametrize("changed,what", [("generated_c/sim/wmr_lanes.h", "generated_c"),
+                                          ("studies/spec.py", "python")])
+def test_a_worker_running_other_code_is_refused(tmp_path, changed, what):
+    """A worker started from another checkout whose lane kernels (generated_c/sim) or
+    case-drawing module (studies/spec.py) differ is refused on its first chunk, with a
+    message naming the worker and the component; nothing of it is kept."""
+    import shutil
+    other = tmp_path / "other"
+    for d in ("generated_c", "harness", "studies", "robots", "derive", "codegen"):
+        shutil.copytree(csim.ROOT / d, other / d,
+                        ignore=shutil.ignore_patterns("__pycache__", "*.so", "*.o"))
+    f = other / changed
+    f.write_text(f.read_text() + ("\n/* another build */\n" if f.suffix == ".h"
+                                  else "\n# another checkout\n"))
+    cluster = Cluster(tmp_path, nworkers=1, worker_root=other)
+    try:
+        with pytest.raises(engine.StudyError) as err:
+            engine.run(_study(), scheduler=cluster.address, out=tmp_path / "out", cache=False,
+                       log=lambda m: None)
+    finally:
+        cluster.close()
+    msg = str(err.value)
+    assert "127.0.0.1" in msg and f"{what} differ" in msg, msg
+    assert not list((tmp_path / "out").rglob("chunk-*.parquet"))
+
+
+def test_a_scheduler_without_workers_times_out_with_a_message(tmp_path):
+    cluster = Cluster(tmp_path, nworkers=0)
+    try:
+        t0 = time.perf_counter()
+        with pytest.raises(engine.StudyError, match="has no worker"):
+            engine.run(_study(), scheduler=cluster.address, out=tmp_path / "out", timeout=3,
+                       log=lambda m: None)
+        assert time.perf_counter() - t0 < 30
+    finally:
+        cluster.close()
+
+
+def test_a_worker_joining_mid_study_gets_chunks(tmp_path):
+    """One worker at the start; a second started while the study runs takes chunks (the
+    window follows the cluster's threads), and the table is the same as the reference."""
+    cluster = Cluster(tmp_path, nworkers=1)
+    logs = []
+    try:
+        study = _study(chunk=2, horizon=5.0, nxy=8)
+        res = {}
+
+        def go():
+            res["path"] = engine.run(study, scheduler=cluster.address, out=tmp_path / "out",
+                                     cache=False, log=logs.append)
+        th = threading.Thread(target=go)
+        th.start()
+        deadline = time.time() + 60
+        while not any("chunks in flight" in m for m in logs) and time.time() < deadline:
+            time.sleep(0.1)
+        late = subprocess.Popen(
+            [str(BIN / "dask"), "worker", cluster.address, "--nthreads", "1", "--no-nanny",
+             "--no-dashboard", "--host", "127.0.0.1"],
+            cwd=csim.ROOT, env=ENV, stdout=cluster.log, stderr=subprocess.STDOUT)
+        cluster.procs.append(late)
+        th.join(300)
+        assert not th.is_alive()
+    finally:
+        cluster.close()
+    assert "path" in res, logs
+    assert any("joined" in m for m in logs), logs
+    assert engine.run.last["worker_processes"] == 2, engine.run.last
