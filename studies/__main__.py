@@ -8,8 +8,13 @@
     python -m studies run posture --scheduler tls://HOST:8786 --tls-ca ca.pem --tls-cert c.pem --tls-key c.key
     python -m studies report                            (figures + docs/studies.md from the tables)
 
-The path of the table is the last line printed.  Exit status 2 on an invalid study or
-option, 1 when the engine fails (e.g. the scheduler is unreachable).
+The path of the study's dataset (a folder of one Parquet file per chunk, with
+``_study.json``; ``pyarrow.dataset.dataset(path)`` reads it as one table) is the last line
+printed.  Exit status: 0 done; 2 an invalid study or option (unknown key, bad value, a
+``--scheduler`` that is not tcp:// or tls://HOST:PORT, TLS files missing); 1 the engine
+failed (scheduler unreachable, TLS handshake refused, no worker within
+``--connect-timeout``, a worker running other code, a chunk that failed); 130 interrupted
+(Ctrl-C: the chunks done are kept, the same command resumes).
 """
 from __future__ import annotations
 
@@ -78,7 +83,13 @@ def main(argv=None):
     r.add_argument("--connect-timeout", type=float, default=10.0,
                    help="seconds to wait for an existing scheduler (default 10)")
     r.add_argument("--no-cache", action="store_true", help="recompute every chunk")
-    r.add_argument("--out", help="output folder (default build/studies)")
+    r.add_argument("--out", help="output folder (default build/studies): the study's dataset "
+                   "folder <name>-<key>/ is made there")
+    r.add_argument("--shared-out", action="store_true",
+                   help="with --scheduler: --out is a folder every worker can write (a shared "
+                        "file system); the workers write their chunks there and no result "
+                        "passes through this client (default: the client writes; a "
+                        "LocalCluster always writes on its workers)")
     rp = sub.add_parser("report", help="figures and docs/studies.md from the tables")
     rp.add_argument("--out", help="tables folder (default build/studies)")
     args = ap.parse_args(argv)
@@ -99,6 +110,14 @@ def main(argv=None):
         from . import spec
         spec.validate(st)
         sec = engine.security_from(args.tls_ca, args.tls_cert, args.tls_key)
+        if args.scheduler is not None:
+            engine.check_address(args.scheduler)
+            if args.scheduler.startswith("tls://") and sec is None:
+                raise InvalidStudy(f"{args.scheduler}: a tls:// scheduler needs --tls-ca, "
+                                   f"--tls-cert, --tls-key")
+        if args.shared_out and args.scheduler is None:
+            raise InvalidStudy("--shared-out applies to --scheduler (a LocalCluster writes on its "
+                               "workers anyway)")
     except InvalidStudy as exc:
         print(f"studies: error: {exc}", file=sys.stderr)
         return 2
@@ -108,10 +127,15 @@ def main(argv=None):
     try:
         path = engine.run(st, scheduler=args.scheduler, workers=args.workers, security=sec,
                           out=args.out or engine.OUT, cache=not args.no_cache,
-                          timeout=args.connect_timeout)
+                          timeout=args.connect_timeout,
+                          workers_write=True if args.shared_out else None)
     except engine.StudyError as exc:
         print(f"studies: error: {exc}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print("\nstudies: interrupted; the chunks finished so far are kept: run the same "
+              "command again to resume with the rest", file=sys.stderr)
+        return 130
     print(path)
     return 0
 

@@ -119,9 +119,16 @@ def _worker_identity():
     return dict(_IDENTITY)
 
 
-def run_chunk(study_json, k):
-    """Worker side: the table of chunk ``k``, this worker's code identity and who ran it."""
+def run_chunk(study_json, k, dest=None):
+    """Worker side: chunk ``k`` of the study.
+
+    Returns ``(table or None, code identity, pid, peak RSS [MB], "host address", info)``;
+    with ``dest`` (a path every worker can write) the worker writes the chunk there itself
+    and returns no table, so nothing of the results passes through the client.  ``info``:
+    rows, RK4 steps and the chunk's provenance (also in the file's metadata).
+    """
     import socket
+    t_start = time.time()
     study = S.Study.from_json(study_json)
     n = S.n_cases(study)
     lo, hi = k * study.chunk, min((k + 1) * study.chunk, n)
@@ -132,8 +139,16 @@ def run_chunk(study_json, k):
         where = get_worker().address
     except (ImportError, ValueError):
         where = "local"
-    return (T.chunk_table(inputs, res), _worker_identity(), os.getpid(), _peak_rss_mb(),
-            f"{socket.gethostname()} {where}")
+    ident = _worker_identity()
+    where = f"{socket.gethostname()} {where}"
+    tab = T.chunk_table(inputs, res)
+    prov = T.chunk_provenance(where, ident, t_start, time.time())
+    info = {"rows": tab.num_rows, "steps": int(sum(tab.column("steps").to_pylist())),
+            "provenance": prov}
+    if dest is not None:
+        T.write_atomic(tab, dest, prov)
+        tab = None
+    return tab, ident, os.getpid(), _peak_rss_mb(), where, info
 
 
 def _peak_rss_mb():
@@ -141,26 +156,48 @@ def _peak_rss_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+def _duration(s):
+    s = int(round(s))
+    return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
+
+
 class Progress:
     """Progress bar on stderr (redrawn on a terminal, one line per 10 % otherwise)."""
 
-    def __init__(self, total, label, stream=None):
+    def __init__(self, total, label, stream=None, cases=None):
         self.total, self.label, self.done = max(int(total), 1), label, 0
+        self.cases, self.cases_done = cases, 0
         self.stream = stream or sys.stderr
         self.tty = self.stream.isatty()
         self._last = -1
         self.t0 = time.perf_counter()
+        self.stream.write(f"{self.label}: 0/{self.total} chunks submitted, waiting for the "
+                          f"first\n" if not self.tty else f"{self.label:20s} starting ...")
+        self.stream.flush()
 
-    def step(self, n=1):
+    def rate(self):
+        """(cases per second so far, seconds left at that rate) or (None, None)."""
+        dt = time.perf_counter() - self.t0
+        if not self.cases_done or dt <= 0:
+            return None, None
+        r = self.cases_done / dt
+        left = (self.cases - self.cases_done) / r if self.cases else None
+        return r, left
+
+    def step(self, n=1, cases=0):
         self.done += n
+        self.cases_done += cases
         pct = int(100 * self.done / self.total)
+        r, left = self.rate()
+        tail = (f", {r:.3g} cases/s" + (f", ETA {_duration(left)}" if left is not None else "")
+                if r else "")
         if self.tty and pct != self._last:
             fill = pct * 30 // 100
             self.stream.write(f"\r{self.label:20s} [{'#' * fill}{'.' * (30 - fill)}] "
-                              f"{self.done}/{self.total} chunks")
+                              f"{self.done}/{self.total} chunks{tail}   ")
         elif not self.tty and pct // 10 != self._last // 10:
             self.stream.write(f"{self.label}: {self.done}/{self.total} chunks "
-                              f"({time.perf_counter() - self.t0:.0f} s)\n")
+                              f"({time.perf_counter() - self.t0:.0f} s{tail})\n")
         self._last = pct
         self.stream.flush()
 
@@ -196,9 +233,16 @@ def connect(scheduler=None, workers=2, security=None, timeout=10):
         return Client(cluster), cluster
     if security is None and str(scheduler).startswith("tls://"):
         raise StudyError(f"{scheduler}: a tls:// scheduler needs --tls-ca, --tls-cert, --tls-key")
+    check_address(scheduler)
     try:
         client = Client(scheduler, security=security, timeout=timeout)
     except (OSError, TimeoutError) as exc:
+        text = f"{type(exc).__name__}: {exc} {exc.__cause__ or ''}"
+        if str(scheduler).startswith("tls://") and any(
+                w in text.lower() for w in ("ssl", "certificate", "handshake", "tls")):
+            raise StudyError(f"the TLS handshake with {scheduler} failed: the scheduler refused "
+                             f"this client's certificate, or this client does not trust the "
+                             f"scheduler's (--tls-ca, --tls-cert, --tls-key): {exc}") from None
         raise StudyError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
     try:
         client.wait_for_workers(1, timeout=timeout)
@@ -210,6 +254,16 @@ def connect(scheduler=None, workers=2, security=None, timeout=10):
     return client, None
 
 
+def check_address(scheduler):
+    """Refuse (:class:`spec.InvalidStudy`, exit 2) an address that is not
+    ``tcp://HOST:PORT`` or ``tls://HOST:PORT``."""
+    import re
+    m = re.fullmatch(r"(tcp|tls)://(\[[0-9a-fA-F:]+\]|[A-Za-z0-9_.-]+):(\d{1,5})", str(scheduler))
+    if not m or not 0 < int(m.group(3)) < 65536:
+        raise S.InvalidStudy(f"--scheduler {scheduler!r}: expected tcp://HOST:PORT or "
+                             f"tls://HOST:PORT (e.g. tcp://10.0.0.5:8786)")
+
+
 def _threads(client):
     """{worker address: threads} of the cluster now."""
     try:
@@ -219,7 +273,7 @@ def _threads(client):
 
 
 def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, log=None,
-        stop_after=None, timeout=10):
+        stop_after=None, timeout=10, workers_write=None):
     """Run ``study`` (validated first); return the path of its Parquet table.
 
     Parameters
@@ -241,6 +295,8 @@ def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, lo
     """
     from distributed import as_completed
     log = log or (lambda m: print(m, file=sys.stderr))
+    if workers_write is None:           # a LocalCluster shares this file system
+        workers_write = scheduler is None
     S.validate(study)
     out = pathlib.Path(out)
     sj = study.to_json()
@@ -249,9 +305,12 @@ def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, lo
     code = code_hash(ident)
     n = S.n_cases(study)
     nchunks = -(-n // study.chunk)
-    cdir = out / "cache" / f"{study.name}-{study.digest()[:12]}"
+    # the output is a partitioned dataset: one Parquet file per chunk, in a folder keyed by
+    # the study and the code (its files are the cache: a chunk present is a chunk done)
+    dkey = hashlib.sha256(f"{sj}|{code}|{T.FORMAT}".encode()).hexdigest()[:12]
+    cdir = out / f"{study.name}-{dkey}"
     cdir.mkdir(parents=True, exist_ok=True)
-    files = {k: cdir / f"chunk-{k:06d}-{chunk_key(sj, k, code)[:16]}.parquet" for k in range(nchunks)}
+    files = {k: cdir / f"chunk-{k:06d}.parquet" for k in range(nchunks)}
     todo = [k for k in range(nchunks) if not (cache and files[k].is_file())]
     log(f"studies: {study.name}: {n} cases in {nchunks} chunks of {study.chunk}; "
         f"{nchunks - len(todo)} cached, {len(todo)} to run")
@@ -269,12 +328,14 @@ def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, lo
             window = 2 * max(1, sum(seen.values()))
             log(f"studies: {len(seen)} workers, {sum(seen.values())} threads: up to {window} "
                 f"chunks in flight")
-            bar = Progress(len(todo), f"study {study.name}")
+            bar = Progress(len(todo), f"study {study.name}",
+                           cases=sum(min(study.chunk, n - k * study.chunk) for k in todo))
             pending = list(todo)
             futs = {}
 
             def submit(k):
-                f = client.submit(run_chunk, sj, k, key=f"studies-{chunk_key(sj, k, code)}",
+                dest = str(files[k]) if workers_write else None
+                f = client.submit(run_chunk, sj, k, dest, key=f"studies-{chunk_key(sj, k, code)}",
                                   pure=False, retries=2)
                 futs[f.key] = k
                 return f
@@ -283,22 +344,26 @@ def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, lo
             for fut in ac:
                 k = futs.pop(fut.key)
                 try:
-                    tab, wident, pid, rss, where = fut.result()
+                    tab, wident, pid, rss, where, info = fut.result()
                 except Exception as exc:
                     raise StudyError(f"chunk {k} failed: {type(exc).__name__}: {exc}") from exc
                 fut.release()
                 diff = identity_difference(ident, wident)
                 if diff:
+                    if tab is None:
+                        files[k].unlink(missing_ok=True)
                     raise StudyError(f"worker {where} (pid {pid}) runs other code than this "
                                      f"client: {', '.join(diff)} differ; run every worker from "
                                      f"the same checkout (commit, generated C, robots, package "
                                      f"versions); its result for chunk {k} was not kept")
                 pids.add(pid)
                 worker_rss = max(worker_rss, rss)
-                T.write_atomic(tab, files[k])
-                steps_run += int(sum(tab.column("steps").to_pylist()))
-                cases_run += tab.num_rows
-                bar.step()
+                if tab is not None:
+                    T.write_atomic(tab, files[k], info["provenance"])
+                    del tab
+                steps_run += info["steps"]
+                cases_run += info["rows"]
+                bar.step(cases=info["rows"])
                 got += 1
                 if stop_after is not None and got >= stop_after:
                     break
@@ -320,9 +385,13 @@ def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, lo
         if stop_after is not None and any(not files[k].is_file() for k in range(nchunks)):
             raise StudyError(f"stopped after {stop_after} chunks (resumable)")
     wall = time.perf_counter() - t0
-    path = out / f"{study.name}-{study.digest()[:12]}.parquet"
-    prov = T.provenance(study, code, n, nchunks)
-    T.concat(files, nchunks, path, prov)
+    missing = [k for k in range(nchunks) if not files[k].is_file()]
+    if missing:
+        raise StudyError(f"chunks {missing[:5]}{' ...' if len(missing) > 5 else ''} are not in "
+                         f"{cdir} (the workers cannot write --out there? use a folder every "
+                         f"worker sees, or leave the writing to the client)")
+    path = cdir
+    T.write_companion(cdir, T.provenance(study, code, n, nchunks, ident))
     log(f"studies: {study.name}: {len(todo)} chunks in {wall:.1f} s on "
         f"{'a LocalCluster' if scheduler is None else scheduler}"
         + (f" ({len(pids)} worker processes)" if pids else "")

@@ -24,8 +24,15 @@ FIG = csim.ROOT / "docs" / "figures"
 
 
 def _tables(out):
+    """{study name: [(path, table, provenance), ...]}, oldest first: the datasets
+    (``<name>-<key>/`` with ``_study.json``) and single-file tables of earlier layouts."""
     found = {}
-    for p in sorted(pathlib.Path(out).glob("*.parquet"), key=lambda p: p.stat().st_mtime):
+    out = pathlib.Path(out)
+    paths = [*out.glob("*.parquet"), *(d for d in out.glob("*/") if (d / "_study.json").is_file())]
+
+    def stamp(p):
+        return (p / "_study.json").stat().st_mtime if p.is_dir() else p.stat().st_mtime
+    for p in sorted(paths, key=stamp):
         tab, prov = table.read(p)
         name = prov.get("study", {}).get("name")
         if name:
@@ -56,7 +63,7 @@ def _f(x, nd=3):
 
 
 def _run_record(p):
-    r = p.with_suffix(".run.json")
+    r = (p.parent / f"{p.name}.run.json") if p.is_dir() else p.with_suffix(".run.json")
     return json.loads(r.read_text()) if r.is_file() else None
 
 

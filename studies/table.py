@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import os
+import pathlib
 import subprocess
 
 import numpy as np
@@ -43,10 +44,69 @@ def chunk_table(inputs, res):
     return pa.table(cols)
 
 
-def write_atomic(tab, path):
-    tmp = path.with_suffix(f".tmp{os.getpid()}")
+def write_atomic(tab, path, prov=None):
+    """Write a chunk (with its provenance in the schema metadata) by rename: a reader, or a
+    resumed study, sees the whole file or none (the temporary name starts with "_", which
+    a dataset reader ignores)."""
+    path = pathlib.Path(path)
+    if prov is not None:
+        tab = tab.replace_schema_metadata({"studies.chunk": json.dumps(prov, sort_keys=True)})
+    tmp = path.with_name(f"_{path.name}.tmp{os.getpid()}")
     pq.write_table(tab, tmp)
     os.replace(tmp, path)
+
+
+_MACHINE = {}
+
+
+def _machine():
+    """CPU model, compiler (first line of its --version) of this process's machine."""
+    if not _MACHINE:
+        cpu = "unknown"
+        try:
+            for line in open("/proc/cpuinfo"):
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+        except OSError:
+            pass
+        try:
+            cc = subprocess.run([os.environ.get("CC", "cc"), "--version"], capture_output=True, text=True,
+                                check=True).stdout.splitlines()[0]
+        except (OSError, subprocess.CalledProcessError, IndexError, AttributeError):
+            cc = "unknown"
+        _MACHINE.update(cpu=cpu, compiler=cc)
+    return dict(_MACHINE)
+
+
+def chunk_provenance(where, ident, t_start, t_end):
+    """Who computed a chunk, on what, with which code, when."""
+    return {"worker": where, **_machine(), "cflags": list(batch.CFLAGS),
+            "packages": ident.get("versions"), "code_identity": {k: v for k, v in ident.items()
+                                                                 if k != "versions"},
+            "start": _iso(t_start), "end": _iso(t_end), "pid": os.getpid()}
+
+
+def _iso(t):
+    import time
+    return time.strftime("%Y-%m-%dT%H:%M:%S", time.gmtime(t)) + f".{int(t % 1 * 1000):03d}Z"
+
+
+def write_companion(folder, prov):
+    """``_study.json`` of a dataset: the study and the run-independent provenance."""
+    folder = pathlib.Path(folder)
+    tmp = folder / f"_study.json.tmp{os.getpid()}"
+    tmp.write_text(json.dumps(prov, indent=1, sort_keys=True) + "\n")
+    os.replace(tmp, folder / "_study.json")
+
+
+def chunk_records(folder):
+    """The provenance of every chunk file of a dataset, in chunk order."""
+    out = []
+    for f in sorted(pathlib.Path(folder).glob("chunk-*.parquet")):
+        meta = pq.read_schema(f).metadata or {}
+        out.append(json.loads(meta.get(b"studies.chunk", b"{}")))
+    return out
 
 
 def git_commit():
@@ -61,34 +121,26 @@ def git_commit():
         return "unknown", None
 
 
-def provenance(study, code, n, nchunks):
+def provenance(study, code, n, nchunks, ident=None):
     commit, dirty = git_commit()
     return {"study": json.loads(study.to_json()), "study_sha256": study.digest(),
             "git_commit": commit, "git_dirty": dirty,
             "generated_c_sha256": batch.generated_hash(), "code_sha256": code,
-            "cflags": list(batch.CFLAGS), "cases": n, "chunks": nchunks}
-
-
-def concat(files, nchunks, path, prov):
-    """Stream the chunk files in order into one Parquet file (one chunk in memory at a time)."""
-    tmp = path.with_suffix(f".tmp{os.getpid()}")
-    writer = None
-    try:
-        for k in range(nchunks):
-            tab = pq.read_table(files[k])
-            if writer is None:
-                schema = tab.schema.with_metadata({"studies.provenance": json.dumps(prov, sort_keys=True)})
-                writer = pq.ParquetWriter(tmp, schema)
-            writer.write_table(tab.replace_schema_metadata(schema.metadata))
-    finally:
-        if writer is not None:
-            writer.close()
-    os.replace(tmp, path)
-    return path
+            "code_identity": ident or {}, "cflags": list(batch.CFLAGS), "cases": n,
+            "chunks": nchunks, "format": FORMAT, "layout": "one Parquet file per chunk "
+            "(chunk-<k>.parquet, case order), read as one pyarrow.dataset"}
 
 
 def read(path):
-    """(table, provenance dict)."""
+    """(table, provenance dict) of a study dataset (a folder with ``_study.json``) or of a
+    single-file table of an earlier layout (provenance in its schema metadata)."""
+    path = pathlib.Path(path)
+    if path.is_dir():
+        import pyarrow.dataset as ds
+        tab = ds.dataset(path, format="parquet").to_table()
+        comp = path / "_study.json"
+        return tab.replace_schema_metadata(None), (json.loads(comp.read_text())
+                                                   if comp.is_file() else {})
     tab = pq.read_table(path)
     meta = tab.schema.metadata or {}
     return tab, json.loads(meta.get(b"studies.provenance", b"{}"))

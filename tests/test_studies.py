@@ -109,7 +109,7 @@ def test_chunked_run_equals_one_batch_and_resumes(tmp_path):
     n = spec.n_cases(st)
     with pytest.raises(engine.StudyError, match="resumable"):
         engine.run(st, workers=1, out=tmp_path, stop_after=2)
-    cached = list((tmp_path / "cache").rglob("chunk-*.parquet"))
+    cached = list(tmp_path.rglob("chunk-*.parquet"))
     assert len(cached) >= 2
     stamps = {p: p.stat().st_mtime_ns for p in cached}
     logs = []
@@ -128,6 +128,24 @@ def test_chunked_run_equals_one_batch_and_resumes(tmp_path):
     assert prov["study"] == json.loads(st.to_json())
     assert prov["generated_c_sha256"] == batch.generated_hash()
     assert len(prov["git_commit"]) in (40, 7) or prov["git_commit"] == "unknown"
+    assert prov["code_identity"]["generated_c"] and prov["code_identity"]["python"]
+    # a partitioned dataset: a file per chunk, one pyarrow.dataset; provenance per chunk
+    import pyarrow.dataset as ds
+    assert path.is_dir() and len(list(path.glob("chunk-*.parquet"))) == -(-n // st.chunk)
+    assert ds.dataset(path, format="parquet").count_rows() == n
+    for rec in table.chunk_records(path):
+        assert rec["worker"] and rec["cpu"] and rec["compiler"] and rec["start"] <= rec["end"]
+        assert rec["packages"].startswith("python ") and "numpy" in rec["packages"]
+    # every run is appended to the run log, a rerun from the cache does not hide it
+    runs = [json.loads(x) for x in (path.parent / f"{path.name}.runs.jsonl").read_text().splitlines()]
+    assert [r["chunks_run"] for r in runs] == [-(-n // st.chunk) - len(cached)]
+    engine.run(st, workers=1, out=tmp_path, log=lambda m: None)
+    runs = (path.parent / f"{path.name}.runs.jsonl").read_text().splitlines()
+    assert len(runs) == 2 and json.loads(runs[-1])["chunks_run"] == 0
+    last = json.loads((path.parent / f"{path.name}.run.json").read_text())
+    assert last["chunks_run"] == -(-n // st.chunk) - len(cached)
+    # its throughput counts the cases it ran, not the whole table
+    assert last["cases_run"] == n - sum(pq.read_metadata(f).num_rows for f in cached)
 
 
 def _cli(*args, timeout=120):
@@ -141,7 +159,13 @@ def test_cli_refuses_bad_input_before_running(tmp_path):
                       (["run", "posture", "--rel", "0.2"], "--rel applies to the mismatch studies only"),
                       (["run", "posture", "--controllers", "exact,kanayama"], "kanayama is a tracking"),
                       (["run", "mismatch", "--rel", "0"], "rel must be > 0"),
-                      (["run", "posture", "--tls-ca", "x.pem"], "TLS needs all of")):
+                      (["run", "posture", "--tls-ca", "x.pem"], "TLS needs all of"),
+                      (["run", "posture", "--scheduler", "tpc://127.0.0.1:8786"],
+                       "expected tcp://HOST:PORT or tls://HOST:PORT"),
+                      (["run", "posture", "--scheduler", "tcp://127.0.0.1"], "expected tcp://HOST:PORT"),
+                      (["run", "posture", "--scheduler", "tls://127.0.0.1:8786"],
+                       "a tls:// scheduler needs --tls-ca"),
+                      (["run", "posture", "--shared-out"], "--shared-out applies to --scheduler")):
         res = _cli(*args, "--out", str(tmp_path))
         assert res.returncode == 2, (args, res.stderr)
         assert msg in res.stderr, (args, res.stderr)

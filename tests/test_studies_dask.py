@@ -105,7 +105,7 @@ def test_killed_worker_loses_nothing(tmp_path, reference):
     st = _study(chunk=2, horizon=4.0)
     n = spec.n_cases(st)
     cl = Cluster(tmp_path)
-    cache = tmp_path / "out" / "cache"
+    cache = tmp_path / "out"
     result = {}
 
     def go():
@@ -152,6 +152,13 @@ def test_tls_scheduler(tmp_path, reference):
         # without certificates the client is refused before anything runs
         with pytest.raises(engine.StudyError, match="needs --tls-ca"):
             engine.run(_study(), scheduler=cl.address, out=tmp_path / "x")
+        # a client certificate from another CA: the handshake is refused, and said so
+        (tmp_path / "other").mkdir()
+        bad = _certs(tmp_path / "other")
+        wrong = engine.security_from(bad["ca"], bad["cert"], bad["key"])
+        with pytest.raises(engine.StudyError, match="TLS handshake with .* failed"):
+            engine.run(_study(), scheduler=cl.address, security=wrong, out=tmp_path / "y",
+                       timeout=5)
         sec = engine.security_from(tls["ca"], tls["cert"], tls["key"])
         tab = _table(engine.run(_study(), scheduler=cl.address, security=sec, out=tmp_path / "tls"))
     finally:
