@@ -156,6 +156,13 @@ def _peak_rss_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+def _command():
+    """The command line of this process when it is ``python -m studies``, else None."""
+    if sys.argv and sys.argv[0].endswith(os.path.join("studies", "__main__.py")):
+        return "python -m studies " + " ".join(sys.argv[1:])
+    return None
+
+
 def _duration(s):
     s = int(round(s))
     return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
@@ -400,6 +407,7 @@ def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, lo
     run.last = {"wall_s": wall, "chunks_run": len(todo), "chunks": nchunks,
                 "cases_run": cases_run, "steps_run": steps_run,
                 "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                "command": _command(), "threads": sum(seen.values()) if todo and seen else None,
                 "worker_processes": len(pids), "client_peak_rss_mb": _peak_rss_mb(),
                 "worker_peak_rss_mb": worker_rss, "cases": n,
                 "engine": "LocalCluster" if scheduler is None else str(scheduler),

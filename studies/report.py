@@ -263,7 +263,7 @@ def _mismatch(entries, lines):
               "failures whose controller underestimates b.", "",
               "| reference | rel | variant | abs(tau) max | draws | horizon [s] | success % | "
               "<= 1 mm % | diverged | status != 0 | final error p50 / p95 [m] | "
-              "corr(final error, abs(b/b0 - 1)) | failed: b outside / b0 < b |",
+              "corr(final error, abs(b0/b - 1)) | failed: b outside / b0 < b |",
               "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     fig, ax = plt.subplots(figsize=(8, 4.2))
     for p, tab, prov in entries:
@@ -344,6 +344,53 @@ def _runs(found, lines):
     lines.append("")
 
 
+def _posture_command(st, rows):
+    """The command of a posture study (for run records that do not carry it)."""
+    cases = 1_000_000 if 990_000 <= rows <= 1_010_000 else rows
+    return (f"python -m studies run posture --cases {cases} --controllers "
+            f"{','.join(st['controllers'])} --chunk {st['chunk']}")
+
+
+def _scale(found, lines):
+    """The largest posture run (a million cases): its cost, and 1e7 cases projected on N
+    workers from the measured cost per case."""
+    best = None
+    for p, tab, prov in found.get("posture", []):
+        r = _run_record(p)
+        if r and r.get("chunks_run") == r.get("chunks") and tab.num_rows >= 500_000:
+            if best is None or tab.num_rows > best[1].num_rows:
+                best = (p, tab, prov, r)
+    if best is None:
+        return
+    p, tab, prov, r = best
+    st = prov["study"]
+    threads = r.get("threads") or r["worker_processes"]
+    cps = r["wall_s"] * threads / tab.num_rows               # thread-seconds per case
+    size = sum(f.stat().st_size for f in p.glob("chunk-*.parquet")) if p.is_dir() else p.stat().st_size
+    lines += ["## A million posture cases, and ten million projected", "",
+              f"`{r.get('command') or _posture_command(st, tab.num_rows)}` on this 2-core VM "
+              f"(LocalCluster, {r['worker_processes']} workers of one thread; run of {r.get('date', '?')}): "
+              f"**{tab.num_rows} cases of {st['horizon']:g} s in {r['wall_s'] / 60:.1f} min** "
+              f"({tab.num_rows / r['wall_s']:.0f} cases/s, "
+              f"{(r.get('steps_run') or 0) / r['wall_s']:.3g} RK4 steps/s), "
+              f"{r['chunks']} chunks, peak RSS **client {r['client_peak_rss_mb']:.0f} MB**, "
+              f"worker {r['worker_peak_rss_mb']:.0f} MB, load average "
+              f"{r['load_average_start'][0]:.1f} at the start and {r['load_average_end'][0]:.1f} "
+              f"at the end; the dataset `{p.name}` is {size / 1e6:.0f} MB "
+              f"({size / tab.num_rows:.0f} B per case) in {r['chunks']} files.", "",
+              f"Cost per case measured: {cps * 1e3:.1f} ms of one thread. Ten million cases "
+              f"(`--cases 10000000`, about {1e7 * size / tab.num_rows / 1e9:.1f} GB of dataset) "
+              "projected from it, assuming threads as fast as these and chunks of 2000 (5000 "
+              "tasks: the scheduler's cost per task, about a millisecond, is negligible):", "",
+              "| cluster | threads | wall time for 1e7 cases |", "|---|---|---|"]
+    for label, n in (("this VM", 2), ("4 workers x 8 threads", 32), ("16 x 8", 128),
+                     ("64 x 8", 512)):
+        t = 1e7 * cps / n
+        lines.append(f"| {label} | {n} | {t / 3600:.1f} h |" if t >= 5400 else
+                     f"| {label} | {n} | {t / 60:.0f} min |")
+    lines.append("")
+
+
 def main(out=None):
     out = pathlib.Path(out or engine.OUT)
     FIG.mkdir(parents=True, exist_ok=True)
@@ -351,6 +398,7 @@ def main(out=None):
     head = (csim.ROOT / "studies" / "studies_head.md").read_text().rstrip().split("\n")
     lines = head + [""]
     _runs(found, lines)
+    _scale(found, lines)
     for name in POSTURE_TITLES:
         if name in found:
             _posture(sorted(found[name], key=lambda e: e[1].num_rows), lines, name)

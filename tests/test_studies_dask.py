@@ -107,10 +107,12 @@ def test_killed_worker_loses_nothing(tmp_path, reference):
     cl = Cluster(tmp_path)
     cache = tmp_path / "out"
     result = {}
+    logs = []
 
     def go():
         try:
-            result["path"] = engine.run(st, scheduler=cl.address, out=tmp_path / "out")
+            result["path"] = engine.run(st, scheduler=cl.address, out=tmp_path / "out",
+                                        log=logs.append)
         except Exception as exc:        # reported below
             result["error"] = exc
     th = threading.Thread(target=go)
@@ -126,6 +128,7 @@ def test_killed_worker_loses_nothing(tmp_path, reference):
         cl.close()
     assert "error" not in result, result.get("error")
     assert done_before < -(-n // st.chunk), "the study ended before the kill"
+    assert any("left the cluster" in m for m in logs), logs          # the loss is reported
     tab = _table(result["path"])
     assert tab.column("case").to_pylist() == list(range(n))      # every case exactly once
     ref_same = _table(engine.run(st, workers=2, out=tmp_path / "ref"))
