@@ -33,7 +33,7 @@ TARGET_STACK = 256
 #: (measured, with libm) and instructions per call.
 STEP_TARGET = {"text": 1536, "stack": 200, "instructions": 900}
 #: Targets of the tracking mode wmr_track_step_f on the Cortex-M4F (text linked for a
-#: program that calls only it, with wmr_apply_limits_f of the context file; stack measured
+#: program that calls only it, with the limits of the context file (wmr_internal_apply_limits_f); stack measured
 #: with libm; instructions per call on a limited context).
 TRACK_TARGET = {"text": 6144, "stack": 512, "instructions": 2000}
 
@@ -89,13 +89,13 @@ def build_and_run(outdir=common.BUILD / "mcu"):
     objs.append(tobj)
     text_t, fns_t = mcu.reachable_text(tobj, tobj.with_suffix(".ci"), "wmr_track_step_f")
     text_l, fns_l = mcu.reachable_text(objs[-2], objs[-2].with_suffix(".ci"),
-                                       "wmr_apply_limits_f")
+                                       "wmr_internal_apply_limits_f")
     stack_t, ext_t = mcu.static_stack(tobj.with_suffix(".ci"), "wmr_track_step_f")
-    stack_l, _ = mcu.static_stack(objs[-2].with_suffix(".ci"), "wmr_apply_limits_f")
+    stack_l, _ = mcu.static_stack(objs[-2].with_suffix(".ci"), "wmr_internal_apply_limits_f")
     sizes["track_step_f"] = {"text": text_t + text_l, "text_functions": fns_t + fns_l,
                              "data": 0, "bss": 0, "stack_static": stack_t + stack_l,
                              "stack_static_excludes": [e for e in ext_t
-                                                       if e != "wmr_apply_limits_f"]}
+                                                       if e != "wmr_internal_apply_limits_f"]}
     _inputs_source(outdir / "bench_inputs.c")
     from . import refgen
     rsrc, _ = refgen.generate(outdir)

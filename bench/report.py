@@ -334,7 +334,7 @@ def render(res):
     if m and "track_targets" in m:
         tf, tt = m["functions"]["track_step_f"], m["track_targets"]
         lines.append(f"| `wmr_track_step_f`, Cortex-M4F: text <= {tt['text']} B (linked for a "
-                     f"tracking-only program, with `wmr_apply_limits_f`) | {tf['text']} B | "
+                     f"tracking-only program, with the limits of the context file) | {tf['text']} B | "
                      f"{_met(tt['text_met'])} |")
         lines.append(f"| `wmr_track_step_f`, Cortex-M4F: stack <= {tt['stack']} B | "
                      f"{tf['stack_static']} B own code / {tf['stack_measured']} B measured | "

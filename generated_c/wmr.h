@@ -94,13 +94,15 @@ extern "C" {
 #endif
 
 /* ---- context (initialised once by wmr_init) and caller-owned state (wmr_state_init).
- * Integrity: the context carries two check words, one over the law's fields p, k (set by
- * wmr_init) and one over all its other fields (wmr_init and every setter); the state one
- * over all its fields (wmr_state_init and every step that advances it).  Every function
- * that takes a context or state recomputes the words of the fields it reads and refuses a
- * mismatch with WMR_E_BAD_CTX and safe outputs (the exact and paper steps read p, k only;
- * the tracking and posture steps, wmr_track_limits, wmr_apply_limits and the setters read
- * all of the context).  Caught for certain: a zeroed struct (a step before init), any
+ * Integrity: the context carries three check words, over the law's fields p, k (set by
+ * wmr_init), over goal, park, dt and over kt, lim, h (wmr_init and every setter); the
+ * state two, over the posture mode's fields and over the tracking mode's (wmr_state_init
+ * and every step that advances them).  Every function that takes a context or state
+ * recomputes the words of the fields it reads and refuses a mismatch with WMR_E_BAD_CTX
+ * and safe outputs: the exact and paper steps read p, k; wmr_track_step,
+ * wmr_track_limits and wmr_apply_limits p, k, kt, lim, h and the tracking fields of the
+ * state; wmr_posture_step, wmr_state_init and the setters all of the context (the posture
+ * step all of the state).  Caught for certain: a zeroed struct (a step before init), any
  * change of one field after init other than through a setter (ctx.p[0] = -0.05 or
  * ctx.k[0] = 2.6: any new bit pattern), and a state field written by the caller.  Caught
  * but for a chance of 2^-64 (double build) / 2^-32 (float build): garbage, and several
@@ -110,7 +112,8 @@ extern "C" {
  * where an earlier function's initialised context lay on the stack.  The word is a
  * check against mistakes, not a security measure.  Seeds of the words: */
 #define WMR_CTX_VALID 0x574d5243u    /* "WMRC", p and k */
-#define WMR_CFG_VALID 0x574d5247u    /* "WMRG", the other fields of the context */
+#define WMR_CFG_VALID 0x574d5247u    /* "WMRG", goal, park, dt */
+#define WMR_TRK_VALID 0x574d5254u    /* "WMRT", kt, lim, h; the tracking fields of the state */
 #define WMR_STATE_VALID 0x574d5253u  /* "WMRS", the state */
 
 /* ---- posture mode: terminal ("parked") mode parameters, ctx->park[] (wmr_set_park) */
@@ -204,7 +207,7 @@ extern "C" {
  * gains once; wmr_set_goal / wmr_set_park change the posture mode's goal and
  * terminal-mode parameters (validated; the context is unchanged on error). */
 typedef struct {
-  uint64_t chk[2];          /* check words over p, k and over the rest (wmr_init, setters) */
+  uint64_t chk[3];          /* check words: p, k; goal, park, dt; kt, lim, h */
   double p[WMR_NP];             /* (r, L, m, I, d) the controller uses */
   double k[WMR_NK];             /* gains k1..k5 */
   double goal[3];               /* posture goal (x_g, y_g, theta_g), default 0 */
@@ -218,7 +221,7 @@ typedef struct {
 
 /* caller-owned controller state of the double build (one per robot / run) */
 typedef struct {
-  uint64_t chk;             /* check word over the fields below (wmr_state_init, steps) */
+  uint64_t chk[2];          /* check words: posture fields; tracking fields */
   int mode;                    /* WMR_MODE_LAW, WMR_MODE_PARKED or WMR_MODE_TURN */
   int have_prev;               /* prev holds the pose of the previous step */
   int turned;                  /* the turn in place of this approach is done */
@@ -237,7 +240,7 @@ typedef struct {
  * gains once; wmr_set_goal / wmr_set_park change the posture mode's goal and
  * terminal-mode parameters (validated; the context is unchanged on error). */
 typedef struct {
-  uint32_t chk[2];          /* check words over p, k and over the rest (wmr_init, setters) */
+  uint32_t chk[3];          /* check words: p, k; goal, park, dt; kt, lim, h */
   float p[WMR_NP];             /* (r, L, m, I, d) the controller uses */
   float k[WMR_NK];             /* gains k1..k5 */
   float goal[3];               /* posture goal (x_g, y_g, theta_g), default 0 */
@@ -251,7 +254,7 @@ typedef struct {
 
 /* caller-owned controller state of the float build (one per robot / run) */
 typedef struct {
-  uint32_t chk;             /* check word over the fields below (wmr_state_init, steps) */
+  uint32_t chk[2];          /* check words: posture fields; tracking fields */
   int mode;                    /* WMR_MODE_LAW, WMR_MODE_PARKED or WMR_MODE_TURN */
   int have_prev;               /* prev holds the pose of the previous step */
   int turned;                  /* the turn in place of this approach is done */

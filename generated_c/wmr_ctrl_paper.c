@@ -285,12 +285,15 @@ static void wmr_ctrl_paper_put(double *dst, const double *src, int n, int ok)
 }
 /* ---- check words (hand-written template codegen/c/check.c.in; no formulas)
  * A check word over fields with bit patterns w_1..w_n (one uint64_t per double; an int as
- * its unsigned value) is c = a + K b (mod 2^64), a = s + w_1 + ... + w_n (s the seed,
- * WMR_CTX_VALID / WMR_CFG_VALID / WMR_STATE_VALID), b the sum of the partial sums of a.
- * K is even, so a change of one field, whose pattern moves by d != 0, moves c by
- * d (1 + m K) with 1 + m K odd: never 0, caught for certain.  The words of the whole
- * context and of the state are computed in wmr_ctx.c only (internal symbols
- * wmr_internal_*, not part of the API); a step of the law checks p, k with its own copy. */
+ * its unsigned value) is c = a + K b (mod 2^64), a = s + w_1 + ... + w_n (s the seed),
+ * b the sum of the partial sums of a.  K is even, so a change of one field, whose pattern
+ * moves by d != 0, moves c by d (1 + m K) with 1 + m K odd: never 0, caught for certain.
+ * Words of the context: chk[0] over p, k (WMR_CTX_VALID), chk[1] over goal, park, dt (the
+ * posture mode's, WMR_CFG_VALID), chk[2] over kt, lim, h (the tracking mode's and the
+ * limits, WMR_TRK_VALID); of the state: chk[0] over the posture mode's fields, chk[1] over
+ * the tracking mode's (WMR_STATE_VALID, WMR_TRK_VALID).  A function checks the words of
+ * what it reads.  The words other than chk[0] of the context are computed in
+ * wmr_ctx.c only (internal symbols wmr_internal_*, not part of the API). */
 typedef union {
   double r;
   uint64_t w;

@@ -13,12 +13,15 @@
 
 /* ---- check words (hand-written template codegen/c/check.c.in; no formulas)
  * A check word over fields with bit patterns w_1..w_n (one uint32_t per float; an int as
- * its unsigned value) is c = a + K b (mod 2^32), a = s + w_1 + ... + w_n (s the seed,
- * WMR_CTX_VALID / WMR_CFG_VALID / WMR_STATE_VALID), b the sum of the partial sums of a.
- * K is even, so a change of one field, whose pattern moves by d != 0, moves c by
- * d (1 + m K) with 1 + m K odd: never 0, caught for certain.  The words of the whole
- * context and of the state are computed in wmr_ctx_f.c only (internal symbols
- * wmr_internal_*, not part of the API); a step of the law checks p, k with its own copy. */
+ * its unsigned value) is c = a + K b (mod 2^32), a = s + w_1 + ... + w_n (s the seed),
+ * b the sum of the partial sums of a.  K is even, so a change of one field, whose pattern
+ * moves by d != 0, moves c by d (1 + m K) with 1 + m K odd: never 0, caught for certain.
+ * Words of the context: chk[0] over p, k (WMR_CTX_VALID), chk[1] over goal, park, dt (the
+ * posture mode's, WMR_CFG_VALID), chk[2] over kt, lim, h (the tracking mode's and the
+ * limits, WMR_TRK_VALID); of the state: chk[0] over the posture mode's fields, chk[1] over
+ * the tracking mode's (WMR_STATE_VALID, WMR_TRK_VALID).  A function checks the words of
+ * what it reads.  The words other than chk[0] of the context are computed in
+ * wmr_ctx_f.c only (internal symbols wmr_internal_*, not part of the API). */
 typedef union {
   float r;
   uint32_t w;
@@ -43,17 +46,25 @@ static uint32_t wmr_ctx_f_law_word(const wmr_ctx_f *ctx)
   }
   return a + (uint32_t)0x9e3779b8u * b;
 }
-uint32_t wmr_internal_cfg_word_f(const wmr_ctx_f *ctx);
+int wmr_internal_apply_limits_f(const wmr_ctx_f *ctx, const float x[WMR_NX],
+                                   float tau[WMR_NTAU], float *sigma);
+uint32_t wmr_internal_cfg_word_f(const wmr_ctx_f *ctx, int which);
 int wmr_internal_ctx_ok_f(const wmr_ctx_f *ctx);
-uint32_t wmr_internal_state_word_f(const wmr_state_f *st);
+int wmr_internal_track_ok_f(const wmr_ctx_f *ctx);
+uint32_t wmr_internal_pos_word_f(const wmr_state_f *st);
+uint32_t wmr_internal_trk_word_f(const wmr_state_f *st);
 
-#if defined(__GNUC__)
+#if defined(__GNUC__) && !defined(__clang__)
+#define WMR_CHECK_NOINLINE __attribute__((noinline, noclone))
+#elif defined(__GNUC__)
 #define WMR_CHECK_NOINLINE __attribute__((noinline))
 #else
 #define WMR_CHECK_NOINLINE
 #endif
 
-static WMR_CHECK_NOINLINE void wmr_ctx_f_sum(uint32_t s[2], const float *v, int n)
+/* the sums of the words: inlined where every call pays (the tracking mode's words), one
+ * copy for the posture mode's (size) */
+static void wmr_ctx_f_sum(uint32_t s[2], const float *v, int n)
 {
   int i;
   for (i = 0; i < n; ++i) {
@@ -64,46 +75,75 @@ static WMR_CHECK_NOINLINE void wmr_ctx_f_sum(uint32_t s[2], const float *v, int 
   }
 }
 
-/* check word of the other fields of the context (wmr_init_f and the setters) */
-uint32_t wmr_internal_cfg_word_f(const wmr_ctx_f *ctx)
+static WMR_CHECK_NOINLINE void wmr_ctx_f_sum_cold(uint32_t s[2], const float *v, int n)
+{
+  wmr_ctx_f_sum(s, v, n);
+}
+
+/* check word chk[1] (which = 1: goal, park, dt) or chk[2] (which = 2: kt, lim, h) */
+WMR_CHECK_NOINLINE uint32_t wmr_internal_cfg_word_f(const wmr_ctx_f *ctx, int which)
 {
   uint32_t s[2];
-  s[0] = WMR_CFG_VALID;
   s[1] = 0;
-  wmr_ctx_f_sum(s, ctx->goal, 3);
-  wmr_ctx_f_sum(s, ctx->park, WMR_NPARK);
-  wmr_ctx_f_sum(s, &ctx->dt, 1);
-  wmr_ctx_f_sum(s, ctx->kt, WMR_NKT);
-  wmr_ctx_f_sum(s, ctx->lim, WMR_NLIM);
-  wmr_ctx_f_sum(s, &ctx->h, 1);
+  if (which == 1) {
+    s[0] = WMR_CFG_VALID;
+    wmr_ctx_f_sum_cold(s, ctx->goal, 3);
+    wmr_ctx_f_sum_cold(s, ctx->park, WMR_NPARK);
+    wmr_ctx_f_sum_cold(s, &ctx->dt, 1);
+  } else {
+    s[0] = WMR_TRK_VALID;
+    wmr_ctx_f_sum(s, ctx->kt, WMR_NKT);
+    wmr_ctx_f_sum(s, ctx->lim, WMR_NLIM);
+    wmr_ctx_f_sum(s, &ctx->h, 1);
+  }
   return s[0] + (uint32_t)0x9e3779b8u * s[1];
 }
 
-/* 1 for a context made by wmr_init_f and changed by its setters only */
-int wmr_internal_ctx_ok_f(const wmr_ctx_f *ctx)
+/* one copy of the law's word for the init and the setters (size) */
+static WMR_CHECK_NOINLINE uint32_t wmr_ctx_f_law_word_cold(const wmr_ctx_f *ctx)
 {
-  return ctx->chk[0] == wmr_ctx_f_law_word(ctx) && ctx->chk[1] == wmr_internal_cfg_word_f(ctx);
+  return wmr_ctx_f_law_word(ctx);
 }
 
+/* 1 for a context made by wmr_init_f and changed by its setters only: every word */
+WMR_CHECK_NOINLINE int wmr_internal_ctx_ok_f(const wmr_ctx_f *ctx)
+{
+  return ctx->chk[0] == wmr_ctx_f_law_word_cold(ctx) && ctx->chk[1] == wmr_internal_cfg_word_f(ctx, 1)
+         && ctx->chk[2] == wmr_internal_cfg_word_f(ctx, 2);
+}
 
-/* check word of a state (wmr_state_init_f, and every step that advances it) */
-uint32_t wmr_internal_state_word_f(const wmr_state_f *st)
+/* the same for what the tracking mode and the limits read: p, k, kt, lim, h */
+WMR_CHECK_NOINLINE int wmr_internal_track_ok_f(const wmr_ctx_f *ctx)
+{
+  return ctx->chk[0] == wmr_ctx_f_law_word(ctx) && ctx->chk[2] == wmr_internal_cfg_word_f(ctx, 2);
+}
+
+/* check word chk[0] of a state: the posture mode's fields */
+WMR_CHECK_NOINLINE uint32_t wmr_internal_pos_word_f(const wmr_state_f *st)
 {
   uint32_t s[2];
   s[0] = WMR_STATE_VALID;
   s[1] = 0;
-  /* the five ints as one word, each with its own odd multiplier: a change of one by
+  /* the four ints as one word, each with its own odd multiplier: a change of one by
    * d != 0 moves it by d times an odd number, never 0 (mod 2^32) */
   s[0] += (uint32_t)(unsigned int)st->mode + 3u * (uint32_t)(unsigned int)st->have_prev
-          + 5u * (uint32_t)(unsigned int)st->turned + 7u * (uint32_t)(unsigned int)st->have_apr
-          + 9u * (uint32_t)(unsigned int)st->trk_init;
+          + 5u * (uint32_t)(unsigned int)st->turned + 7u * (uint32_t)(unsigned int)st->have_apr;
   s[1] += s[0];
-  wmr_ctx_f_sum(s, st->prev, 3);
-  wmr_ctx_f_sum(s, st->turn, 3);
-  wmr_ctx_f_sum(s, st->apr, 9);
-  wmr_ctx_f_sum(s, &st->apr_T, 1);
-  wmr_ctx_f_sum(s, &st->apr_t, 1);
-  wmr_ctx_f_sum(s, &st->apr_hold, 1);
+  wmr_ctx_f_sum_cold(s, st->prev, 3);
+  wmr_ctx_f_sum_cold(s, st->turn, 3);
+  wmr_ctx_f_sum_cold(s, st->apr, 9);
+  wmr_ctx_f_sum_cold(s, &st->apr_T, 1);
+  wmr_ctx_f_sum_cold(s, &st->apr_t, 1);
+  wmr_ctx_f_sum_cold(s, &st->apr_hold, 1);
+  return s[0] + (uint32_t)0x9e3779b8u * s[1];
+}
+
+/* check word chk[1] of a state: the tracking mode's fields */
+WMR_CHECK_NOINLINE uint32_t wmr_internal_trk_word_f(const wmr_state_f *st)
+{
+  uint32_t s[2];
+  s[0] = WMR_TRK_VALID + (uint32_t)(unsigned int)st->trk_init;
+  s[1] = s[0];
   wmr_ctx_f_sum(s, st->trk_nuf, 2);
   wmr_ctx_f_sum(s, st->trk_chi, 3);
   wmr_ctx_f_sum(s, st->trk_wh, 2);
@@ -124,7 +164,8 @@ static int wmr_ctx_f_finite(const float *v, int n)
 /* a setter's change done: the word of the fields it may write */
 static int wmr_ctx_f_reseal(wmr_ctx_f *ctx)
 {
-  ctx->chk[1] = wmr_internal_cfg_word_f(ctx);
+  ctx->chk[1] = wmr_internal_cfg_word_f(ctx, 1);
+  ctx->chk[2] = wmr_internal_cfg_word_f(ctx, 2);
   return WMR_OK;
 }
 
@@ -150,6 +191,7 @@ int wmr_init_f(wmr_ctx_f *ctx, const float p[5], const float k[5])
   }
   ctx->chk[0] = 0;
   ctx->chk[1] = 0;
+  ctx->chk[2] = 0;
   if (p == 0 || k == 0 || !wmr_ctx_f_finite(p, 5) || !wmr_ctx_f_finite(k, 5)
       || !(p[0] > 0 &&
         p[1] > 0 &&
@@ -175,7 +217,7 @@ int wmr_init_f(wmr_ctx_f *ctx, const float p[5], const float k[5])
   ctx->lim[WMR_LIM_TAU_STALL] = 0;
   ctx->lim[WMR_LIM_OMEGA_FREE] = 0;
   ctx->h = 0;
-  ctx->chk[0] = wmr_ctx_f_law_word(ctx);
+  ctx->chk[0] = wmr_ctx_f_law_word_cold(ctx);
   return wmr_ctx_f_reseal(ctx);
 }
 
@@ -229,7 +271,8 @@ int wmr_state_init_f(const wmr_ctx_f *ctx, wmr_state_f *st)
   if (st == 0) {
     return WMR_E_BAD_CTX;
   }
-  st->chk = 0;
+  st->chk[0] = 0;
+  st->chk[1] = 0;
   st->mode = WMR_MODE_LAW;
   st->have_prev = 0;
   st->turned = 0;
@@ -251,7 +294,8 @@ int wmr_state_init_f(const wmr_ctx_f *ctx, wmr_state_f *st)
   if (ctx == 0 || !wmr_internal_ctx_ok_f(ctx)) {
     return WMR_E_BAD_CTX;
   }
-  st->chk = wmr_internal_state_word_f(st);
+  st->chk[0] = wmr_internal_pos_word_f(st);
+  st->chk[1] = wmr_internal_trk_word_f(st);
   return WMR_OK;
 }
 
@@ -328,9 +372,20 @@ static float wmr_ctx_f_available(const wmr_ctx_f *ctx, float om)
 int wmr_apply_limits_f(const wmr_ctx_f *ctx, const float x[WMR_NX], float tau[WMR_NTAU],
                       float *sigma)
 {
+  if (ctx == 0 || !wmr_internal_track_ok_f(ctx)) {
+    return wmr_internal_apply_limits_f(0, x, tau, sigma);
+  }
+  return wmr_internal_apply_limits_f(ctx, x, tau, sigma);
+}
+
+/* wmr_apply_limits on a context the caller has checked (the tracking and posture steps,
+ * which check it once per call); ctx NULL: the refusal's safe outputs. */
+int wmr_internal_apply_limits_f(const wmr_ctx_f *ctx, const float x[WMR_NX],
+                                   float tau[WMR_NTAU], float *sigma)
+{
   float s = 1, lim[WMR_NTAU];
   int i;
-  if (ctx == 0 || !wmr_internal_ctx_ok_f(ctx) || x == 0 || tau == 0) {
+  if (ctx == 0 || x == 0 || tau == 0) {
     if (tau != 0) {
       tau[0] = 0;
       tau[1] = 0;

@@ -66,15 +66,23 @@ static int wmr_posture_kernel(const double** arg, double** res, int* iw, double*
 
 /* ---- check words (hand-written template codegen/c/check.c.in; no formulas)
  * A check word over fields with bit patterns w_1..w_n (one uint64_t per double; an int as
- * its unsigned value) is c = a + K b (mod 2^64), a = s + w_1 + ... + w_n (s the seed,
- * WMR_CTX_VALID / WMR_CFG_VALID / WMR_STATE_VALID), b the sum of the partial sums of a.
- * K is even, so a change of one field, whose pattern moves by d != 0, moves c by
- * d (1 + m K) with 1 + m K odd: never 0, caught for certain.  The words of the whole
- * context and of the state are computed in wmr_ctx.c only (internal symbols
- * wmr_internal_*, not part of the API); a step of the law checks p, k with its own copy. */
-/* the words of the whole context and of the state (wmr_ctx.c) */
+ * its unsigned value) is c = a + K b (mod 2^64), a = s + w_1 + ... + w_n (s the seed),
+ * b the sum of the partial sums of a.  K is even, so a change of one field, whose pattern
+ * moves by d != 0, moves c by d (1 + m K) with 1 + m K odd: never 0, caught for certain.
+ * Words of the context: chk[0] over p, k (WMR_CTX_VALID), chk[1] over goal, park, dt (the
+ * posture mode's, WMR_CFG_VALID), chk[2] over kt, lim, h (the tracking mode's and the
+ * limits, WMR_TRK_VALID); of the state: chk[0] over the posture mode's fields, chk[1] over
+ * the tracking mode's (WMR_STATE_VALID, WMR_TRK_VALID).  A function checks the words of
+ * what it reads.  The words other than chk[0] of the context are computed in
+ * wmr_ctx.c only (internal symbols wmr_internal_*, not part of the API). */
+/* the words of the context and of the state, the limits on a checked context
+ * (wmr_ctx.c) */
+int wmr_internal_apply_limits(const wmr_ctx *ctx, const double x[WMR_NX],
+                                   double tau[WMR_NTAU], double *sigma);
 int wmr_internal_ctx_ok(const wmr_ctx *ctx);
-uint64_t wmr_internal_state_word(const wmr_state *st);
+int wmr_internal_track_ok(const wmr_ctx *ctx);
+uint64_t wmr_internal_pos_word(const wmr_state *st);
+uint64_t wmr_internal_trk_word(const wmr_state *st);
 
 /* ---- entry point (hand-written template codegen/c/posture.c.in; no formulas) */
 /* State machine around the exact law (62)/(69) in the goal frame:
@@ -171,7 +179,6 @@ static WMR_POSTURE_NOINLINE int wmr_posture_approach(const wmr_ctx *ctx, wmr_sta
     status = wmr_approach_ref(&st->apr_t, st->apr, ref);
   }
   if (status == WMR_OK) {
-    st->chk = wmr_internal_state_word(st);    /* the tracking step checks it */
     status = wmr_track_step(ctx, st, x, ref, tau, tdiag);
   }
   if (status == WMR_OK) {
@@ -192,7 +199,8 @@ int wmr_posture_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], doubl
 {
   static const double zero_ref[WMR_NREF] = {0};
   int status, mode, i, ran = 0;
-  if (ctx == 0 || !wmr_internal_ctx_ok(ctx) || st == 0 || st->chk != wmr_internal_state_word(st)
+  if (ctx == 0 || !wmr_internal_ctx_ok(ctx) || st == 0
+      || st->chk[0] != wmr_internal_pos_word(st) || st->chk[1] != wmr_internal_trk_word(st)
       || st->mode < WMR_MODE_LAW || st->mode > WMR_MODE_APPROACH || x == 0 || tau == 0) {
     status = WMR_E_BAD_CTX;
     mode = WMR_MODE_LAW;
@@ -295,7 +303,7 @@ int wmr_posture_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], doubl
       }
       st->mode = mode;
     }
-    st->chk = wmr_internal_state_word(st);
+    st->chk[0] = wmr_internal_pos_word(st);
   }
   if (status != WMR_OK && !ran) {
     /* refused before the law ran: safe output */
@@ -309,7 +317,7 @@ int wmr_posture_step(const wmr_ctx *ctx, wmr_state *st, const double x[5], doubl
   }
   if (status == WMR_OK) {
     /* every mode within the context's limits (tau_max, the motor line; none by default) */
-    status = wmr_apply_limits(ctx, x, tau, 0);
+    status = wmr_internal_apply_limits(ctx, x, tau, 0);
   }
   if (diag != 0) {
     diag[WMR_DIAG_MODE] = (double)mode;

@@ -66,15 +66,23 @@ static int wmr_posture_f_kernel(const float** arg, float** res, int* iw, float* 
 
 /* ---- check words (hand-written template codegen/c/check.c.in; no formulas)
  * A check word over fields with bit patterns w_1..w_n (one uint32_t per float; an int as
- * its unsigned value) is c = a + K b (mod 2^32), a = s + w_1 + ... + w_n (s the seed,
- * WMR_CTX_VALID / WMR_CFG_VALID / WMR_STATE_VALID), b the sum of the partial sums of a.
- * K is even, so a change of one field, whose pattern moves by d != 0, moves c by
- * d (1 + m K) with 1 + m K odd: never 0, caught for certain.  The words of the whole
- * context and of the state are computed in wmr_ctx_f.c only (internal symbols
- * wmr_internal_*, not part of the API); a step of the law checks p, k with its own copy. */
-/* the words of the whole context and of the state (wmr_ctx_f.c) */
+ * its unsigned value) is c = a + K b (mod 2^32), a = s + w_1 + ... + w_n (s the seed),
+ * b the sum of the partial sums of a.  K is even, so a change of one field, whose pattern
+ * moves by d != 0, moves c by d (1 + m K) with 1 + m K odd: never 0, caught for certain.
+ * Words of the context: chk[0] over p, k (WMR_CTX_VALID), chk[1] over goal, park, dt (the
+ * posture mode's, WMR_CFG_VALID), chk[2] over kt, lim, h (the tracking mode's and the
+ * limits, WMR_TRK_VALID); of the state: chk[0] over the posture mode's fields, chk[1] over
+ * the tracking mode's (WMR_STATE_VALID, WMR_TRK_VALID).  A function checks the words of
+ * what it reads.  The words other than chk[0] of the context are computed in
+ * wmr_ctx_f.c only (internal symbols wmr_internal_*, not part of the API). */
+/* the words of the context and of the state, the limits on a checked context
+ * (wmr_ctx_f.c) */
+int wmr_internal_apply_limits_f(const wmr_ctx_f *ctx, const float x[WMR_NX],
+                                   float tau[WMR_NTAU], float *sigma);
 int wmr_internal_ctx_ok_f(const wmr_ctx_f *ctx);
-uint32_t wmr_internal_state_word_f(const wmr_state_f *st);
+int wmr_internal_track_ok_f(const wmr_ctx_f *ctx);
+uint32_t wmr_internal_pos_word_f(const wmr_state_f *st);
+uint32_t wmr_internal_trk_word_f(const wmr_state_f *st);
 
 /* ---- entry point (hand-written template codegen/c/posture.c.in; no formulas) */
 /* State machine around the exact law (62)/(69) in the goal frame:
@@ -171,7 +179,6 @@ static WMR_POSTURE_NOINLINE int wmr_posture_f_approach(const wmr_ctx_f *ctx, wmr
     status = wmr_approach_ref_f(&st->apr_t, st->apr, ref);
   }
   if (status == WMR_OK) {
-    st->chk = wmr_internal_state_word_f(st);    /* the tracking step checks it */
     status = wmr_track_step_f(ctx, st, x, ref, tau, tdiag);
   }
   if (status == WMR_OK) {
@@ -192,7 +199,8 @@ int wmr_posture_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], 
 {
   static const float zero_ref[WMR_NREF] = {0};
   int status, mode, i, ran = 0;
-  if (ctx == 0 || !wmr_internal_ctx_ok_f(ctx) || st == 0 || st->chk != wmr_internal_state_word_f(st)
+  if (ctx == 0 || !wmr_internal_ctx_ok_f(ctx) || st == 0
+      || st->chk[0] != wmr_internal_pos_word_f(st) || st->chk[1] != wmr_internal_trk_word_f(st)
       || st->mode < WMR_MODE_LAW || st->mode > WMR_MODE_APPROACH || x == 0 || tau == 0) {
     status = WMR_E_BAD_CTX;
     mode = WMR_MODE_LAW;
@@ -295,7 +303,7 @@ int wmr_posture_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], 
       }
       st->mode = mode;
     }
-    st->chk = wmr_internal_state_word_f(st);
+    st->chk[0] = wmr_internal_pos_word_f(st);
   }
   if (status != WMR_OK && !ran) {
     /* refused before the law ran: safe output */
@@ -309,7 +317,7 @@ int wmr_posture_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], 
   }
   if (status == WMR_OK) {
     /* every mode within the context's limits (tau_max, the motor line; none by default) */
-    status = wmr_apply_limits_f(ctx, x, tau, 0);
+    status = wmr_internal_apply_limits_f(ctx, x, tau, 0);
   }
   if (diag != 0) {
     diag[WMR_DIAG_MODE] = (float)mode;

@@ -337,15 +337,23 @@ static int wmr_track_f_kernel(const float** arg, float** res, int* iw, float* w,
 
 /* ---- check words (hand-written template codegen/c/check.c.in; no formulas)
  * A check word over fields with bit patterns w_1..w_n (one uint32_t per float; an int as
- * its unsigned value) is c = a + K b (mod 2^32), a = s + w_1 + ... + w_n (s the seed,
- * WMR_CTX_VALID / WMR_CFG_VALID / WMR_STATE_VALID), b the sum of the partial sums of a.
- * K is even, so a change of one field, whose pattern moves by d != 0, moves c by
- * d (1 + m K) with 1 + m K odd: never 0, caught for certain.  The words of the whole
- * context and of the state are computed in wmr_ctx_f.c only (internal symbols
- * wmr_internal_*, not part of the API); a step of the law checks p, k with its own copy. */
-/* the words of the whole context and of the state (wmr_ctx_f.c) */
+ * its unsigned value) is c = a + K b (mod 2^32), a = s + w_1 + ... + w_n (s the seed),
+ * b the sum of the partial sums of a.  K is even, so a change of one field, whose pattern
+ * moves by d != 0, moves c by d (1 + m K) with 1 + m K odd: never 0, caught for certain.
+ * Words of the context: chk[0] over p, k (WMR_CTX_VALID), chk[1] over goal, park, dt (the
+ * posture mode's, WMR_CFG_VALID), chk[2] over kt, lim, h (the tracking mode's and the
+ * limits, WMR_TRK_VALID); of the state: chk[0] over the posture mode's fields, chk[1] over
+ * the tracking mode's (WMR_STATE_VALID, WMR_TRK_VALID).  A function checks the words of
+ * what it reads.  The words other than chk[0] of the context are computed in
+ * wmr_ctx_f.c only (internal symbols wmr_internal_*, not part of the API). */
+/* the words of the context and of the state, the limits on a checked context
+ * (wmr_ctx_f.c) */
+int wmr_internal_apply_limits_f(const wmr_ctx_f *ctx, const float x[WMR_NX],
+                                   float tau[WMR_NTAU], float *sigma);
 int wmr_internal_ctx_ok_f(const wmr_ctx_f *ctx);
-uint32_t wmr_internal_state_word_f(const wmr_state_f *st);
+int wmr_internal_track_ok_f(const wmr_ctx_f *ctx);
+uint32_t wmr_internal_pos_word_f(const wmr_state_f *st);
+uint32_t wmr_internal_trk_word_f(const wmr_state_f *st);
 
 /* ---- entry point (hand-written template codegen/c/track.c.in; no formulas: the model's
  * quantities come from the kernel above, derive/ext_track.py documents the design) */
@@ -452,7 +460,7 @@ int wmr_track_limits_f(const wmr_ctx_f *ctx, float lim[4])
 {
   static const float zero_x[WMR_NX] = {0}, zero_ref[WMR_NREF] = {0}, zero_chi[1] = {0};
   float cmd[4], err[6], nu[2], dyn[10], bud[5], V[1], tau_b, a_lim, al_lim, w_lim, ww_lim;
-  if (ctx == 0 || !wmr_internal_ctx_ok_f(ctx) || lim == 0) {
+  if (ctx == 0 || !wmr_internal_track_ok_f(ctx) || lim == 0) {
     if (lim != 0) {
       int i;
       for (i = 0; i < 4; ++i) lim[i] = 0;
@@ -521,7 +529,7 @@ static WMR_TRACK_NOINLINE int wmr_track_f_finish(const wmr_ctx_f *ctx, wmr_state
   if (!wmr_track_f_finite(t, 2) || !wmr_track_f_finite(cmd, 4) || !wmr_track_f_finite(err, 6)) {
     status = WMR_E_NONFINITE_OUTPUT;
   } else {
-    status = wmr_apply_limits_f(ctx, x, t, &sigma);
+    status = wmr_internal_apply_limits_f(ctx, x, t, &sigma);
   }
   if (status == WMR_OK) {
     /* 6. the state, advanced only on success */
@@ -568,11 +576,18 @@ static WMR_TRACK_NOINLINE int wmr_track_f_finish(const wmr_ctx_f *ctx, wmr_state
   return status;
 }
 
+/* The check words of what the step reads (a function of its own: the checks' frames do
+ * not add to the step's, the M4F stack budget). */
+static WMR_TRACK_NOINLINE int wmr_track_f_checked(const wmr_ctx_f *ctx, const wmr_state_f *st)
+{
+  return wmr_internal_track_ok_f(ctx) && st->chk[1] == wmr_internal_trk_word_f(st);
+}
+
 int wmr_track_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], const float ref[10], float tau[2], float *diag)
 {
   float t[2] = {0, 0};
   int status = WMR_OK, i;
-  if (ctx == 0 || !wmr_internal_ctx_ok_f(ctx) || st == 0 || st->chk != wmr_internal_state_word_f(st)
+  if (ctx == 0 || st == 0 || !wmr_track_f_checked(ctx, st)
       || x == 0 || ref == 0 || tau == 0 || !(ctx->h > 0)) {
     status = WMR_E_BAD_CTX;
   } else if (!wmr_track_f_finite(x, WMR_NX) || !wmr_track_f_finite(ref, WMR_NREF)) {
@@ -596,7 +611,7 @@ int wmr_track_step_f(const wmr_ctx_f *ctx, wmr_state_f *st, const float x[5], co
     /* 2. the model's quantities at this sample */
     (void)wmr_track_f_kernel_eval(xh, ref, ctx->p, kt, &chi_y, cmd, err, nu, dyn, bud, V);
     status = wmr_track_f_finish(ctx, st, x, xh, cmd, err, nu, dyn, bud, V, chi_y, t, diag);
-    st->chk = wmr_internal_state_word_f(st);
+    st->chk[1] = wmr_internal_trk_word_f(st);
   }
   if (status != WMR_OK) {
     /* safe outputs (the state was not advanced) */

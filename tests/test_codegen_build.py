@@ -82,8 +82,10 @@ def exported_api():
 
 #: The library's internal symbols (not in wmr.h): the check words of the context and the
 #: state, defined once in wmr_ctx.c and called by the tracking and posture steps.
-INTERNAL = {n + s for n in ("wmr_internal_ctx_ok", "wmr_internal_cfg_word",
-                            "wmr_internal_state_word") for s in ("", "_f")}
+INTERNAL = {n + s for n in ("wmr_internal_ctx_ok", "wmr_internal_track_ok",
+                            "wmr_internal_apply_limits",
+                            "wmr_internal_cfg_word", "wmr_internal_pos_word",
+                            "wmr_internal_trk_word") for s in ("", "_f")}
 
 
 def _compile(cc, srcs, flags, outdir):

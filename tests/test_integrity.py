@@ -19,6 +19,13 @@ CTX_REALS = ("p", 5), ("k", 5), ("goal", 3), ("park", 10), ("dt", 1), ("kt", 9),
 STATE_FIELDS = ("mode", "have_prev", "turned", "prev", "turn", "have_apr", "apr", "apr_T",
                 "apr_t", "apr_hold", "trk_init", "trk_nuf", "trk_chi", "trk_wh")
 INTS = {"mode", "have_prev", "turned", "have_apr", "trk_init"}
+#: the fields of the context each function reads (and so checks), as wmr.h documents
+_LAW, _TRK = ("p", "k"), ("p", "k", "kt", "lim", "h")
+READS = {"ctrl_exact_step": _LAW, "ctrl_paper_step": _LAW, "track_step": _TRK,
+         "track_limits": _TRK, "apply_limits": _TRK,
+         "posture_step": tuple(f for f, _ in CTX_REALS)}
+#: the fields of the state the tracking step reads (the posture step reads all)
+TRACK_STATE = ("trk_init", "trk_nuf", "trk_chi", "trk_wh")
 
 
 @pytest.fixture(scope="module")
@@ -122,11 +129,11 @@ def test_one_field_of_the_context_changed_after_init_is_refused(api, layout):
             s = api.state(base)
             res = api.calls(c, s)
             for name, (st, out) in res.items():
-                reads_it = name not in ("ctrl_exact_step", "ctrl_paper_step") or f in ("p", "k")
+                reads_it = f in READS[name]
                 if reads_it:
                     assert st == E_CTX and all(v == 0 for v in out), (f, i, name, st, out)
                 else:
-                    assert st == OK, (f, i, name, st)      # the law's steps read p, k only
+                    assert st == OK, (f, i, name, st)      # a field it does not read
             # every setter refuses it too, and leaves it as it is
             before = c.raw
             assert api.fn("set_goal")(c, api.arr([0, 0, 0])) == E_CTX
@@ -170,10 +177,15 @@ def test_one_field_of_the_state_changed_by_the_caller_is_refused(api, layout):
             bad = ctypes.create_string_buffer(s.raw, NBUF)
             _changed(bad, off + i * (size // n), size // n, api, f in INTS)
             keep = bad.raw
-            for name in ("track_step", "posture_step"):
-                st, out = api.calls(c, bad)[name]
-                assert st == E_CTX and all(v == 0 for v in out), (f, i, name, st)
-            assert bad.raw == keep                       # a refused state is not touched
+            res = api.calls(c, bad)
+            st, out = res["posture_step"]
+            assert st == E_CTX and all(v == 0 for v in out), (f, i, st)
+            st, out = res["track_step"]
+            if f in TRACK_STATE:
+                assert st == E_CTX and all(v == 0 for v in out), (f, i, st)
+                assert bad.raw == keep                   # a refused state is not touched
+            else:
+                assert st == OK, (f, i, st)              # not a field the tracking step reads
     # unchanged: still accepted (the steps reseal what they advance)
     res = api.calls(c, s)
     assert res["track_step"][0] == OK and res["posture_step"][0] == OK

@@ -396,8 +396,8 @@ def test_a_state_from_a_limited_approach_is_not_resumed_without_a_limit(api):
     s = api.state(c)
     st, tau = api.posture(c, s, [1.0, -1.0, 0.5, 0.0, 0.0])
     assert st == OK
-    # wmr_state: the check word (as wide as the build's real), then the mode
-    off = ctypes.sizeof(api.ct)
+    # wmr_state: two check words (each as wide as the build's real), then the mode
+    off = 2 * ctypes.sizeof(api.ct)
     mode = ctypes.c_int.from_buffer(s, off).value
     assert mode == 3                                  # WMR_MODE_APPROACH
     assert api.fn("set_torque_limit")(c, api.ct(math.inf)) == OK
