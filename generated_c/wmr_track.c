@@ -366,7 +366,8 @@ uint64_t wmr_internal_trk_word(const wmr_state *st);
  *      limits, command filter nu_f' = sat(nu_c' + l_f (nu_c - nu_f)) within the
  *      acceleration budgets;
  *   4. a = nu_f' - k_v z - k_i chi_nu + cross terms, z = nu - nu_f; tau = Ta a + tau0;
- *   5. wmr_apply_limits (the contract: |tau_i| within tau_max and the motor line);
+ *   5. the limits of wmr_apply_limits on the context checked once at entry (the contract:
+ *      |tau_i| within tau_max and the motor line);
  *   6. state update (only on success): chi_nu, chi_y (rate sigma, bounded), nu_f,
  *      omega_hat prediction. */
 static int wmr_track_kernel_eval(const double *xh, const double *ref, const double *p,

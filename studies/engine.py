@@ -13,9 +13,11 @@ Engine
     the client's is refused, naming the worker and what differs.
 Chunks and cache
     Chunk ``k`` holds cases ``[k chunk, (k + 1) chunk)``.  Its key is the sha256 of the
-    study (canonical JSON), ``k``, and the hash of the code identity; its result is written to ``build/studies/cache/<study>-<hash>/`` as soon as it
-    arrives (atomic rename), so an interrupted study resumes with the chunks it lacks and
-    none twice.  At most two chunks per thread of the cluster are in flight (recounted
+    study (canonical JSON), ``k``, the hash of the code identity and the table layout (the
+    task's name); its result is the file ``chunk-<k>.parquet`` of the study's dataset
+    folder ``<out>/<name>-<key>/`` (key: study, code identity, layout), written by atomic
+    rename as soon as it is done, so an interrupted study resumes with the chunks it lacks
+    and runs none twice.  At most two chunks per thread of the cluster are in flight (recounted
     after every chunk: workers that join get chunks, a worker that leaves is reported and
     its chunks rescheduled), so memory stays flat in the number of cases.  An existing
     scheduler without workers is a timeout (``--connect-timeout``) with a message.
