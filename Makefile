@@ -23,10 +23,15 @@ products: venv
 	@$(MAKE) --no-print-directory sim
 	@$(MAKE) --no-print-directory figures
 
+# uv installs the pinned requirements in a few seconds (pip takes ~40 s here); pip is the
+# fallback when uv cannot be installed or cannot reach the index.
+UV_VERSION := 0.13.8
 venv: $(STAMP)
 $(STAMP): requirements.txt
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install -q --disable-pip-version-check -r requirements.txt
+	@{ $(PY) -m pip install -q --disable-pip-version-check uv==$(UV_VERSION) && \
+	   $(PY) -m uv pip install -q --python $(PY) -r requirements.txt; } || \
+	 $(PY) -m pip install -q --disable-pip-version-check -r requirements.txt
 	@rm -f $(VENV)/.installed-*; touch $@
 
 # Debian packages for the cross build, the emulator, clang/libFuzzer and cppcheck.

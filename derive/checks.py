@@ -1,7 +1,11 @@
 """The checker: compares each printed form (:mod:`derive.paper`) with the derivation.
 
-A comparison is decided symbolically (the difference simplifies to zero, or not) and
-confirmed numerically at random points; the numeric test alone never decides.
+An equality is decided symbolically (the difference simplifies to zero) and confirmed
+numerically at random points; the numeric test alone never proves one.  An inequality is
+proven by a counterexample: when the forms differ at the random points, the point of the
+largest difference is evaluated again in :data:`WITNESS_DPS`-digit arithmetic, and a
+difference that survives there decides it without the (slow, and for a nonzero expression
+always inconclusive) simplifications; a difference that does not survive falls back to them.
 
 Verdicts
 --------
@@ -23,6 +27,8 @@ import sympy as sp
 N_POINTS = 200          # random points per numeric confirmation (>= 100)
 SEED = 20211          # fixed: the report is deterministic
 RTOL = 1e-9
+DISPROOF_RTOL = 1e-6    # a witness point must differ by more than this (relative) ...
+WITNESS_DPS = 50        # ... evaluated with this many digits
 
 VERDICTS = ("verified", "erratum", "approximation", "unverifiable")
 
@@ -115,15 +121,9 @@ def evaluate(exprs, vals, n):
     return np.array([np.broadcast_to(np.asarray(o, dtype=complex), (n,)) for o in out])
 
 
-def numeric_agreement(printed, derived, *, n=N_POINTS, seed=SEED, overrides=None, where=None):
-    """Max relative discrepancy between printed and derived at random points.
-
-    Points where the derived form is not finite (or ``where`` is false) are skipped.
-    Returns ``(max_rel_err, n_used)``.
-    """
-    P, D = _as_list(printed), _as_list(derived)
-    if len(P) != len(D):
-        return math.inf, 0
+def _discrepancy(P, D, n, seed, overrides, where):
+    """Relative discrepancies (len, n) at the sampled points, the samples and the mask of
+    points used (the derived form finite there and ``where`` true)."""
     syms = set()
     for e in P + D:
         syms |= sp.sympify(e).free_symbols
@@ -133,11 +133,86 @@ def numeric_agreement(printed, derived, *, n=N_POINTS, seed=SEED, overrides=None
     ok = np.all(np.isfinite(dv), axis=0)
     if where is not None:
         ok &= np.asarray(evaluate([where], vals, n)[0].real, dtype=bool)
+    with np.errstate(all="ignore"):
+        err = np.abs(pv - dv) / (1.0 + np.abs(dv))
+    err = np.where(np.isfinite(err), err, np.inf)
+    return err, vals, ok
+
+
+def numeric_agreement(printed, derived, *, n=N_POINTS, seed=SEED, overrides=None, where=None):
+    """Max relative discrepancy between printed and derived at random points.
+
+    Points where the derived form is not finite (or ``where`` is false) are skipped.
+    Returns ``(max_rel_err, n_used)``.
+    """
+    P, D = _as_list(printed), _as_list(derived)
+    if len(P) != len(D):
+        return math.inf, 0
+    err, _, ok = _discrepancy(P, D, n, seed, overrides, where)
     if not ok.any():
         return math.inf, 0
-    err = np.abs(pv[:, ok] - dv[:, ok]) / (1.0 + np.abs(dv[:, ok]))
-    err = np.where(np.isfinite(err), err, np.inf)
-    return float(err.max()), int(ok.sum())
+    return float(err[:, ok].max()), int(ok.sum())
+
+
+def counterexample(printed, derived, *, n=N_POINTS, seed=SEED, overrides=None):
+    """A point that proves ``printed != derived``, or None.
+
+    The random point (as in :func:`numeric_agreement`) where the relative difference of
+    some component is largest is taken as exact rationals and both forms are evaluated
+    there with :data:`WITNESS_DPS` digits; it is a witness when that difference still
+    exceeds :data:`DISPROOF_RTOL` and both values are finite.
+
+    Returns
+    -------
+    None or (point, component, rel_diff)
+        ``point`` maps each symbol to its (exact) value.
+
+    Notes
+    -----
+    A single point where :math:`|p - d| / (1 + |d|) > 10^{-6}` at 50 digits proves that
+    the expressions are not identical on the sampled domain; no simplification can then
+    give zero, so the symbolic test is not run.
+    """
+    P, D = _as_list(printed), _as_list(derived)
+    if len(P) != len(D):
+        return None
+    return _witness(P, D, *_discrepancy(P, D, n, seed, overrides, None))
+
+
+def _witness(P, D, err, vals, ok):
+    err = np.where(ok[None, :] & np.isfinite(err), err, -1.0)
+    comp, j = np.unravel_index(int(np.argmax(err)), err.shape)
+    if err[comp, j] <= DISPROOF_RTOL:
+        return None
+    point = {s: sp.Rational(float(v[j])) for s, v in vals.items()}
+    p = sp.sympify(P[comp]).evalf(WITNESS_DPS, subs=point)
+    d = sp.sympify(D[comp]).evalf(WITNESS_DPS, subs=point)
+    if not (p.is_number and d.is_number) or p.has(sp.zoo, sp.nan, sp.oo, -sp.oo) or \
+            d.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
+        return None
+    rel = abs(complex(p - d)) / (1.0 + abs(complex(d)))
+    if not rel > DISPROOF_RTOL:
+        return None
+    return point, int(comp), rel
+
+
+def _differ(P, D, overrides=None, sampled=None):
+    """``(zero, witness)``: the symbolic zero test of ``P - D``, skipped (zero False)
+    when :func:`counterexample` finds a witness (from ``sampled``, the
+    :func:`_discrepancy` of P and D, when given)."""
+    w = (_witness(P, D, *sampled) if sampled is not None else
+         counterexample(P, D, overrides=overrides))
+    if w is not None:
+        return False, w
+    return all_zero([sp.sympify(p) - sp.sympify(d) for p, d in zip(P, D)]), None
+
+
+def _witness_text(w):
+    point, comp, rel = w
+    at = ", ".join(f"{s}={float(v):.4g}" for s, v in
+                   sorted(point.items(), key=lambda kv: sp.default_sort_key(kv[0])))
+    return (f"Not an identity: a witness point ({at}) gives a relative difference of "
+            f"{rel:.3g} in component {comp + 1} at {WITNESS_DPS} digits.")
 
 
 _ACCENT = {"_d": r"\dot", "_dd": r"\ddot", "_ddd": r"\dddot"}
@@ -210,8 +285,10 @@ def compare(eq, what, printed, derived, *, section="", condition=None, condition
     if len(P) != len(D):
         raise DerivationFailure(f"({eq}) {what}: printed and derived have different sizes")
     diff = [p - d for p, d in zip(P, D)]
-    sym_zero = all_zero(diff)
-    num_err, n_used = numeric_agreement(P, D, overrides=overrides)
+    sampled = _discrepancy(P, D, N_POINTS, SEED, overrides, None)   # as numeric_agreement
+    sym_zero, witness = _differ(P, D, sampled=sampled)
+    err, _, ok = sampled
+    num_err, n_used = (float(err[:, ok].max()), int(ok.sum())) if ok.any() else (math.inf, 0)
     num_ok = num_err <= RTOL
     parts = []
     if restored:
@@ -237,10 +314,15 @@ def compare(eq, what, printed, derived, *, section="", condition=None, condition
                      "symbolic zero test was inconclusive, so no verdict is claimed.")
     else:
         verdict = "erratum"
-        parts.append(f"Symbolic difference is not zero; numeric max rel. error {num_err:.2g}.")
+        if witness is not None:
+            parts.append(_witness_text(witness) +
+                         f" Numeric max rel. error {num_err:.2g} at {n_used} random points.")
+        else:
+            parts.append(f"Symbolic difference is not zero; numeric max rel. error "
+                         f"{num_err:.2g}.")
         if condition:
             dc = [sp.sympify(x).subs(condition) for x in diff]
-            if all_zero(dc):
+            if _differ(dc, [0] * len(dc), overrides)[0]:
                 verdict = "approximation"
                 parts.append(f"It holds exactly when {condition_text or condition}: the printed "
                              "form drops the terms that vanish there.")

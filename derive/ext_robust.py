@@ -48,10 +48,10 @@ With tau_max = +inf, sigma = min(1, inf) = 1 exactly in IEEE arithmetic.
 """
 from __future__ import annotations
 
-import functools
 
 import sympy as sp
 
+from . import memo
 from . import sec3_normal_form as nf
 from . import sec4_tracking as trk
 from .symbols import (NORMAL, eta_e, u1, u2, xi1e, xi2e, xi3e, xi4e, xi2r, xi3r, u1r, u2r,
@@ -183,7 +183,7 @@ def integral_backstepping(s: trk.Signals, chi_rates, bound=None):
 
 
 # --------------------------------------------------------------------------- abstract setting
-@functools.lru_cache(maxsize=None)
+@memo.step
 def abstract_law(bounded=False):
     """:func:`integral_backstepping` in the paper's error coordinates (reference obeys (31)).
 
@@ -200,7 +200,7 @@ def closed_loop_rates():
     return law, R
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def lyapunov_derivative(bounded=False):
     """V' along the closed loop, in (chi1, s1, z1, chi2, s2, z2, z3) and the reference.
 
@@ -312,7 +312,7 @@ def _nomax(*a):
     return sp.Max(*a, evaluate=False)
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def controller(bounded=True):
     """The robust controller in state coordinates: torques, diagnostics, state update.
 

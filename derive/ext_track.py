@@ -73,10 +73,10 @@ the Sec. 6 references (rho != 0): docs/benchmarks.md and the harness.
 """
 from __future__ import annotations
 
-import functools
 
 import sympy as sp
 
+from . import memo
 from . import sec2_model as s2
 from .symbols import (REF, REF_RATE, STATE, TAU, L, d, m, r, I_, theta, thr, thr_d, thr_dd,
                       x0, xr, xr_d, xr_dd, y0, yr, yr_d, yr_dd, omega_r, omega_l,
@@ -215,7 +215,7 @@ def chi_y_rate():
     return reference_speed() * ey
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def command_rate():
     """The exact total time derivative (v_c', omega_c') along the kinematics and the jet.
 
@@ -237,7 +237,7 @@ def cross_terms():
     return error_weight(ex, ey) * ex, sp.sin(eth) / k_y
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def inverse_dynamics():
     """Wheel torques of a body acceleration a = (a_v, a_w) at the state x, from (12).
 
@@ -255,7 +255,7 @@ def inverse_dynamics():
     return tuple(sp.simplify(t) for t in tau)
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def budget_coefficients():
     """(c_v, c_w, c_c): wheel torque per unit v', per unit omega', per unit omega^2 at rest.
 
@@ -282,7 +282,7 @@ def lyapunov():
             + (z_v**2 + z_w**2) / 2 + k_i * (chi_v**2 + chi_w**2) / 2)
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def closed_loop_lyapunov_rate():
     """(V' along the closed loop, the claimed right-hand side) with the model matched, no
     limit active, nu_f = nu_c and k_iy = 0 (record T2).
@@ -401,11 +401,9 @@ def simulate_lyapunov(shape="circle", tangent=True, t_end=20.0, seed=0, params=N
         rate = P.table2_extra("tracking")["theta_r_d"]["value"]
         sub = {s6.A: A, s6.w: w, s6.th0: refs["theta_r0"], s6.thd: rate}
     jet_f = sp.lambdify(s6.t, [sp.sympify(e).subs(sub) for e in jet], "numpy")
-    vv, ww = sp.symbols("v_s omega_s", real=True)
-    Winv = s2.wheel_to_body().inv()
-    wheel = Winv * sp.Matrix([vv, ww])
-    on_nu = {omega_r: wheel[0], omega_l: wheel[1]}
     fixed = {**dict(zip(PARAMS, p)), **kt, chi_y: 0}
+    # the state carries (v, omega); the expressions take the wheel speeds W^-1 (v, omega)
+    Winv = np.array(sp.lambdify(PARAMS, s2.wheel_to_body().inv(), "numpy")(*p), dtype=float)
     ex, ey, eth = tracking_errors()
     vc, wc = command()
     dvc, dwc = command_rate()
@@ -413,20 +411,27 @@ def simulate_lyapunov(shape="circle", tangent=True, t_end=20.0, seed=0, params=N
     g = error_weight(ex, ey)
     from .sec4_tracking import reference_feasibility_residual
     rho = reference_feasibility_residual()
-    args = [x0, y0, theta, vv, ww, chi_v, chi_w, *REF]
+    args = [x0, y0, theta, omega_r, omega_l, chi_v, chi_w, *REF]
+    consts = list(fixed)
+    cvals = [fixed[c] for c in consts]
 
     def lam(e):
-        return sp.lambdify(args, sp.sympify(e).subs(on_nu).subs(fixed), "numpy")
-    F = {n: lam(e) for n, e in (("vc", vc), ("wc", wc), ("dvc", dvc), ("dwc", dwc),
-                                 ("xv", xv), ("xw", xw), ("ex", ex), ("ey", ey),
+        f = sp.lambdify(args + consts, sp.sympify(e), "numpy")
+        return lambda *a: f(*a, *cvals)
+
+    def point(s, jet):
+        wr, wl = Winv[0, 0] * s[3] + Winv[0, 1] * s[4], Winv[1, 0] * s[3] + Winv[1, 1] * s[4]
+        return [s[0], s[1], s[2], wr, wl, s[5], s[6], *jet]
+    F = {n: lam(e) for n, e in (("vc", vc), ("wc", wc), ("ex", ex), ("ey", ey),
                                  ("eth", eth), ("g", g), ("rho", rho))}
+    law = lam([vc, wc, dvc, dwc, xv, xw])       # one call per right-hand side
     kv, ki = fixed[k_v], fixed[k_i]
 
     def rhs(t, s):
-        a = [*s, *jet_f(t)]
-        zv, zw = s[3] - F["vc"](*a), s[4] - F["wc"](*a)
-        av = F["dvc"](*a) - kv * zv - ki * s[5] + F["xv"](*a)
-        aw = F["dwc"](*a) - kv * zw - ki * s[6] + F["xw"](*a)
+        vc_, wc_, dvc_, dwc_, xv_, xw_ = law(*point(s, jet_f(t)))
+        zv, zw = s[3] - vc_, s[4] - wc_
+        av = dvc_ - kv * zv - ki * s[5] + xv_
+        aw = dwc_ - kv * zw - ki * s[6] + xw_
         th = s[2]
         return [s[3] * np.cos(th), s[3] * np.sin(th), s[4], av, aw, zv, zw]
     rng = np.random.default_rng([7, seed])
@@ -437,7 +442,7 @@ def simulate_lyapunov(shape="circle", tangent=True, t_end=20.0, seed=0, params=N
     tt = np.linspace(0.0, t_end, int(t_end * grid) + 1)
     sol = solve_ivp(rhs, (0.0, t_end), s0, t_eval=tt, rtol=1e-10, atol=1e-12, method="DOP853")
     S = sol.y
-    a = [*S, *np.array([jet_f(t) for t in tt]).T]
+    a = point(S, np.array([jet_f(t) for t in tt]).T)
     e_x, e_y, e_t, gg = F["ex"](*a), F["ey"](*a), F["eth"](*a), F["g"](*a)
     zv, zw = S[3] - F["vc"](*a), S[4] - F["wc"](*a)
     Vn = sp.lambdify([sp.Symbol("e_x", real=True), sp.Symbol("e_y", real=True),

@@ -18,7 +18,7 @@ import sys
 import sympy as sp
 from dataclasses import dataclass, field
 
-from . import sec2_model, sec3_normal_form as nf, sec4_tracking as trk
+from . import memo, sec2_model, sec3_normal_form as nf, sec4_tracking as trk
 from . import symbols as S
 
 
@@ -142,9 +142,13 @@ def _posture_spec():
                         kind="posture")
 
 
-#: Where :func:`build_model` keeps its result between processes (``WMR_MODEL_CACHE=0``
-#: turns the cache off).
-CACHE_DIR = pathlib.Path(__file__).resolve().parents[1] / "build" / "cache"
+#: Where :func:`build_model` keeps its result between processes (``WMR_CACHE_DIR`` moves
+#: it, ``WMR_MODEL_CACHE=0`` turns the cache off).
+CACHE_DIR = pathlib.Path(os.environ.get("WMR_CACHE_DIR") or
+                         pathlib.Path(__file__).resolve().parents[1] / "build" / "cache")
+
+#: True when this process built the model (no usable cache).
+built_here = False
 
 
 def source_digest(folder=None) -> str:
@@ -163,7 +167,8 @@ def build_model() -> WMRModel:
 
     Notes
     -----
-    The result is pickled to ``build/cache/model-<source_digest()>.pkl`` and loaded from
+    The result is pickled to ``build/cache/model-<source_digest()>.pkl``, with the
+    derivation steps computed so far (:mod:`derive.memo`), and loaded from
     there by later processes (derive, codegen, mcu, figures, the tests), with SymPy's
     evaluation off while loading: the expressions come back with the structure they were
     built with (``srepr`` equal; evaluating them again would take longer than building).
@@ -175,15 +180,43 @@ def build_model() -> WMRModel:
     if path.exists():
         try:
             with sp.evaluate(False):
-                return pickle.loads(path.read_bytes())
-        except Exception:           # a cache from another environment: rebuild it
-            pass
+                saved = pickle.loads(path.read_bytes())
+            memo.restore(saved["steps"])
+            return saved["model"]
+        except Exception as e:      # a cache from another environment: rebuild it
+            print(f"derive.model: {path} could not be loaded ({type(e).__name__}: {e}); "
+                  "rebuilding it", file=sys.stderr)
+    global built_here
+    built_here = True
+    pending = _prefetch()
     model = _build_model()
+    if pending is not None:
+        pending.wait()
+    save_cache(model)
+    return model
+
+
+def save_cache(model=None):
+    """Write the model and every derivation step computed so far (:mod:`derive.memo`)
+    to the cache of this source version (atomically: concurrent writers leave one whole
+    file)."""
+    if os.environ.get("WMR_MODEL_CACHE", "1") == "0":
+        return
+    path = CACHE_DIR / f"model-{source_digest()}.pkl"
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(f".{os.getpid()}.tmp")
-    tmp.write_bytes(pickle.dumps(model, protocol=pickle.HIGHEST_PROTOCOL))
-    os.replace(tmp, path)           # atomic: concurrent builders leave one whole file
-    return model
+    saved = {"model": model if model is not None else build_model(),
+             "steps": memo.snapshot()}
+    tmp.write_bytes(pickle.dumps(saved, protocol=pickle.HIGHEST_PROTOCOL))
+    os.replace(tmp, path)
+
+
+def _prefetch():
+    """Start the slow steps that need nothing else of the model (the lemniscate's tangent
+    jet, the wheel speeds from two poses: a third of the build) on the second CPU."""
+    from . import sec5_posture, sec6_simulation
+    return memo.background([(sec5_posture.wheel_speeds_from_pose,),
+                            (sec6_simulation.tangent_jet, "lemniscate")])
 
 
 def _build_model() -> WMRModel:
@@ -402,8 +435,11 @@ def _reference_specs():
 
 if __name__ == "__main__":
     import time
+
+    # through the package module, not this __main__ copy: the pickled classes must be
+    # derive.model's, or no other process can load the cache
+    from derive import model as _model
     t0 = time.perf_counter()
-    fresh = not (CACHE_DIR / f"model-{source_digest()}.pkl").exists()
-    m = build_model()
-    print(f"model: {len(m.functions)} functions, {'built' if fresh else 'loaded'} "
+    m = _model.build_model()
+    print(f"model: {len(m.functions)} functions, {'built' if _model.built_here else 'loaded'} "
           f"(build/cache/model-{source_digest()}.pkl) in {time.perf_counter() - t0:.1f} s")

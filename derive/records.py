@@ -12,7 +12,7 @@ import numpy as np
 import sympy as sp
 
 from . import paper as P
-from . import checks, params, sec2_model as s2, sec3_normal_form as s3, sec4_tracking as s4
+from . import checks, memo, params, sec2_model as s2, sec3_normal_form as s3, sec4_tracking as s4
 from . import sec5_posture as s5, sec6_simulation as s6
 from .checks import claim, compare, dim_str, dimension
 from .symbols import (I_, L, STATE, TAU, d, eta, eta_e, k1, k2, k3, k4, k5, m,
@@ -689,24 +689,27 @@ def _heading_record(eq, what, expr, sec, seed, points=200, use=HEADING_USE):
     expr = sp.Matrix(expr)
     others = sorted((expr.free_symbols | {theta, thr}) - set(), key=str)
     rest = [q for q in others if q not in (theta, thr)]
-    f_ex = sp.lambdify(others, expr, "numpy")
-    f_F = sp.lambdify([S, C, e, *rest], F, "numpy")
+    f_ex = sp.lambdify(others, list(expr), "numpy")
+    f_F = sp.lambdify([S, C, e, *rest], list(F), "numpy")
     signed = {*STATE, *REF}
     rng = np.random.default_rng([4, seed])
-    worst = 0.0
-    for _ in range(points):
-        vals = {q: (rng.uniform(-2, 2) if q in signed else rng.uniform(0.05, 3.0)) for q in others}
-        vals[PARAMS[3]] = vals[PARAMS[2]] * vals[PARAMS[4]] ** 2 + rng.uniform(0.1, 3.0)
-        n, k = rng.integers(-5, 6, 2)
-        base = np.array(f_ex(*[vals[q] for q in others]), float).ravel()
-        shifted = {**vals, theta: vals[theta] + 2 * np.pi * n, thr: vals[thr] + 2 * np.pi * n}
-        a = np.array(f_ex(*[shifted[q] for q in others]), float).ravel()
-        th, tr = vals[theta], vals[thr]
-        b = np.array(f_F(np.sin(th + 2 * np.pi * k), np.cos(th + 2 * np.pi * k), th - tr,
-                         *[vals[q] for q in rest]), float).ravel()
-        scale = max(1.0, float(np.max(np.abs(base))))
-        worst = max(worst, float(np.max(np.abs(a - base))) / scale,
-                    float(np.max(np.abs(b - base))) / scale)
+
+    def ev(f, args):                # entries (constants included) as rows, points as columns
+        return np.array([np.broadcast_to(np.asarray(v, float), (points,)) for v in f(*args)])
+    # all points at once: one column per point
+    vals = {q: (rng.uniform(-2, 2, points) if q in signed else rng.uniform(0.05, 3.0, points))
+            for q in others}
+    vals[PARAMS[3]] = vals[PARAMS[2]] * vals[PARAMS[4]] ** 2 + rng.uniform(0.1, 3.0, points)
+    n, k = rng.integers(-5, 6, (2, points))
+    base = ev(f_ex, [vals[q] for q in others])
+    shifted = {**vals, theta: vals[theta] + 2 * np.pi * n, thr: vals[thr] + 2 * np.pi * n}
+    a = ev(f_ex, [shifted[q] for q in others])
+    th, tr = vals[theta], vals[thr]
+    b = ev(f_F, [np.sin(th + 2 * np.pi * k), np.cos(th + 2 * np.pi * k), th - tr,
+                 *[vals[q] for q in rest]])
+    scale = np.maximum(1.0, np.max(np.abs(base), axis=0))
+    worst = float(max(np.max(np.max(np.abs(a - base), axis=0) / scale),
+                      np.max(np.max(np.abs(b - base), axis=0) / scale)))
     if not worst < 1e-8:
         raise checks.DerivationFailure(f"({eq}) {what} changes under a 2 pi shift of the "
                                        f"heading: {worst:.3g}")
@@ -793,7 +796,9 @@ def _warm():
     """The derivation steps several sections build on (cached in the process), computed
     before the fork so that every section process inherits them instead of redoing them;
     the model itself is loaded (or built) from its cache."""
-    from .model import build_model
+    from .model import build_model, save_cache
+    build_model()
+    before = memo.size()
     s2.state_space()
     s3.normal_form_rhs()
     s3.inverse_T()
@@ -802,7 +807,8 @@ def _warm():
     for variant in ("paper", "exact"):
         s4.controller(variant)
         s5.posture_laws(variant)
-    build_model()
+    if memo.size() > before:        # steps the cache did not hold yet: keep them
+        save_cache()
 
 
 def _section(i):

@@ -6,10 +6,10 @@ The printed matrices are only compared against in :mod:`derive.paper`.
 """
 from __future__ import annotations
 
-import functools
 
 import sympy as sp
 
+from . import memo
 from .symbols import (Q, QDOT, STATE, TAU, I_, I_c, I_m, L, d, m, m_c, m_w, omega_l,
                       omega_r, r, theta, theta_d, x0_d, y0_d)
 
@@ -148,7 +148,7 @@ def _qdot_of_omega():
     return dict(zip(QDOT, kinematic_matrix() * sp.Matrix([omega_r, omega_l])))
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def reduced_matrices():
     """M-bar, C-bar, B-bar below eq. (13), eq. (11)-(12).
 
@@ -168,7 +168,7 @@ def reduced_matrices():
     return Mbar, Cbar, Bbar
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def state_space():
     """f(x), g(x) of eq. (13): xdot = f(x) + g(x) tau.
 

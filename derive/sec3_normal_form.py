@@ -5,10 +5,10 @@ by Lie derivatives; nothing is read from the paper here.
 """
 from __future__ import annotations
 
-import functools
 
 import sympy as sp
 
+from . import memo
 from . import sec2_model
 from .symbols import (NORMAL, STATE, TAU, I_, L, d, eta, m, omega_l, omega_r, r, theta,
                       u1, u2, x0, xi1, xi2, xi3, xi4, y0)
@@ -25,7 +25,7 @@ def lie_derivative(h, vf):
     return sp.simplify(h.jacobian(STATE) * vf)
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def lie_derivatives():
     """L_f h, L_g h, L_f^2 h, L_g L_f h of eqs. (15)-(21).
 
@@ -62,7 +62,7 @@ def psi():
     return x0 * sp.sin(theta) - y0 * sp.cos(theta)
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def varphi():
     """varphi(x) of eq. (17): ydot = varphi(x) omega (the printed 'phi(x)')."""
     Lfh = lie_derivatives()["Lfh"]
@@ -75,7 +75,7 @@ def alpha_beta():
     return ld["Lf2h"], ld["LgLfh"]
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def gammas():
     """gamma1, gamma2, gamma3 read off alpha and beta, eq. (20).
 
@@ -92,7 +92,7 @@ def gammas():
     return g1, g2, g3
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def linearizing_feedback():
     """tau = beta(x)^-1 (u - alpha(x)), eq. (23), as adj(beta) (u - alpha) / det(beta)."""
     alpha, beta = alpha_beta()
@@ -100,7 +100,7 @@ def linearizing_feedback():
     return (beta.adjugate() * (sp.Matrix([u1, u2]) - alpha)).applyfunc(lambda e: sp.expand(e / det))
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def diffeomorphism():
     """z = T(x) = (psi, h1, L_f h1, h2, L_f h2) of eqs. (24), (27)."""
     Lfh = lie_derivatives()["Lfh"]
@@ -108,13 +108,13 @@ def diffeomorphism():
     return sp.Matrix([psi(), h[0], Lfh[0], h[1], Lfh[1]])
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def jacobian_T():
     """dT/dx below eq. (27)."""
     return sp.simplify(diffeomorphism().jacobian(STATE))
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def inverse_T():
     """x = T^-1(z), eq. (28), by solving z = T(x), written without the 1/cos of the print.
 
@@ -135,13 +135,13 @@ def inverse_T():
     return sp.Matrix([pos[x0], pos[y0], xi1, sp.simplify(wsol[W1]), sp.simplify(wsol[W2])])
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def jacobian_determinant():
     """det(dT/dx), which decides where T is a local diffeomorphism."""
     return sp.simplify(jacobian_T().det())
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def normal_form_rhs():
     """z-dot = (dT/dx)(f + g tau) expressed in z, eqs. (25), (29).
 
@@ -156,7 +156,7 @@ def normal_form_rhs():
     return sp.simplify(zdot.subs(back))
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def normal_form_closed(u=(u1, u2)):
     """The normal form (30) after the feedback (23): eta' = xi2 xi3, xi1'=xi2, xi2'=u1, ..."""
     xd = sec2_model.xdot().subs(dict(zip(TAU, linearizing_feedback())))

@@ -27,12 +27,12 @@ Two controller variants
 """
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 from typing import Callable
 
 import sympy as sp
 
+from . import memo
 from . import sec3_normal_form as nf
 from .symbols import (NORMAL, REF_RATE, STATE, eta, eta_e, k1, k2, k3, k4, k5, theta,
                       thr, thr_d, thr_dd, time_derivative, u1, u1r, u1r_d, u2, u2r,
@@ -195,7 +195,7 @@ def abstract_signals():
                    xi3r=xi3r, u1r=u1r, u2r=u2r, eta_e_dot_actual=ABSTRACT_RATES[eta_e], dt=dt)
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def abstract_laws(variant):
     """:func:`backstepping` on :func:`abstract_signals`."""
     return backstepping(abstract_signals(), variant)
@@ -251,7 +251,7 @@ def concrete_signals():
                    eta_e_dot_actual=dt(e_eta), dt=dt)
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def controller(variant):
     """The full controller in state coordinates for ``variant``: torques and diagnostics.
 

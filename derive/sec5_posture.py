@@ -5,10 +5,10 @@ reference signal set to zero (as the paper argues): ``xi_ie -> xi_i``, ``eta_e -
 """
 from __future__ import annotations
 
-import functools
 
 import sympy as sp
 
+from . import memo
 from . import sec4_tracking as trk
 from .symbols import (eta, eta_e, u1, u1r, u1r_d, u2, u2r, xi1, xi1e, xi2, xi2e,
                       xi2r, xi3, xi3e, xi3r, xi4, xi4e, xi4r, z1, z2, z3)
@@ -23,7 +23,7 @@ def on_zero_reference(expr):
     return sp.sympify(expr).subs(ZERO_REFERENCE).subs(TO_NORMAL, simultaneous=True)
 
 
-@functools.lru_cache(maxsize=None)
+@memo.step
 def posture_laws(variant):
     """The laws of :func:`derive.sec4_tracking.abstract_laws` on the zero reference."""
     return {k: on_zero_reference(v) for k, v in trk.abstract_laws(variant).items()}
@@ -264,6 +264,7 @@ POSE_PREV = (x_p, y_p, theta_p)
 dt_s = sp.Symbol("dt", positive=True)
 
 
+@memo.step
 def wheel_speeds_from_pose():
     """Mean wheel speeds over the last control period, from two successive poses.
 

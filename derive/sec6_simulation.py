@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import sympy as sp
 
+from . import memo
+
 t = sp.Symbol("t", real=True)
 A, w, th0, thd = sp.symbols("A w theta_r0 theta_r_rate", real=True)
 REF_PARAMS = (A, w, th0, thd)
@@ -29,6 +31,7 @@ SHAPES = {
 }
 
 
+@memo.step
 def tangent_jet(shape):
     r"""The jet of ``shape`` with its tangent heading theta_r = atan2(y_r', x_r') (extension:
     a reference that obeys (31), the path as a robot can follow it; rp's theta_r0 and
@@ -50,6 +53,7 @@ def tangent_jet(shape):
     return tuple(sp.simplify(e) if i != 6 else e for i, e in enumerate(jet))
 
 
+@memo.step
 def reference_jet(shape):
     """The 10-entry reference jet of ``shape`` as expressions of t and REF_PARAMS."""
     xs, ys = SHAPES[shape]

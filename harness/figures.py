@@ -136,9 +136,25 @@ def main(out=OUT, fig_dir=FIG_DIR):
     summary_path = out / "summary.json"
     if not summary_path.is_file():
         raise SystemExit(f"{summary_path} not found: run `make sim` first")
+    import multiprocessing as mp
+    import os
+    # the figures (matplotlib) in a second process while this one writes the report (its
+    # extra runs in C); in this process when only one CPU is available
+    if len(os.sched_getaffinity(0)) > 1:
+        proc = mp.get_context("fork").Process(target=_draw, args=(out, fig_dir))
+        proc.start()
+        report.write(out)
+        proc.join()
+        if proc.exitcode != 0:
+            raise SystemExit(f"drawing the figures failed (exit status {proc.exitcode})")
+    else:
+        _draw(out, fig_dir)
+        report.write(out)
+
+
+def _draw(out, fig_dir):
     for name in SCENARIOS:
         runs = _load(name, out)
         states_figure(name, runs, fig_dir / f"{name}_states.png")
         velocities_figure(name, runs, fig_dir / f"{name}_velocities.png")
-        print(f"wrote {fig_dir / (name + '_states.png')}, {name}_velocities.png")
-    report.write(out)
+        print(f"wrote {fig_dir / (name + '_states.png')}, {name}_velocities.png", flush=True)

@@ -80,6 +80,15 @@ def _extra_run(tag, sc, force=False):
     return data, meta, metrics.compute(data, meta)
 
 
+def _extra_runs(items):
+    """:func:`_extra_run` of every ``(tag, scenario)``, side by side (the simulator is a
+    process of its own), results in the order given."""
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+    with ThreadPoolExecutor(max_workers=max(1, len(os.sched_getaffinity(0)))) as pool:
+        return list(pool.map(lambda it: _extra_run(*it), items))
+
+
 def _two_plants(w, summary, smj, trac):
     """The traction findings and Table 3 / the summary on both plants."""
     from robots import load
@@ -442,21 +451,24 @@ def write(out):
                      ("exact, posture mode, 60 s", {"t_end": 60.0}, None),
                      ("exact, posture mode, float, 60 s", {"t_end": 60.0,
                                                           "precision": "float"}, None)])
-        for vlab, over, _ in variants:
-            for tag, pw, ndt in readings:
-                sc = scenario(name, "exact", noise_power=pw, noise_dt=ndt, **over)
-                key = "_".join(f"{k}{v}" for k, v in sorted(over.items()))
-                _, meta, m = _extra_run(f"{name}_exact_noise_{ndt:g}_{pw[0]:g}_{key}", sc)
-                sig = "/".join(f"{math.sqrt(p / ndt):.3g}" for p in pw)
-                if m["diverged"] and "raw" in vlab:
-                    t_div.append(m["t_stop"])
-                if "60 s" in vlab:
-                    mode_ok.append(not m["diverged"] and m["final_position_error"] <= 0.02
-                                   and m["final_theta_error"] <= math.radians(2.0))
-                div = _fmt(m["diverged"]) + (f" (t = {m['t_stop']:.3g} s)" if m["diverged"] else "")
-                w(f"| {name} | {vlab} | {tag} | {sig} | {_fmt(m['rmse_x'])} | "
-                  f"{_fmt(m['rmse_y'])} | {_fmt(m['rmse_theta'])} | "
-                  f"{_fmt(m['final_position_error'])} | {_fmt(m['final_theta_error'])} | {div} |")
+        cases = [(vlab, over, tag, pw, ndt) for vlab, over, _ in variants
+                 for tag, pw, ndt in readings]
+        results = _extra_runs([
+            (f"{name}_exact_noise_{ndt:g}_{pw[0]:g}_"
+             + "_".join(f"{k}{v}" for k, v in sorted(over.items())),
+             scenario(name, "exact", noise_power=pw, noise_dt=ndt, **over))
+            for vlab, over, tag, pw, ndt in cases])
+        for (vlab, over, tag, pw, ndt), (_, meta, m) in zip(cases, results):
+            sig = "/".join(f"{math.sqrt(p / ndt):.3g}" for p in pw)
+            if m["diverged"] and "raw" in vlab:
+                t_div.append(m["t_stop"])
+            if "60 s" in vlab:
+                mode_ok.append(not m["diverged"] and m["final_position_error"] <= 0.02
+                               and m["final_theta_error"] <= math.radians(2.0))
+            div = _fmt(m["diverged"]) + (f" (t = {m['t_stop']:.3g} s)" if m["diverged"] else "")
+            w(f"| {name} | {vlab} | {tag} | {sig} | {_fmt(m['rmse_x'])} | "
+              f"{_fmt(m['rmse_y'])} | {_fmt(m['rmse_theta'])} | "
+              f"{_fmt(m['final_position_error'])} | {_fmt(m['final_theta_error'])} | {div} |")
     w("")
     w("Tracking tolerates every reading (D = thetadot_r - k1 xi1e stays near 5 rad/s). The raw "
       "posture law does not tolerate wheel-speed noise near the goal: there D = -k1 theta -> 0, "
@@ -495,8 +507,7 @@ def write(out):
               f"{_fmt(m['final_theta_error'])} | {m['worst_status']} | "
               f"{100 * m['nonzero_status_fraction']:.0f} % | {div} |")
     w("")
-    longs = []
-    for tag, name, over in (
+    long_cases = (
             ("raw law, former guard, 300 s", "forward_parking",
              {"posture_mode": "raw", "speed_estimate": "measured", "d_min": 1e-6}),
             ("raw law, singularity test, 300 s", "forward_parking",
@@ -510,11 +521,10 @@ def write(out):
              {"precision": "float", "t_end": 120.0, "x0": (1.3, -2.1, 0.9, 0.0, 0.0)}),
             ("posture mode, goal (25, -30, 2.5 rad), float, 120 s", "forward_parking",
              {"precision": "float", "t_end": 120.0, "goal": (25.0, -30.0, 2.5),
-              "x0": (21.0, -28.0, 0.3, 0.0, 0.0)})):
-        kw = {"t_end": 300.0, **over}
-        sc = scenario(name, "exact", out_every=100, **kw)
-        d, meta, m = _extra_run(f"long_{len(longs)}", sc)
-        longs.append((tag, m, meta, d))
+              "x0": (21.0, -28.0, 0.3, 0.0, 0.0)}))
+    longs = [(tag, m, meta, d) for (tag, _, _), (d, meta, m) in zip(long_cases, _extra_runs([
+        (f"long_{i}", scenario(name, "exact", out_every=100, **{"t_end": 300.0, **over}))
+        for i, (tag, name, over) in enumerate(long_cases)]))]
     w("Long horizons (forward parking unless a goal is given):")
     w("")
     w("| run | first within 1 cm | final pos err | final theta err | worst status | "

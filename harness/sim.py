@@ -149,14 +149,26 @@ def main(out=OUT, jobs=None, horizon=None):
         sc = scenario_of(name, ctrl, precision="float" if prec == "float" else "double", **kw)
         return item, csim.run(sc, csv_path(name, ctrl, prec, out), exe=exe)
 
+    from . import targets, traction
     jobs = jobs or min(4, os.cpu_count() or 1)
-    with ThreadPoolExecutor(max_workers=jobs) as pool:
-        metas = dict(pool.map(one, runs))
+    with ThreadPoolExecutor(max_workers=2) as side:
+        # the traction table (MuJoCo) and the targets (C lanes) beside the runs
+        trac = side.submit(traction.table)
+        targ = side.submit(targets.run)
+        with ThreadPoolExecutor(max_workers=jobs) as pool:
+            metas = dict(pool.map(one, runs))
+        trac, targ = trac.result(), targ.result()
+    loaded = {}
+
+    def load(path):                     # each CSV parsed once
+        if path not in loaded:
+            loaded[path] = csim.load_csv(path)
+        return loaded[path]
     summary, fcheck, smj = {}, {}, {}
     for (name, ctrl, prec), meta in metas.items():
         if prec == "float":
             continue
-        data = csim.load_csv(meta["csv"])
+        data = load(meta["csv"])
         m = metrics.compute(data, meta)
         m.update(first_abs_tau=float(max(abs(data["tau_r"][0]), abs(data["tau_l"][0]))),
                  peak_slip=meta["peak_slip"], last_slip_t=meta["last_slip_t"],
@@ -165,8 +177,8 @@ def main(out=OUT, jobs=None, horizon=None):
     for (name, ctrl, prec), meta in metas.items():
         if prec != "float":
             continue
-        dd = csim.load_csv(metas[(name, ctrl, "double")]["csv"])
-        df = csim.load_csv(meta["csv"])
+        dd = load(metas[(name, ctrl, "double")]["csv"])
+        df = load(meta["csv"])
         fcheck.setdefault(name, {})[ctrl] = {
             **float_deviation(dd, df),
             "float_metrics": metrics.compute(df, meta)}
@@ -174,9 +186,8 @@ def main(out=OUT, jobs=None, horizon=None):
     smj = {n: {c: smj[n][c] for c in labels(n)} for n in SCENARIOS}
     (out / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=False) + "\n")
     (out / "summary_mujoco.json").write_text(json.dumps(smj, indent=2, sort_keys=False) + "\n")
-    from . import targets, traction
-    (out / "traction.json").write_text(json.dumps(traction.table(), indent=2) + "\n")
-    (out / "targets.json").write_text(json.dumps({"runs": targets.run()}, indent=1) + "\n")
+    (out / "traction.json").write_text(json.dumps(trac, indent=2) + "\n")
+    (out / "targets.json").write_text(json.dumps({"runs": targ}, indent=1) + "\n")
     (out / "float_check.json").write_text(json.dumps(fcheck, indent=2) + "\n")
     return summary
 

@@ -234,6 +234,27 @@ def test_checker_distinguishes_approximation_from_erratum():
     assert rec.verdict == "erratum"
 
 
+def test_a_counterexample_decides_an_inequality_and_only_a_true_one():
+    """A witness point proves printed != derived without simplification; a difference
+    that float evaluation makes up (cancellation) is not one, and the symbolic test
+    then decides."""
+    x, y = sp.symbols("x y", positive=True)
+    w = checks.counterexample(sp.sin(x) ** 2, 1 - sp.cos(x) ** 2 + y / 1000)
+    assert w is not None
+    point, comp, rel = w
+    assert comp == 0 and rel > checks.DISPROOF_RTOL and set(point) == {x, y}
+    assert abs((sp.sin(x) ** 2 - (1 - sp.cos(x) ** 2 + y / 1000)).evalf(50, subs=point)) > 0
+    assert checks.counterexample(sp.sin(x) ** 2 + sp.cos(x) ** 2, sp.Integer(1)) is None
+    # (e^{40x} + 1)(e^{40x} - 1) = e^{80x} - 1: in doubles the left side loses everything
+    lhs = (sp.exp(40 * x) + 1) * (sp.exp(40 * x) - 1) - sp.exp(80 * x)
+    err, _ = checks.numeric_agreement([lhs], [sp.Integer(-1)])
+    assert err > checks.DISPROOF_RTOL           # the float test alone would call it unequal
+    assert checks.counterexample([lhs], [sp.Integer(-1)]) is None
+    assert checks.is_zero(lhs + 1)
+    rec = checks.compare("0", "corrupted", x * y, x * y + x ** 3 / 7)
+    assert rec.verdict == "erratum" and "witness point" in rec.detail
+
+
 def test_model_identity_failure_raises():
     x = sp.Symbol("x", real=True)
     with pytest.raises(checks.DerivationFailure):

@@ -4,7 +4,7 @@ import shutil
 
 import sympy as sp
 
-from derive import model as M
+from derive import memo, model as M
 
 
 def _fingerprint(m):
@@ -17,10 +17,26 @@ def _fingerprint(m):
     return out
 
 
-def test_the_cached_model_is_the_built_model():
+def test_the_cached_model_is_the_built_model(tmp_path):
+    """``python -m derive.model`` (make model) builds the model and writes a cache that
+    another process loads (its classes are derive.model's, not __main__'s): what it loads
+    is what this process's cache holds, and the derivation steps saved with it are those
+    computed afresh."""
+    import os
+    import pickle
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, "-m", "derive.model"],
+                       env={**os.environ, "WMR_CACHE_DIR": str(tmp_path)},
+                       capture_output=True, text=True, cwd=M.pathlib.Path(M.__file__).parents[1])
+    assert r.returncode == 0 and "built" in r.stdout, (r.stdout, r.stderr)
+    (path,) = tmp_path.glob("model-*.pkl")
+    assert b"__main__" not in path.read_bytes()
+    with sp.evaluate(False):
+        saved = pickle.loads(path.read_bytes())
+    fresh = saved["model"]                  # built by that process from scratch
     cached = M.build_model()
     assert (M.CACHE_DIR / f"model-{M.source_digest()}.pkl").exists()
-    fresh = M._build_model()
     assert _fingerprint(cached) == _fingerprint(fresh)
     assert cached.notes == fresh.notes
     # and the expressions are usable as built ones: same value at a point
@@ -28,6 +44,15 @@ def test_the_cached_model_is_the_built_model():
     f = fresh.function("ctrl_exact").outputs[0].entries[0]
     pt = {s: 0.3 + 0.1 * i for i, s in enumerate(sorted(f.free_symbols, key=sp.default_sort_key))}
     assert abs(complex(e.evalf(subs=pt)) - complex(f.evalf(subs=pt))) < 1e-12
+    # a derivation step saved with the model is the step computed again
+    from derive import sec4_tracking as s4
+    key = [k for k in saved["steps"] if k[0] == "derive.sec4_tracking.controller"
+           and dict(k[1])["variant"] == "exact"]
+    assert key, sorted({k[0] for k in saved["steps"]})
+    with memo.isolated():
+        again = s4.controller("exact")
+    assert [sp.srepr(x) for x in saved["steps"][key[0]]["tau"]] == \
+        [sp.srepr(x) for x in again["tau"]]
 
 
 def test_the_key_follows_the_sources(tmp_path):
@@ -38,3 +63,4 @@ def test_the_key_follows_the_sources(tmp_path):
     f = src / "sec4_tracking.py"
     f.write_text(f.read_text() + "\n# a comment changes the key\n")
     assert M.source_digest(src) != M.source_digest()
+
