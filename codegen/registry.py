@@ -199,6 +199,20 @@ def _den_position(spec):
     return j, i
 
 
+def _finite_sum(arrays):
+    """``(v0 - v0) + (v1 - v1) + ...`` over fixed-size arrays, written out: finite (0)
+    exactly when every entry is (the sum of common.c.in's all_finite, without its loop)."""
+    terms = [f"({a}[{i}] - {a}[{i}])" for a, n in arrays for i in range(n)]
+    lines, line = [], ""
+    for t in terms:
+        if line and len(line) + len(t) > 80:
+            lines.append(line + "+")
+            line = ""
+        line += t + " "
+    lines.append(line.rstrip())
+    return ("\n" + " " * 14).join(l.replace(") (", ") + (") for l in lines)
+
+
 def _heading_fields(real):
     """Where theta and theta_r sit in x and ref, and the float spelling of the shift by 2 pi
     that puts theta_r in the representation nearest theta (records P4, P5 of the
@@ -513,7 +527,10 @@ class GenerateContext:
                           out_tau=tau.name, out_diag=diag.name, DIAG_DEN=cf.den_index,
                           fabs="fabs" if real == "double" else "fabsf",
                           step_proto=cf.step_prototype(real), NX=spec.inputs[0].size,
-                          NREF=spec.inputs[1].size, **_heading_fields(real))
+                          NREF=spec.inputs[1].size, **_heading_fields(real),
+                          finite_x_ref=_finite_sum((("x", spec.inputs[0].size),
+                                                    ("ref", spec.inputs[1].size))),
+                          finite_tau=_finite_sum((("out_tau", tau.size),)))
             fields["arg_rest"] = fields["arg_rest"].replace("    arg", "  arg")
             entry = _template("ctrl.c.in").substitute(fields)
         else:
@@ -556,9 +573,12 @@ _CHECK_K = {"double": "(uint64_t)0x9e3779b97f4a7c16u", "float": "(uint32_t)0x9e3
 def _checks(real, pfx, parts):
     """The check-word functions of codegen/c/check.c.in, its ``parts``: ``base`` (the law's
     word), ``defs`` (the context's and the state's words, wmr_ctx.c) or ``decls``."""
+    from derive.symbols import GAINS, PARAMS
+    terms = "\n".join(f"  a += {pfx}pattern(ctx->{f}[{i}]);\n  b += a;"
+                      for f, n in (("p", len(PARAMS)), ("k", len(GAINS))) for i in range(n))
     text = _template("check.c.in").substitute(
         pfx=pfx, real=real, word=WORDS[real], K=_CHECK_K[real], sfx=PRECISIONS[real],
-        bits=64 if real == "double" else 32)
+        bits=64 if real == "double" else 32, law_terms=terms)
     pieces = text.split("@@")
     out = pieces[0]
     for piece in pieces[1:]:

@@ -363,23 +363,39 @@ typedef union {
   uint64_t w;
 } wmr_ctrl_exact_bits;
 
-/* check word of the law's fields p, k (set by wmr_init) */
+/* the bit pattern of a double */
+static uint64_t wmr_ctrl_exact_pattern(double r)
+{
+  wmr_ctrl_exact_bits u;
+  u.r = r;
+  return u.w;
+}
+
+/* check word of the law's fields p, k (set by wmr_init), written out field by field
+ * (a loop here costs the step a third more instructions than the sums) */
 static uint64_t wmr_ctrl_exact_law_word(const wmr_ctx *ctx)
 {
   uint64_t a = WMR_CTX_VALID, b = 0;
-  int i;
-  for (i = 0; i < WMR_NP; ++i) {
-    wmr_ctrl_exact_bits u;
-    u.r = ctx->p[i];
-    a += u.w;
-    b += a;
-  }
-  for (i = 0; i < WMR_NK; ++i) {
-    wmr_ctrl_exact_bits u;
-    u.r = ctx->k[i];
-    a += u.w;
-    b += a;
-  }
+  a += wmr_ctrl_exact_pattern(ctx->p[0]);
+  b += a;
+  a += wmr_ctrl_exact_pattern(ctx->p[1]);
+  b += a;
+  a += wmr_ctrl_exact_pattern(ctx->p[2]);
+  b += a;
+  a += wmr_ctrl_exact_pattern(ctx->p[3]);
+  b += a;
+  a += wmr_ctrl_exact_pattern(ctx->p[4]);
+  b += a;
+  a += wmr_ctrl_exact_pattern(ctx->k[0]);
+  b += a;
+  a += wmr_ctrl_exact_pattern(ctx->k[1]);
+  b += a;
+  a += wmr_ctrl_exact_pattern(ctx->k[2]);
+  b += a;
+  a += wmr_ctrl_exact_pattern(ctx->k[3]);
+  b += a;
+  a += wmr_ctrl_exact_pattern(ctx->k[4]);
+  b += a;
   return a + (uint64_t)0x9e3779b97f4a7c16u * b;
 }
 
@@ -430,7 +446,7 @@ static int wmr_ctrl_exact_eval(const double *x, const double *ref, const double 
   res[0] = out_tau;
   res[1] = out_diag;
   (void)wmr_ctrl_exact_kernel(arg, res, iw, w, 0);
-  if (!wmr_ctrl_exact_all_finite(out_tau, 2)
+  if (!isfinite((out_tau[0] - out_tau[0]) + (out_tau[1] - out_tau[1]))
       || (out_diag != 0 && !wmr_ctrl_exact_all_finite(out_diag, 7))) {
     return WMR_E_NONFINITE_OUTPUT;
   }
@@ -445,7 +461,11 @@ int wmr_ctrl_exact_step(const wmr_ctx *ctx, const double x[5], const double ref[
   int status;
   if (ctx == 0 || ctx->chk[0] != wmr_ctrl_exact_law_word(ctx) || x == 0 || ref == 0 || tau == 0) {
     status = WMR_E_BAD_CTX;
-  } else if (!(wmr_ctrl_exact_all_finite(x, 5) && wmr_ctrl_exact_all_finite(ref, 10))) {
+  } else if (!isfinite((x[0] - x[0]) + (x[1] - x[1]) + (x[2] - x[2]) + (x[3] - x[3]) + (x[4] - x[4]) +
+              (ref[0] - ref[0]) + (ref[1] - ref[1]) + (ref[2] - ref[2]) + (ref[3] - ref[3]) +
+              (ref[4] - ref[4]) + (ref[5] - ref[5]) + (ref[6] - ref[6]) + (ref[7] - ref[7]) +
+              (ref[8] - ref[8]) + (ref[9] - ref[9]))) {
+    /* every entry of x and ref finite: the sum of all_finite written out */
     status = WMR_E_NONFINITE_INPUT;
   } else {
     status = wmr_ctrl_exact_eval(x, ref, ctx->p, ctx->k, out_tau, diag != 0 ? out_diag : 0, &den);

@@ -27,23 +27,39 @@ typedef union {
   uint64_t w;
 } wmr_ctx_bits;
 
-/* check word of the law's fields p, k (set by wmr_init) */
+/* the bit pattern of a double */
+static uint64_t wmr_ctx_pattern(double r)
+{
+  wmr_ctx_bits u;
+  u.r = r;
+  return u.w;
+}
+
+/* check word of the law's fields p, k (set by wmr_init), written out field by field
+ * (a loop here costs the step a third more instructions than the sums) */
 static uint64_t wmr_ctx_law_word(const wmr_ctx *ctx)
 {
   uint64_t a = WMR_CTX_VALID, b = 0;
-  int i;
-  for (i = 0; i < WMR_NP; ++i) {
-    wmr_ctx_bits u;
-    u.r = ctx->p[i];
-    a += u.w;
-    b += a;
-  }
-  for (i = 0; i < WMR_NK; ++i) {
-    wmr_ctx_bits u;
-    u.r = ctx->k[i];
-    a += u.w;
-    b += a;
-  }
+  a += wmr_ctx_pattern(ctx->p[0]);
+  b += a;
+  a += wmr_ctx_pattern(ctx->p[1]);
+  b += a;
+  a += wmr_ctx_pattern(ctx->p[2]);
+  b += a;
+  a += wmr_ctx_pattern(ctx->p[3]);
+  b += a;
+  a += wmr_ctx_pattern(ctx->p[4]);
+  b += a;
+  a += wmr_ctx_pattern(ctx->k[0]);
+  b += a;
+  a += wmr_ctx_pattern(ctx->k[1]);
+  b += a;
+  a += wmr_ctx_pattern(ctx->k[2]);
+  b += a;
+  a += wmr_ctx_pattern(ctx->k[3]);
+  b += a;
+  a += wmr_ctx_pattern(ctx->k[4]);
+  b += a;
   return a + (uint64_t)0x9e3779b97f4a7c16u * b;
 }
 int wmr_internal_apply_limits(const wmr_ctx *ctx, const double x[WMR_NX],

@@ -27,23 +27,39 @@ typedef union {
   uint32_t w;
 } wmr_ctx_f_bits;
 
-/* check word of the law's fields p, k (set by wmr_init_f) */
+/* the bit pattern of a float */
+static uint32_t wmr_ctx_f_pattern(float r)
+{
+  wmr_ctx_f_bits u;
+  u.r = r;
+  return u.w;
+}
+
+/* check word of the law's fields p, k (set by wmr_init_f), written out field by field
+ * (a loop here costs the step a third more instructions than the sums) */
 static uint32_t wmr_ctx_f_law_word(const wmr_ctx_f *ctx)
 {
   uint32_t a = WMR_CTX_VALID, b = 0;
-  int i;
-  for (i = 0; i < WMR_NP; ++i) {
-    wmr_ctx_f_bits u;
-    u.r = ctx->p[i];
-    a += u.w;
-    b += a;
-  }
-  for (i = 0; i < WMR_NK; ++i) {
-    wmr_ctx_f_bits u;
-    u.r = ctx->k[i];
-    a += u.w;
-    b += a;
-  }
+  a += wmr_ctx_f_pattern(ctx->p[0]);
+  b += a;
+  a += wmr_ctx_f_pattern(ctx->p[1]);
+  b += a;
+  a += wmr_ctx_f_pattern(ctx->p[2]);
+  b += a;
+  a += wmr_ctx_f_pattern(ctx->p[3]);
+  b += a;
+  a += wmr_ctx_f_pattern(ctx->p[4]);
+  b += a;
+  a += wmr_ctx_f_pattern(ctx->k[0]);
+  b += a;
+  a += wmr_ctx_f_pattern(ctx->k[1]);
+  b += a;
+  a += wmr_ctx_f_pattern(ctx->k[2]);
+  b += a;
+  a += wmr_ctx_f_pattern(ctx->k[3]);
+  b += a;
+  a += wmr_ctx_f_pattern(ctx->k[4]);
+  b += a;
   return a + (uint32_t)0x9e3779b8u * b;
 }
 int wmr_internal_apply_limits_f(const wmr_ctx_f *ctx, const float x[WMR_NX],
