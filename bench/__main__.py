@@ -53,23 +53,38 @@ def parse_args(argv=None):
     return args
 
 
+#: ``make derive`` target (this 2-core machine), with the model cache present and without.
+DERIVE_TARGET_S = 20.0
+
+
 def wall_times():
     """Wall time of ``make derive`` and ``make codegen`` (their Python commands, run once).
 
     ``derive`` runs with ``--check`` (the same work, but the committed report is only
-    compared, not rewritten); ``codegen`` writes into ``build/bench/codegen_out`` (the
-    committed ``generated_c/`` is not touched).
+    compared, not rewritten), once with the model cache of ``build/cache`` (``derive``)
+    and once with an empty cache folder (``derive_cold``: the model and the derivation
+    steps built first, as in a fresh clone); ``codegen`` writes into
+    ``build/bench/codegen_out`` (the committed ``generated_c/`` is not touched).
     """
+    import os
+    import tempfile
     out = {}
-    for name, cmd in (("derive", [sys.executable, "-m", "derive", "--check", "--quiet"]),
-                      ("codegen", [sys.executable, "-m", "codegen", "--out",
-                                   str(common.BUILD / "codegen_out")])):
-        t0 = time.perf_counter()
-        p = subprocess.run(cmd, cwd=common.ROOT, capture_output=True, text=True)
-        out[name] = {"wall_s": time.perf_counter() - t0, "exit": p.returncode,
-                     "command": " ".join(["python"] + cmd[1:])}
-    out["derive"]["target_s"] = 60.0
-    out["derive"]["met"] = out["derive"]["wall_s"] <= 60.0
+    with tempfile.TemporaryDirectory() as empty:
+        for name, cmd, env in (
+                ("derive", [sys.executable, "-m", "derive", "--check", "--quiet"], {}),
+                ("derive_cold", [sys.executable, "-m", "derive", "--check", "--quiet"],
+                 {"WMR_CACHE_DIR": empty}),
+                ("codegen", [sys.executable, "-m", "codegen", "--out",
+                             str(common.BUILD / "codegen_out")], {})):
+            t0 = time.perf_counter()
+            p = subprocess.run(cmd, cwd=common.ROOT, capture_output=True, text=True,
+                               env={**os.environ, **env})
+            out[name] = {"wall_s": time.perf_counter() - t0, "exit": p.returncode,
+                         "command": " ".join([*(f"{k}=<empty folder>" for k in env),
+                                              "python", *cmd[1:]])}
+    for name in ("derive", "derive_cold"):
+        out[name]["target_s"] = DERIVE_TARGET_S
+        out[name]["met"] = out[name]["wall_s"] <= DERIVE_TARGET_S
     return out
 
 

@@ -370,8 +370,11 @@ def render(res):
                          f"median of {len(bd['wall_runs'])}) | {_met(bd['steps_per_s'] >= 1e7)} |")
     w = res.get("wall_times")
     if w:
-        lines.append(f"| `make derive` <= 60 s | {w['derive']['wall_s']:.1f} s | "
-                     f"{_met(w['derive']['met'])} |")
+        for key, label in (("derive", "model cached"),
+                           ("derive_cold", "cold: the model built first, as in a fresh clone")):
+            if key in w:
+                lines.append(f"| `make derive` <= {w[key]['target_s']:g} s ({label}) | "
+                             f"{w[key]['wall_s']:.1f} s | {_met(w[key]['met'])} |")
     lines.append("")
     if c:
         lines += _steps(c)

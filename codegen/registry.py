@@ -199,6 +199,18 @@ def _den_position(spec):
     return j, i
 
 
+def _all_finite(real, pfx, arrays):
+    """The C condition "every entry of these fixed-size arrays is finite".
+
+    Double build (hosts: speed): :func:`_finite_sum` written out, no loop (a tenth of the
+    step's instructions); float build (microcontrollers: size): the loop of common.c.in's
+    ``all_finite``, 140 B less text per law file on a Cortex-M4F.
+    """
+    if real == "double":
+        return f"isfinite({_finite_sum(arrays)})"
+    return " && ".join(f"{pfx}all_finite({a}, {n})" for a, n in arrays)
+
+
 def _finite_sum(arrays):
     """``(v0 - v0) + (v1 - v1) + ...`` over fixed-size arrays, written out: finite (0)
     exactly when every entry is (the sum of common.c.in's all_finite, without its loop)."""
@@ -528,9 +540,9 @@ class GenerateContext:
                           fabs="fabs" if real == "double" else "fabsf",
                           step_proto=cf.step_prototype(real), NX=spec.inputs[0].size,
                           NREF=spec.inputs[1].size, **_heading_fields(real),
-                          finite_x_ref=_finite_sum((("x", spec.inputs[0].size),
-                                                    ("ref", spec.inputs[1].size))),
-                          finite_tau=_finite_sum((("out_tau", tau.size),)))
+                          inputs_finite=_all_finite(real, pfx, (("x", spec.inputs[0].size),
+                                                                ("ref", spec.inputs[1].size))),
+                          tau_finite=_all_finite(real, pfx, (("out_tau", tau.size),)))
             fields["arg_rest"] = fields["arg_rest"].replace("    arg", "  arg")
             entry = _template("ctrl.c.in").substitute(fields)
         else:
@@ -574,8 +586,13 @@ def _checks(real, pfx, parts):
     """The check-word functions of codegen/c/check.c.in, its ``parts``: ``base`` (the law's
     word), ``defs`` (the context's and the state's words, wmr_ctx.c) or ``decls``."""
     from derive.symbols import GAINS, PARAMS
-    terms = "\n".join(f"  a += {pfx}pattern(ctx->{f}[{i}]);\n  b += a;"
-                      for f, n in (("p", len(PARAMS)), ("k", len(GAINS))) for i in range(n))
+    if real == "double":            # hosts: written out (no loop, 25 fewer instructions)
+        terms = "\n".join(f"  a += {pfx}pattern(ctx->{f}[{i}]);\n  b += a;"
+                          for f, n in (("p", len(PARAMS)), ("k", len(GAINS))) for i in range(n))
+    else:                           # microcontrollers: the loops (less text)
+        terms = "\n".join(f"  for (i = 0; i < {m}; ++i) {{\n    a += {pfx}pattern(ctx->{f}[i]);\n"
+                          f"    b += a;\n  }}" for f, m in (("p", "WMR_NP"), ("k", "WMR_NK")))
+        terms = "  int i;\n" + terms
     text = _template("check.c.in").substitute(
         pfx=pfx, real=real, word=WORDS[real], K=_CHECK_K[real], sfx=PRECISIONS[real],
         bits=64 if real == "double" else 32, law_terms=terms)

@@ -371,8 +371,8 @@ static uint64_t wmr_ctrl_exact_pattern(double r)
   return u.w;
 }
 
-/* check word of the law's fields p, k (set by wmr_init), written out field by field
- * (a loop here costs the step a third more instructions than the sums) */
+/* check word of the law's fields p, k (set by wmr_init); in the double build written
+ * out field by field (the loops cost a host step 25 instructions more) */
 static uint64_t wmr_ctrl_exact_law_word(const wmr_ctx *ctx)
 {
   uint64_t a = WMR_CTX_VALID, b = 0;
@@ -446,7 +446,7 @@ static int wmr_ctrl_exact_eval(const double *x, const double *ref, const double 
   res[0] = out_tau;
   res[1] = out_diag;
   (void)wmr_ctrl_exact_kernel(arg, res, iw, w, 0);
-  if (!isfinite((out_tau[0] - out_tau[0]) + (out_tau[1] - out_tau[1]))
+  if (!(isfinite((out_tau[0] - out_tau[0]) + (out_tau[1] - out_tau[1])))
       || (out_diag != 0 && !wmr_ctrl_exact_all_finite(out_diag, 7))) {
     return WMR_E_NONFINITE_OUTPUT;
   }
@@ -461,11 +461,10 @@ int wmr_ctrl_exact_step(const wmr_ctx *ctx, const double x[5], const double ref[
   int status;
   if (ctx == 0 || ctx->chk[0] != wmr_ctrl_exact_law_word(ctx) || x == 0 || ref == 0 || tau == 0) {
     status = WMR_E_BAD_CTX;
-  } else if (!isfinite((x[0] - x[0]) + (x[1] - x[1]) + (x[2] - x[2]) + (x[3] - x[3]) + (x[4] - x[4]) +
+  } else if (!(isfinite((x[0] - x[0]) + (x[1] - x[1]) + (x[2] - x[2]) + (x[3] - x[3]) + (x[4] - x[4]) +
               (ref[0] - ref[0]) + (ref[1] - ref[1]) + (ref[2] - ref[2]) + (ref[3] - ref[3]) +
               (ref[4] - ref[4]) + (ref[5] - ref[5]) + (ref[6] - ref[6]) + (ref[7] - ref[7]) +
-              (ref[8] - ref[8]) + (ref[9] - ref[9]))) {
-    /* every entry of x and ref finite: the sum of all_finite written out */
+              (ref[8] - ref[8]) + (ref[9] - ref[9])))) {
     status = WMR_E_NONFINITE_INPUT;
   } else {
     status = wmr_ctrl_exact_eval(x, ref, ctx->p, ctx->k, out_tau, diag != 0 ? out_diag : 0, &den);

@@ -307,31 +307,20 @@ static uint32_t wmr_ctrl_paper_f_pattern(float r)
   return u.w;
 }
 
-/* check word of the law's fields p, k (set by wmr_init_f), written out field by field
- * (a loop here costs the step a third more instructions than the sums) */
+/* check word of the law's fields p, k (set by wmr_init_f); in the double build written
+ * out field by field (the loops cost a host step 25 instructions more) */
 static uint32_t wmr_ctrl_paper_f_law_word(const wmr_ctx_f *ctx)
 {
   uint32_t a = WMR_CTX_VALID, b = 0;
-  a += wmr_ctrl_paper_f_pattern(ctx->p[0]);
-  b += a;
-  a += wmr_ctrl_paper_f_pattern(ctx->p[1]);
-  b += a;
-  a += wmr_ctrl_paper_f_pattern(ctx->p[2]);
-  b += a;
-  a += wmr_ctrl_paper_f_pattern(ctx->p[3]);
-  b += a;
-  a += wmr_ctrl_paper_f_pattern(ctx->p[4]);
-  b += a;
-  a += wmr_ctrl_paper_f_pattern(ctx->k[0]);
-  b += a;
-  a += wmr_ctrl_paper_f_pattern(ctx->k[1]);
-  b += a;
-  a += wmr_ctrl_paper_f_pattern(ctx->k[2]);
-  b += a;
-  a += wmr_ctrl_paper_f_pattern(ctx->k[3]);
-  b += a;
-  a += wmr_ctrl_paper_f_pattern(ctx->k[4]);
-  b += a;
+  int i;
+  for (i = 0; i < WMR_NP; ++i) {
+    a += wmr_ctrl_paper_f_pattern(ctx->p[i]);
+    b += a;
+  }
+  for (i = 0; i < WMR_NK; ++i) {
+    a += wmr_ctrl_paper_f_pattern(ctx->k[i]);
+    b += a;
+  }
   return a + (uint32_t)0x9e3779b8u * b;
 }
 
@@ -382,7 +371,7 @@ static int wmr_ctrl_paper_f_eval(const float *x, const float *ref, const float *
   res[0] = out_tau;
   res[1] = out_diag;
   (void)wmr_ctrl_paper_f_kernel(arg, res, iw, w, 0);
-  if (!isfinite((out_tau[0] - out_tau[0]) + (out_tau[1] - out_tau[1]))
+  if (!(wmr_ctrl_paper_f_all_finite(out_tau, 2))
       || (out_diag != 0 && !wmr_ctrl_paper_f_all_finite(out_diag, 7))) {
     return WMR_E_NONFINITE_OUTPUT;
   }
@@ -397,11 +386,7 @@ int wmr_ctrl_paper_step_f(const wmr_ctx_f *ctx, const float x[5], const float re
   int status;
   if (ctx == 0 || ctx->chk[0] != wmr_ctrl_paper_f_law_word(ctx) || x == 0 || ref == 0 || tau == 0) {
     status = WMR_E_BAD_CTX;
-  } else if (!isfinite((x[0] - x[0]) + (x[1] - x[1]) + (x[2] - x[2]) + (x[3] - x[3]) + (x[4] - x[4]) +
-              (ref[0] - ref[0]) + (ref[1] - ref[1]) + (ref[2] - ref[2]) + (ref[3] - ref[3]) +
-              (ref[4] - ref[4]) + (ref[5] - ref[5]) + (ref[6] - ref[6]) + (ref[7] - ref[7]) +
-              (ref[8] - ref[8]) + (ref[9] - ref[9]))) {
-    /* every entry of x and ref finite: the sum of all_finite written out */
+  } else if (!(wmr_ctrl_paper_f_all_finite(x, 5) && wmr_ctrl_paper_f_all_finite(ref, 10))) {
     status = WMR_E_NONFINITE_INPUT;
   } else {
     status = wmr_ctrl_paper_f_eval(x, ref, ctx->p, ctx->k, out_tau, diag != 0 ? out_diag : 0, &den);

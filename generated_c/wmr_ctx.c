@@ -35,8 +35,8 @@ static uint64_t wmr_ctx_pattern(double r)
   return u.w;
 }
 
-/* check word of the law's fields p, k (set by wmr_init), written out field by field
- * (a loop here costs the step a third more instructions than the sums) */
+/* check word of the law's fields p, k (set by wmr_init); in the double build written
+ * out field by field (the loops cost a host step 25 instructions more) */
 static uint64_t wmr_ctx_law_word(const wmr_ctx *ctx)
 {
   uint64_t a = WMR_CTX_VALID, b = 0;

@@ -35,31 +35,20 @@ static uint32_t wmr_ctx_f_pattern(float r)
   return u.w;
 }
 
-/* check word of the law's fields p, k (set by wmr_init_f), written out field by field
- * (a loop here costs the step a third more instructions than the sums) */
+/* check word of the law's fields p, k (set by wmr_init_f); in the double build written
+ * out field by field (the loops cost a host step 25 instructions more) */
 static uint32_t wmr_ctx_f_law_word(const wmr_ctx_f *ctx)
 {
   uint32_t a = WMR_CTX_VALID, b = 0;
-  a += wmr_ctx_f_pattern(ctx->p[0]);
-  b += a;
-  a += wmr_ctx_f_pattern(ctx->p[1]);
-  b += a;
-  a += wmr_ctx_f_pattern(ctx->p[2]);
-  b += a;
-  a += wmr_ctx_f_pattern(ctx->p[3]);
-  b += a;
-  a += wmr_ctx_f_pattern(ctx->p[4]);
-  b += a;
-  a += wmr_ctx_f_pattern(ctx->k[0]);
-  b += a;
-  a += wmr_ctx_f_pattern(ctx->k[1]);
-  b += a;
-  a += wmr_ctx_f_pattern(ctx->k[2]);
-  b += a;
-  a += wmr_ctx_f_pattern(ctx->k[3]);
-  b += a;
-  a += wmr_ctx_f_pattern(ctx->k[4]);
-  b += a;
+  int i;
+  for (i = 0; i < WMR_NP; ++i) {
+    a += wmr_ctx_f_pattern(ctx->p[i]);
+    b += a;
+  }
+  for (i = 0; i < WMR_NK; ++i) {
+    a += wmr_ctx_f_pattern(ctx->k[i]);
+    b += a;
+  }
   return a + (uint32_t)0x9e3779b8u * b;
 }
 int wmr_internal_apply_limits_f(const wmr_ctx_f *ctx, const float x[WMR_NX],
