@@ -7,6 +7,11 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-$(shell cat requirements.txt | md5sum | cut -c1-12)
 export PYTHONPATH := $(CURDIR)
 export PYTHONHASHSEED := 0
+# Byte-compiled modules kept, in build/pycache: an environment that turns them off
+# (PYTHONDONTWRITEBYTECODE) makes every Python process compile SymPy, SciPy, ... again,
+# about 2 s apiece here.
+unexport PYTHONDONTWRITEBYTECODE
+export PYTHONPYCACHEPREFIX := $(CURDIR)/build/pycache
 
 .PHONY: all model products venv sysdeps derive codegen check-generated sim figures bench mcu pil fuzz studies test clean
 

@@ -25,6 +25,7 @@ import ctypes
 import hashlib
 import os
 import pathlib
+import threading
 
 import numpy as np
 
@@ -92,7 +93,13 @@ class BatchError(ValueError):
 
 
 def build(cc=None):
-    """Compile the batch library against the generated C; return its path."""
+    """Compile the batch library against the generated C; return its path (one build at a
+    time in a process: threads that ask together share it)."""
+    with csim.BUILD_LOCK:
+        return _build(cc)
+
+
+def _build(cc):
     gdir = csim.generated_dir()
     header = gdir / "wmr.h"
     if not header.is_file():
@@ -108,7 +115,7 @@ def build(cc=None):
     lib = csim.BUILD / f"libwmr_batch-{h.hexdigest()[:12]}.so"
     if lib.is_file():
         return lib
-    tmp = lib.with_suffix(f".tmp{os.getpid()}")
+    tmp = lib.with_suffix(f".tmp{os.getpid()}-{threading.get_ident()}")
     cmd = [cc, *CFLAGS, *csim.includes(gdir), *map(str, sources),
            *map(str, BATCH_SOURCES), *csim.LIBS, "-o", str(tmp)]
     import subprocess

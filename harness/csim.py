@@ -12,6 +12,7 @@ import json
 import os
 import pathlib
 import shutil
+import threading
 import subprocess
 
 import numpy as np
@@ -93,6 +94,10 @@ def includes(gdir):
     return [f"-I{gdir}", f"-I{gdir / 'sim'}", f"-I{SIM_SOURCE.parent}", *mujoco_flags()[0]]
 
 
+#: One compilation at a time in a process (the sim and report run cases in threads).
+BUILD_LOCK = threading.Lock()
+
+
 def build(cc=None):
     """Compile the simulator against the generated C; return the binary's path.
 
@@ -101,6 +106,11 @@ def build(cc=None):
     cc : str, optional
         C compiler (default ``$CC`` or ``cc``).
     """
+    with BUILD_LOCK:
+        return _build(cc)
+
+
+def _build(cc):
     gdir = generated_dir()
     header = gdir / "wmr.h"
     if not header.is_file():
@@ -119,7 +129,7 @@ def build(cc=None):
     exe = BUILD / f"wmr_sim-{h.hexdigest()[:12]}"
     if exe.is_file():
         return exe
-    tmp = exe.with_suffix(f".tmp{os.getpid()}")
+    tmp = exe.with_suffix(f".tmp{os.getpid()}-{threading.get_ident()}")
     cmd = [cc, *CFLAGS, *includes(gdir), *map(str, sources), *map(str, SIM_SOURCES), *LIBS,
            "-o", str(tmp)]
     res = subprocess.run(cmd, capture_output=True, text=True)

@@ -170,3 +170,17 @@ def test_results_do_not_depend_on_the_group():
         np.testing.assert_array_equal(a[name][perm], b[name], err_msg=name)
         for i, r in zip((0, 21, 33, 47), alone):
             np.testing.assert_array_equal(a[name][i], r[name], err_msg=f"{name} {i}")
+
+
+def test_threads_building_at_once_share_one_build(tmp_path, monkeypatch):
+    """The simulator and the batch library asked for by several threads of one process at
+    once (the sim runs the traction table and the targets beside its runs): each thread gets
+    the built file, none fails on another's temporary file."""
+    import concurrent.futures as cf
+    monkeypatch.setattr(csim, "BUILD", tmp_path)
+    with cf.ThreadPoolExecutor(max_workers=4) as pool:
+        libs = list(pool.map(lambda _: batch.build(), range(4)))
+        exes = list(pool.map(lambda _: csim.build(), range(4)))
+    assert len(set(libs)) == 1 and libs[0].is_file()
+    assert len(set(exes)) == 1 and exes[0].is_file()
+    assert sorted(p.name for p in tmp_path.iterdir() if ".tmp" in p.name) == []
