@@ -206,6 +206,19 @@ def kernel_source(src, names, prefix, real, cint="int", keep_res=None):
     return out + "\n"
 
 
+def move_input(text, port, entry, new_port):
+    """Kernels that read entry ``entry`` of input ``port`` from ``arg[new_port][0]``
+    instead (the caller passes a value of its own there, e.g. the heading reference in the
+    representation nearest the heading, without copying the rest of the port).  Only the
+    indexing changes; refused if the new port is already read."""
+    if re.search(rf"\barg\[{new_port}\]", text):
+        raise UnexpectedCasadiOutput(f"arg[{new_port}] is already an input of the kernels")
+    moved, n = re.subn(rf"\barg\[{port}\]\[{entry}\]", f"arg[{new_port}][0]", text)
+    if n == 0:
+        raise UnexpectedCasadiOutput(f"the kernels do not read arg[{port}][{entry}]")
+    return moved
+
+
 def work_usage(src):
     """Whether the evaluation bodies of ``src`` touch ``iw`` and ``w`` at all.
 

@@ -534,6 +534,10 @@ class GenerateContext:
             if cf.law is None:
                 raise ValueError(f"{spec.name}: a guarded controller needs the lean kernels")
             tau, diag = spec.outputs
+            # theta_r from a port of its own (the entry point's representation nearest theta)
+            arg_thr = sizes["SZ_ARG"]
+            kern = cpost.move_input(kern, 1, _heading_fields(real)["REF_TH"], arg_thr)
+            fields.update(SZ_ARG=arg_thr + 1, ARG_THR=arg_thr)
             fields.update(kernel_den=names[1], NDEN=cf.den.size1_out(0),
                           NTAU=tau.size, NDIAG=diag.size,
                           out_tau=tau.name, out_diag=diag.name, DIAG_DEN=cf.den_index,

@@ -105,7 +105,7 @@ static int wmr_ctrl_exact_kernel(const double** arg, double** res, int* iw, doub
   a33=(a14*a32);
   a35=arg[3][0];
   a37=arg[0][2];
-  a38=arg[1][6];
+  a38=arg[5][0];
   a37=(a37-a38);
   a38=(a35*a37);
   a39=(a04-a38);
@@ -289,7 +289,7 @@ static int wmr_ctrl_exact_kernel_den(const double** arg, double** res, int* iw, 
   a0=arg[1][7];
   a1=arg[3][0];
   a2=arg[0][2];
-  a3=arg[1][6];
+  a3=arg[5][0];
   a4=(a2-a3);
   a1=(a1*a4);
   a0=(a0-a1);
@@ -409,28 +409,26 @@ static uint64_t wmr_ctrl_exact_law_word(const wmr_ctx *ctx)
 static int wmr_ctrl_exact_eval(const double *x, const double *ref, const double *p, const double *k,
                       double out_tau[2], double *out_diag, double *den)
 {
-  const double *arg[5];
+  const double *arg[6];
   double *res[2];
   int iw[1] = {0};
   double w[1] = {0};
   double dn[6] = {0};
-  double refn[10];
-  int i;
   /* theta_r in the representation nearest theta, heading error in (-pi, pi]: the law
    * depends on the heading only through theta - theta_r and sin, cos of theta (records P4,
-   * P5), so any representation of theta or theta_r gives the same torques */
-  for (i = 0; i < 10; ++i) {
-    refn[i] = ref[i];
-  }
-  refn[WMR_REF_THETA] = ref[WMR_REF_THETA]
+   * P5), so any representation of theta or theta_r gives the same torques.  The kernels
+   * read theta_r from arg[5] (codegen moves their reads of ref[WMR_REF_THETA] there), the
+   * rest of ref as given: nothing copied. */
+  double thr = ref[WMR_REF_THETA]
       + 6.283185307179586 * ceil((x[WMR_X_THETA] - ref[WMR_REF_THETA]) / 6.283185307179586 - (double)0.5);
   arg[0] = x;
-  arg[1] = refn;
+  arg[1] = ref;
   arg[2] = p;
   arg[3] = k;
   /* dn = (D, N, carry): the carry (values the test needs anyway, e.g. sin and cos of the
    * angles) is passed on to the law, so nothing is computed twice */
   arg[4] = dn + 2;
+  arg[5] = &thr;
   /* the denominator D and the numerator N of phi2 alone, before anything divides by D */
   res[0] = dn;
   res[1] = 0;

@@ -105,7 +105,7 @@ static int wmr_ctrl_exact_f_kernel(const float** arg, float** res, int* iw, floa
   a33=(a14*a32);
   a35=arg[3][0];
   a37=arg[0][2];
-  a38=arg[1][6];
+  a38=arg[5][0];
   a37=(a37-a38);
   a38=(a35*a37);
   a39=(a04-a38);
@@ -289,7 +289,7 @@ static int wmr_ctrl_exact_f_kernel_den(const float** arg, float** res, int* iw, 
   a0=arg[1][7];
   a1=arg[3][0];
   a2=arg[0][2];
-  a3=arg[1][6];
+  a3=arg[5][0];
   a4=(a2-a3);
   a1=(a1*a4);
   a0=(a0-a1);
@@ -398,28 +398,26 @@ static uint32_t wmr_ctrl_exact_f_law_word(const wmr_ctx_f *ctx)
 static int wmr_ctrl_exact_f_eval(const float *x, const float *ref, const float *p, const float *k,
                       float out_tau[2], float *out_diag, float *den)
 {
-  const float *arg[5];
+  const float *arg[6];
   float *res[2];
   int iw[1] = {0};
   float w[1] = {0};
   float dn[6] = {0};
-  float refn[10];
-  int i;
   /* theta_r in the representation nearest theta, heading error in (-pi, pi]: the law
    * depends on the heading only through theta - theta_r and sin, cos of theta (records P4,
-   * P5), so any representation of theta or theta_r gives the same torques */
-  for (i = 0; i < 10; ++i) {
-    refn[i] = ref[i];
-  }
-  refn[WMR_REF_THETA] = ref[WMR_REF_THETA]
+   * P5), so any representation of theta or theta_r gives the same torques.  The kernels
+   * read theta_r from arg[5] (codegen moves their reads of ref[WMR_REF_THETA] there), the
+   * rest of ref as given: nothing copied. */
+  float thr = ref[WMR_REF_THETA]
       + 6.283185307179586f * ceilf((x[WMR_X_THETA] - ref[WMR_REF_THETA]) / 6.283185307179586f - (float)0.5);
   arg[0] = x;
-  arg[1] = refn;
+  arg[1] = ref;
   arg[2] = p;
   arg[3] = k;
   /* dn = (D, N, carry): the carry (values the test needs anyway, e.g. sin and cos of the
    * angles) is passed on to the law, so nothing is computed twice */
   arg[4] = dn + 2;
+  arg[5] = &thr;
   /* the denominator D and the numerator N of phi2 alone, before anything divides by D */
   res[0] = dn;
   res[1] = 0;
