@@ -111,3 +111,26 @@ def test_ports_are_checked():
     bad = dataclasses.replace(spec, inputs=spec.inputs[::-1])
     with pytest.raises(ValueError, match="ports differ"):
         lean.kernels_for(bad)
+
+
+def test_the_law_reads_theta_r_from_its_own_port_and_ref_is_not_copied():
+    """The controllers' kernels read theta_r (ref[WMR_REF_THETA]) from a port after the
+    others, where the step passes theta_r nearest theta; the rest of ref is read where the
+    caller keeps it (no copy, 40 B less stack on the Cortex-M4F)."""
+    import pathlib
+    import re
+    from codegen import cpost
+    from derive.symbols import REF, thr
+    j = REF.index(thr)
+    gen = pathlib.Path(__file__).resolve().parents[1] / "generated_c"
+    for name in ("wmr_ctrl_exact", "wmr_ctrl_paper", "wmr_ctrl_exact_f", "wmr_ctrl_paper_f"):
+        text = (gen / f"{name}.c").read_text()
+        assert not re.search(rf"\barg\[1\]\[{j}\]", text), name
+        assert len(re.findall(r"\barg\[5\]\[0\]", text)) == 2, name   # den kernel and law
+        assert "arg[1] = ref;" in text and "arg[5] = &thr;" in text and "refn" not in text
+    k = "a1=arg[1][6];\n  a2=arg[1][5];\n"
+    assert cpost.move_input(k, 1, 6, 5) == "a1=arg[5][0];\n  a2=arg[1][5];\n"
+    with pytest.raises(cpost.UnexpectedCasadiOutput):
+        cpost.move_input(k, 1, 7, 5)                 # no such read
+    with pytest.raises(cpost.UnexpectedCasadiOutput):
+        cpost.move_input(k + "a3=arg[5][1];\n", 1, 6, 5)   # the port is taken
