@@ -215,14 +215,14 @@ def _finite_sum(arrays):
     """``(v0 - v0) + (v1 - v1) + ...`` over fixed-size arrays, written out: finite (0)
     exactly when every entry is (the sum of common.c.in's all_finite, without its loop)."""
     terms = [f"({a}[{i}] - {a}[{i}])" for a, n in arrays for i in range(n)]
-    lines, line = [], ""
-    for t in terms:
-        if line and len(line) + len(t) > 80:
-            lines.append(line + "+")
-            line = ""
-        line += t + " "
-    lines.append(line.rstrip())
-    return ("\n" + " " * 14).join(l.replace(") (", ") + (") for l in lines)
+    lines, line = [], []
+    for t in terms:                 # lines of at most about 80 characters
+        if line and len(" + ".join(line + [t])) > 80:
+            lines.append(" + ".join(line) + " +")
+            line = []
+        line.append(t)
+    lines.append(" + ".join(line))
+    return ("\n" + " " * 14).join(lines)
 
 
 def _heading_fields(real):

@@ -148,7 +148,11 @@ def numeric_agreement(printed, derived, *, n=N_POINTS, seed=SEED, overrides=None
     P, D = _as_list(printed), _as_list(derived)
     if len(P) != len(D):
         return math.inf, 0
-    err, _, ok = _discrepancy(P, D, n, seed, overrides, where)
+    return _agreement(*_discrepancy(P, D, n, seed, overrides, where))
+
+
+def _agreement(err, vals, ok):
+    """``(max_rel_err, n_used)`` of a :func:`_discrepancy` (inf, 0 without usable points)."""
     if not ok.any():
         return math.inf, 0
     return float(err[:, ok].max()), int(ok.sum())
@@ -287,8 +291,7 @@ def compare(eq, what, printed, derived, *, section="", condition=None, condition
     diff = [p - d for p, d in zip(P, D)]
     sampled = _discrepancy(P, D, N_POINTS, SEED, overrides, None)   # as numeric_agreement
     sym_zero, witness = _differ(P, D, sampled=sampled)
-    err, _, ok = sampled
-    num_err, n_used = (float(err[:, ok].max()), int(ok.sum())) if ok.any() else (math.inf, 0)
+    num_err, n_used = _agreement(*sampled)
     num_ok = num_err <= RTOL
     parts = []
     if restored:

@@ -82,7 +82,6 @@ class _Background:
             with sp.evaluate(False):    # as the model cache: the structure as built
                 restore(pickle.loads(payload))
 
-    join = wait
 
 
 def _background_main(calls, send):
