@@ -65,10 +65,11 @@ def _controller(c):
             k = ko[v]["ir_per_call"]
             a = im[f"sym_{v}"].get("ir_per_call")
             s = im.get(f"gen_{v}_step", {}).get("ir_per_call")
-            parts.append(f"`{v}`: the CasADi kernels of a step without diagnostics (guard: D, "
-                         f"N and the sines/cosines; law) {k:.0f} Ir; the step "
-                         f"{_f(s, '{:.0f}')} Ir (kernels + checks of x and ref, singularity "
-                         f"test, output check, copies); the pure function with diagnostics "
+            parts.append(f"`{v}`: the kernels of a step without diagnostics (the sines and "
+                         f"cosines of theta, theta_r; the guard: D, N; the law) {k:.0f} Ir; "
+                         f"the step {_f(s, '{:.0f}')} Ir (kernels + context word, theta_r "
+                         f"wrap, singularity test, output check, copies; x and ref tested only "
+                         f"after a failure); the pure function with diagnostics "
                          f"{g:.0f} Ir; the kernels alone are {k / a:.2f} x reference (a)")
         lines += ["", "Where the generated double build spends its instructions (callgrind, "
                   "kernels exposed with `-Dstatic=` in a separate driver build): "
@@ -97,11 +98,13 @@ def _steps(c):
             ("`wmr_ctrl_paper_step_f`, diag NULL", "gen_paper_step_f", None),
             ("`wmr_ctrl_exact` (pure function, diag)", "gen_exact", "direct_exact")]
     lines = ["## Step functions and the direct CasADi construction", "",
-             "The step functions on a context made once per input row by `wmr_init` (checks "
-             "of x and ref, singularity test, output check; the law of the lean graph "
-             "`codegen/lean.py`). Reference **(c) direct**: `bench/direct.py`, the same law built "
-             "by hand straight in CasADi SX (virtual-control derivatives by `jtimes`, outputs "
-             "tau and D, no checks, no SymPy) and emitted by CasADi's plain code generator, "
+             "The step functions on a context made once per input row by `wmr_init` (the "
+             "context's check word, theta_r wrap, singularity test, output check, x and ref "
+             "tested after a failed evaluation; the law of the lean graph `codegen/lean.py`; "
+             "in the double build the sines and cosines of `codegen/c/sincos.c.in`). Reference "
+             "**(c) direct**: `bench/direct.py`, the same law built by hand straight in CasADi "
+             "SX (virtual-control derivatives by `jtimes`, outputs tau and D, no checks, no "
+             "SymPy; the C library's `sin`/`cos`) and emitted by CasADi's plain code generator, "
              "built with the same compiler and flags and timed in the same interleaved run.", "",
              "| call | ns/call (median) | ns/call (min) | Ir/call | (c) ns (median) | (c) Ir | "
              "ratio ns (median) | ratio Ir |", "|---|---|---|---|---|---|---|---|"]

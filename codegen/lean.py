@@ -160,23 +160,37 @@ def controller_sx(variant):
     return {"inputs": (x, ref, p, k), "carry": c, "tau": tau, "diag": dvec}
 
 
-def den_function(spec):
+def den_function(spec, carried=False):
     """The ``den`` kernel of the model function ``spec``: (x, ref, p, k) -> (D, N, carry).
 
     D is ``spec``'s diagnostic ``singular_denominator`` and N its ``singular_numerator``,
-    converted from SymPy; the carry values share their sine and cosine nodes.
+    converted from SymPy; the carry values share their sine and cosine nodes.  With
+    ``carried``: the guard the C entry points evaluate, (x, ref, p, k, carry) -> (D, N),
+    the sines and cosines read from the carry (computed by the entry point,
+    ``codegen/c/sincos.c.in``).
     """
     ins = [ca.SX.sym(pt.name, pt.size) for pt in spec.inputs]
     table = {}
     for port, v in zip(spec.inputs, ins):
         for i, sym in enumerate(port.entries):
             table[sym] = v[i]
-    carry = [to_sx(e, table) for e in CARRY]
+    if carried:
+        c = ca.SX.sym("carry", len(CARRY))
+        table.update({e: c[i] for i, e in enumerate(CARRY)})
+        carry = []
+    else:
+        carry = [to_sx(e, table) for e in CARRY]
     diag = spec.outputs[1]
     d = to_sx(diag.entries[diag.names.index(spec.singular_denominator)], table)
     n = to_sx(spec.singular_numerator, table)
-    return ca.Function(f"{spec.name}_den", ins, [ca.vertcat(d, n, *carry)],
-                       [pt.name for pt in spec.inputs], ["den"])
+    names = [pt.name for pt in spec.inputs]
+    if carried:
+        f = ca.Function(f"{spec.name}_guard", ins + [c], [ca.vertcat(d, n)],
+                        names + ["carry"], ["den"])
+        if any(f.instruction_id(i) in (ca.OP_SIN, ca.OP_COS) for i in range(f.n_instructions())):
+            raise AssertionError(f"{spec.name}: the guard computes a sine or cosine itself")
+        return f
+    return ca.Function(f"{spec.name}_den", ins, [ca.vertcat(d, n, *carry)], names, ["den"])
 
 
 def _shorter(f):
@@ -220,8 +234,8 @@ def kernels_for(spec):
     Returns
     -------
     dict
-        ``fun``, ``full``, ``tau`` of :func:`kernels` (renamed after ``spec``) and ``den``
-        (:func:`den_function`).
+        ``fun``, ``full``, ``tau`` of :func:`kernels` (renamed after ``spec``), ``den``
+        (:func:`den_function`) and ``guard`` (the same with the carry as an input).
 
     Raises
     ------
@@ -243,7 +257,85 @@ def kernels_for(spec):
     return {"fun": renamed(fun, spec.name, out_names),
             "full": renamed(ks["full"], f"{spec.name}_full", out_names),
             "tau": renamed(ks["tau"], f"{spec.name}_tau", out_names[:1]),
-            "den": den_function(spec)}
+            "den": den_function(spec), "guard": den_function(spec, carried=True)}
 
 
-__all__ = ["CARRY", "VARIANT_OF", "den_function", "sx_signals", "controller_sx", "kernels", "kernels_for"]
+#: SX operations whose result is NaN or +-Inf whenever any operand is (IEEE 754: NaN
+#: propagates; Inf gives Inf or, against 0 or Inf, NaN; sin and cos of Inf are NaN).
+_PROPAGATING = frozenset({ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_NEG, ca.OP_SQ, ca.OP_TWICE,
+                          ca.OP_SIN, ca.OP_COS, ca.OP_SQRT})
+
+
+def propagating_inputs(f, outputs):
+    """Input entries of ``f`` whose non-finite value makes one of ``outputs`` non-finite.
+
+    Parameters
+    ----------
+    f : casadi.Function (SX)
+    outputs : iterable of (int, int or None)
+        (output port, entry) pairs; entry None for every entry of the port.
+
+    Returns
+    -------
+    set of (str, int)
+        (input name, entry) with a path to an entry of ``outputs`` through
+        :data:`_PROPAGATING` operations and numerators of divisions only.
+
+    Notes
+    -----
+    Along such a path a NaN or an infinity cannot vanish: a + b, a - b, a b, -a, a^2, 2a,
+    sin a, cos a, sqrt a and a / b are NaN or +-Inf when a is.  Divisors (x / Inf = 0),
+    comparisons, min/max and branches can absorb it, so a path through them does not count.
+    """
+    outputs = set(outputs)
+    names = f.name_in()
+    src = {}
+    found = set()
+    for i in range(f.n_instructions()):
+        op, o, a = f.instruction_id(i), f.instruction_output(i), f.instruction_input(i)
+        if op == ca.OP_INPUT:
+            src[o[0]] = {(names[a[0]], a[1])}
+        elif op == ca.OP_OUTPUT:
+            if (o[0], None) in outputs or (o[0], o[1]) in outputs:
+                found |= src[a[0]]
+        elif op == ca.OP_CONST:
+            src[o[0]] = set()
+        elif op in _PROPAGATING:
+            src[o[0]] = set().union(*(src[j] for j in a if j >= 0))
+        elif op == ca.OP_DIV:
+            src[o[0]] = set(src[a[0]])
+        else:
+            src[o[0]] = set()
+    return found
+
+
+def unchecked_entries(spec):
+    """Entries of x and ref of the controller ``spec`` that need a finiteness test of their own.
+
+    The step functions test x and ref only after a failed evaluation (to report
+    WMR_E_NONFINITE_INPUT rather than what the non-finite value caused); that is exact for
+    every entry whose non-finite value is certain to make tau, D or N non-finite
+    (:func:`propagating_inputs` on the law with the carry computed and on the guard).  The
+    others (e.g. a jet entry the variant does not use) are returned, in port order, and
+    tested first.
+
+    Returns
+    -------
+    list of (str, int)
+
+    Notes
+    -----
+    The C entry point feeds the law theta_r shifted by a multiple of 2 pi and the sines and
+    cosines of its own routine; both are non-finite when theta or theta_r is (the shift
+    of a NaN or an infinity is NaN or +-Inf, the routine gives NaN for both), so the paths
+    through ``sin``/``cos`` of the composed graph hold for them too.
+    """
+    ks = kernels_for(spec)
+    seen = (propagating_inputs(ks["fun"], [(0, None)])
+            | propagating_inputs(ks["den"], [(0, 0), (0, 1)]))
+    return [(port.name, i) for port in spec.inputs[:2] for i in range(port.size)
+            if (port.name, i) not in seen]
+
+
+__all__ = ["CARRY", "VARIANT_OF", "den_function", "propagating_inputs", "unchecked_entries",
+           "sx_signals", "controller_sx", "kernels", "kernels_for"]

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import casadi as ca
 import sympy as sp
 
-from . import cpost
+from . import cpost, trig
 from .sx import function_to_casadi
 
 TEMPLATES = pathlib.Path(__file__).with_name("c")
@@ -102,6 +102,9 @@ class CFunction:
         For a controller from the lean graph (:func:`codegen.lean.kernels_for`): the law,
         inputs (x, ref, p, k, carry), outputs (tau, diag); :attr:`fun` is the same with the
         carry computed, and :attr:`den` returns (D, N, carry).
+    guard : casadi.Function or None
+        For such a controller: the emitted guard, (x, ref, p, k, carry) -> (D, N), the carry
+        (:data:`codegen.lean.CARRY`) computed by the entry point (``codegen/c/sincos.c.in``).
     """
 
     spec: object
@@ -110,16 +113,17 @@ class CFunction:
     den_port: int = -1
     den_index: int = -1
     law: ca.Function | None = None
+    guard: ca.Function | None = None
 
     def emitted(self):
         """The CasADi functions emitted into the C file, with their kernel-name suffixes.
 
         A controller from the lean graph has ``_kernel`` (the law, :attr:`law`; its
-        diagnostics port may be NULL) and ``_kernel_den`` (D, N and the carry); the other
+        diagnostics port may be NULL) and ``_kernel_den`` (D and N, :attr:`guard`); the other
         functions have ``_kernel`` (:attr:`fun`) and, when guarded, ``_kernel_den``.
         """
         if self.law is not None:
-            return [("_kernel", self.law), ("_kernel_den", self.den)]
+            return [("_kernel", self.law), ("_kernel_den", self.guard)]
         return [("_kernel", self.fun)] + ([("_kernel_den", self.den)] if self.den is not None
                                           else [])
 
@@ -168,7 +172,7 @@ def cfunction(spec):
     if spec.name in lean.VARIANT_OF:
         kern = lean.kernels_for(spec)
         j, i = _den_position(spec)
-        return CFunction(spec, kern["fun"], kern["den"], j, i, kern["full"])
+        return CFunction(spec, kern["fun"], kern["den"], j, i, kern["full"], kern["guard"])
     fun = _cse_function(function_to_casadi(spec))
     if spec.singular_denominator is None:
         return CFunction(spec, fun, None)
@@ -223,6 +227,50 @@ def _finite_sum(arrays):
         line.append(t)
     lines.append(" + ".join(line))
     return ("\n" + " " * 14).join(lines)
+
+
+def _carry_fields(spec, real, pfx):
+    """The per-precision parts of a lean controller's entry point (codegen/c/ctrl.c.in):
+    theta_r nearest theta, the carry (sin and cos of theta and theta_r) and the deferred test
+    of x and ref (:func:`codegen.lean.unchecked_entries`).
+
+    Double build (hosts: speed): no ``ceil`` unless the heading error is outside (-pi, pi]
+    (25 instructions), the carry from the routine of ``codegen/c/sincos.c.in``.  Float build
+    (microcontrollers: size): the shift always (the branch costs 8 B of stack on a
+    Cortex-M4F), the carry from ``sinf``/``cosf`` (see :mod:`codegen.trig`).
+    """
+    from derive.symbols import theta, thr
+    from . import lean
+    if lean.CARRY != (sp.sin(theta), sp.cos(theta), sp.sin(thr), sp.cos(thr)):
+        raise ValueError("the entry point computes the carry as sin, cos of theta, theta_r")
+    unchecked = lean.unchecked_entries(spec)
+    pre = ""
+    if unchecked:
+        test = " && ".join(f"isfinite({port}[{i}])" for port, i in unchecked)
+        pre = (f"  }} else if (!({test})) {{\n"
+               "    /* entries whose non-finite value need not reach tau, D or N */\n"
+               "    status = WMR_E_NONFINITE_INPUT;\n")
+    proven = "every entry of x and ref" + (
+        " but " + ", ".join(f"{p}[{i}]" for p, i in unchecked) if unchecked else "")
+    h = _heading_fields(real)
+
+    def shift(e):
+        return f"{h['TWO_PI']} * {h['ceil']}({e} / {h['TWO_PI']} - ({real})0.5)"
+    if real == "double":
+        thr_setup = ("  double e = x[WMR_X_THETA] - ref[WMR_REF_THETA];\n"
+                     "  double thr = ref[WMR_REF_THETA];\n"
+                     "  if (!(e > -3.141592653589793 && e <= 3.141592653589793)) {\n"
+                     f"    thr += {shift('e')};\n  }}")
+        carry_setup = ("  {\n    const double ang[2] = {x[WMR_X_THETA], thr};\n"
+                       f"    {pfx}sincos(ang, cs);\n  }}")
+    else:
+        thr_setup = ("  float thr = ref[WMR_REF_THETA]\n"
+                     f"      + {shift('(x[WMR_X_THETA] - ref[WMR_REF_THETA])')};")
+        carry_setup = "\n".join(f"  cs[{2 * i}] = sinf({a});\n  cs[{2 * i + 1}] = cosf({a});"
+                                 for i, a in enumerate(("x[WMR_X_THETA]", "thr")))
+    return {"NCARRY": len(lean.CARRY), "thr_setup": thr_setup, "carry_setup": carry_setup,
+            "carry_doc": "sin, cos of theta and of theta_r", "precheck_branch": pre,
+            "proven": proven}
 
 
 def _heading_fields(real):
@@ -538,14 +586,13 @@ class GenerateContext:
             arg_thr = sizes["SZ_ARG"]
             kern = cpost.move_input(kern, 1, _heading_fields(real)["REF_TH"], arg_thr)
             fields.update(SZ_ARG=arg_thr + 1, ARG_THR=arg_thr)
-            fields.update(kernel_den=names[1], NDEN=cf.den.size1_out(0),
+            fields.update(_carry_fields(spec, real, pfx))
+            fields.update(kernel_den=names[1], NDEN=cf.guard.size1_out(0),
                           NTAU=tau.size, NDIAG=diag.size,
                           out_tau=tau.name, out_diag=diag.name, DIAG_DEN=cf.den_index,
                           fabs="fabs" if real == "double" else "fabsf",
                           step_proto=cf.step_prototype(real), NX=spec.inputs[0].size,
                           NREF=spec.inputs[1].size, **_heading_fields(real),
-                          inputs_finite=_all_finite(real, pfx, (("x", spec.inputs[0].size),
-                                                                ("ref", spec.inputs[1].size))),
                           tau_finite=_all_finite(real, pfx, (("out_tau", tau.size),)))
             fields["arg_rest"] = fields["arg_rest"].replace("    arg", "  arg")
             entry = _template("ctrl.c.in").substitute(fields)
@@ -566,6 +613,8 @@ class GenerateContext:
             common += _checks(real, pfx, ("decls",))
         elif cf.den is not None and spec.state_io is None:
             common += _checks(real, pfx, ("base",))
+            if real == "double":
+                common += "\n" + _template("sincos.c.in").substitute(trig.fields(), pfx=pfx)
         prec = "double" if real == "double" else "single precision (float only)"
         head = (f"/* {banner()}\n *\n * {cf.cname(real)}: {spec.doc}\n"
                 f" * Equations: {spec.equations}.\n * Precision: {prec}.\n"

@@ -3,7 +3,7 @@
  * wmr_ctrl_exact_f: Backstepping controller with exact total time derivatives of phi1, phi2, phi3 along the closed loop and the reference (tracking and posture).
  * Equations: eq. (23), (27), (32), (35), (39), (43), (50), (54) with exact total derivatives.
  * Precision: single precision (float only).
- * CasADi work sizes: sz_arg 5, sz_res 2, sz_iw 0, sz_w 47; SX instructions: _kernel 262, _kernel_den 32 (lean graph, codegen/lean.py).
+ * CasADi work sizes: sz_arg 5, sz_res 2, sz_iw 0, sz_w 47; SX instructions: _kernel 262, _kernel_den 28 (lean graph, codegen/lean.py).
  */
 #include <math.h>
 
@@ -285,39 +285,35 @@ static int wmr_ctrl_exact_f_kernel(const float** arg, float** res, int* iw, floa
 
 static int wmr_ctrl_exact_f_kernel_den(const float** arg, float** res, int* iw, float* w, int mem) {
   (void)iw; (void)w; (void)mem;
-  float a0, a1, a2, a3, a4, a5, a6;
+  float a0, a1, a2, a3;
   a0=arg[1][7];
   a1=arg[3][0];
   a2=arg[0][2];
   a3=arg[5][0];
-  a4=(a2-a3);
-  a1=(a1*a4);
+  a2=(a2-a3);
+  a1=(a1*a2);
   a0=(a0-a1);
   res[0][0]=a0;
   a0=arg[3][2];
   a1=arg[0][0];
-  a4=sinf(a2);
-  a1=(a1*a4);
-  a5=arg[0][1];
-  a2=cosf(a2);
-  a5=(a5*a2);
-  a1=(a1-a5);
+  a2=arg[4][0];
+  a1=(a1*a2);
+  a2=arg[0][1];
+  a3=arg[4][1];
+  a2=(a2*a3);
+  a1=(a1-a2);
   a1=(a0*a1);
-  a5=arg[1][3];
-  a5=(a5*a0);
-  a6=cosf(a3);
-  a5=(a5*a6);
-  a1=(a1+a5);
-  a5=arg[1][0];
-  a5=(a5*a0);
-  a3=sinf(a3);
-  a5=(a5*a3);
-  a1=(a1-a5);
+  a2=arg[1][3];
+  a2=(a2*a0);
+  a3=arg[4][3];
+  a2=(a2*a3);
+  a1=(a1+a2);
+  a2=arg[1][0];
+  a2=(a2*a0);
+  a0=arg[4][2];
+  a2=(a2*a0);
+  a1=(a1-a2);
   res[0][1]=a1;
-  res[0][2]=a4;
-  res[0][3]=a2;
-  res[0][4]=a3;
-  res[0][5]=a6;
   return 0;
 }
 
@@ -390,7 +386,8 @@ static uint32_t wmr_ctrl_exact_f_law_word(const wmr_ctx_f *ctx)
 
 /* ---- entry points (hand-written template codegen/c/ctrl.c.in; no formulas) */
 
-/* The law with its singularity test, for checked x, ref and an initialised p, k.
+/* The law with its singularity test, for an initialised p, k (x and ref finite or not: a
+ * NaN or an infinity gives a failure status, the caller tells which).
  * Refuses (WMR_E_SINGULAR) only where phi2 = -N / D of (43) is undefined or beyond
  * WMR_PHI2_MAX: D or N not finite, |N| > WMR_PHI2_MAX |D| (no division), or D = 0
  * (N/0 or 0/0).  Outputs written only on success; den = D when computed.
@@ -402,21 +399,25 @@ static int wmr_ctrl_exact_f_eval(const float *x, const float *ref, const float *
   float *res[2];
   int iw[1] = {0};
   float w[1] = {0};
-  float dn[6] = {0};
+  float dn[2] = {0};
+  float cs[4];
   /* theta_r in the representation nearest theta, heading error in (-pi, pi]: the law
    * depends on the heading only through theta - theta_r and sin, cos of theta (records P4,
    * P5), so any representation of theta or theta_r gives the same torques.  The kernels
    * read theta_r from arg[5] (codegen moves their reads of ref[WMR_REF_THETA] there), the
-   * rest of ref as given: nothing copied. */
+   * rest of ref as given: nothing copied.  A NaN or an infinity stays one. */
   float thr = ref[WMR_REF_THETA]
       + 6.283185307179586f * ceilf((x[WMR_X_THETA] - ref[WMR_REF_THETA]) / 6.283185307179586f - (float)0.5);
+  /* the carry: sin, cos of theta and of theta_r, computed once for the guard and the law */
+  cs[0] = sinf(x[WMR_X_THETA]);
+  cs[1] = cosf(x[WMR_X_THETA]);
+  cs[2] = sinf(thr);
+  cs[3] = cosf(thr);
   arg[0] = x;
   arg[1] = ref;
   arg[2] = p;
   arg[3] = k;
-  /* dn = (D, N, carry): the carry (values the test needs anyway, e.g. sin and cos of the
-   * angles) is passed on to the law, so nothing is computed twice */
-  arg[4] = dn + 2;
+  arg[4] = cs;
   arg[5] = &thr;
   /* the denominator D and the numerator N of phi2 alone, before anything divides by D */
   res[0] = dn;
@@ -448,10 +449,16 @@ int wmr_ctrl_exact_step_f(const wmr_ctx_f *ctx, const float x[5], const float re
   int status;
   if (ctx == 0 || ctx->chk[0] != wmr_ctrl_exact_f_law_word(ctx) || x == 0 || ref == 0 || tau == 0) {
     status = WMR_E_BAD_CTX;
-  } else if (!(wmr_ctrl_exact_f_all_finite(x, 5) && wmr_ctrl_exact_f_all_finite(ref, 10))) {
-    status = WMR_E_NONFINITE_INPUT;
   } else {
+    /* x and ref are tested only when the evaluation fails: a NaN or an infinity in
+     * every entry of x and ref makes tau, D or N non-finite
+     * (codegen.lean.unchecked_entries proves it on the graph), so the status is the
+     * same as with the test first */
     status = wmr_ctrl_exact_f_eval(x, ref, ctx->p, ctx->k, out_tau, diag != 0 ? out_diag : 0, &den);
+    if (status != WMR_OK && !(wmr_ctrl_exact_f_all_finite(x, 5) && wmr_ctrl_exact_f_all_finite(ref, 10))) {
+      status = WMR_E_NONFINITE_INPUT;
+      den = 0;
+    }
   }
   if (tau != 0) {
     wmr_ctrl_exact_f_put(tau, out_tau, 2, status == WMR_OK);

@@ -3,7 +3,7 @@
  * wmr_ctrl_paper: Backstepping controller with the virtual-control derivatives as printed below eq. (58) (tracking; posture stabilization (69) with a zero reference).
  * Equations: eq. (23), (27), (32), (35), (39), (43), (50), (54); closed forms (57), (58).
  * Precision: double.
- * CasADi work sizes: sz_arg 5, sz_res 2, sz_iw 0, sz_w 31; SX instructions: _kernel 199, _kernel_den 32 (lean graph, codegen/lean.py).
+ * CasADi work sizes: sz_arg 5, sz_res 2, sz_iw 0, sz_w 31; SX instructions: _kernel 199, _kernel_den 28 (lean graph, codegen/lean.py).
  */
 #include <math.h>
 
@@ -221,39 +221,35 @@ static int wmr_ctrl_paper_kernel(const double** arg, double** res, int* iw, doub
 
 static int wmr_ctrl_paper_kernel_den(const double** arg, double** res, int* iw, double* w, int mem) {
   (void)iw; (void)w; (void)mem;
-  double a0, a1, a2, a3, a4, a5, a6;
+  double a0, a1, a2, a3;
   a0=arg[1][7];
   a1=arg[3][0];
   a2=arg[0][2];
   a3=arg[5][0];
-  a4=(a2-a3);
-  a1=(a1*a4);
+  a2=(a2-a3);
+  a1=(a1*a2);
   a0=(a0-a1);
   res[0][0]=a0;
   a0=arg[3][2];
   a1=arg[0][0];
-  a4=sin(a2);
-  a1=(a1*a4);
-  a5=arg[0][1];
-  a2=cos(a2);
-  a5=(a5*a2);
-  a1=(a1-a5);
+  a2=arg[4][0];
+  a1=(a1*a2);
+  a2=arg[0][1];
+  a3=arg[4][1];
+  a2=(a2*a3);
+  a1=(a1-a2);
   a1=(a0*a1);
-  a5=arg[1][3];
-  a5=(a5*a0);
-  a6=cos(a3);
-  a5=(a5*a6);
-  a1=(a1+a5);
-  a5=arg[1][0];
-  a5=(a5*a0);
-  a3=sin(a3);
-  a5=(a5*a3);
-  a1=(a1-a5);
+  a2=arg[1][3];
+  a2=(a2*a0);
+  a3=arg[4][3];
+  a2=(a2*a3);
+  a1=(a1+a2);
+  a2=arg[1][0];
+  a2=(a2*a0);
+  a0=arg[4][2];
+  a2=(a2*a0);
+  a1=(a1-a2);
   res[0][1]=a1;
-  res[0][2]=a4;
-  res[0][3]=a2;
-  res[0][4]=a3;
-  res[0][5]=a6;
   return 0;
 }
 
@@ -335,9 +331,57 @@ static uint64_t wmr_ctrl_paper_law_word(const wmr_ctx *ctx)
   return a + (uint64_t)0x9e3779b97f4a7c16u * b;
 }
 
+/* ---- sine and cosine (hand-written template codegen/c/sincos.c.in; constants from
+ * codegen/trig.py) */
+/* sc = (sin x[0], cos x[0], sin x[1], cos x[1]).  For |x| <= 1.0485760000000000e+6: x = n pi/2 + r,
+ * |r| <= pi/4 (to rounding), n the nearest integer of x 2/pi (the offset makes the
+ * truncating conversion a floor, in any rounding mode), pi/2 = P1 + P2 + P3 (n P1 and n P2
+ * exact there); sin r = r + r^3 S(r^2), cos r = 1 - r^2/2 + r^4 C(r^2) (near-minimax
+ * polynomials: within 1.6 ulp for |x| <= 4, 2.5 ulp up to 2^20, tests/test_trig.py) and the quadrant n mod 4.
+ * Beyond that range the C library's sin and cos; NaN for NaN and +-Inf (without calling
+ * them: no errno).  Written as stages over the two angles, which hosts vectorise. */
+static void wmr_ctrl_paper_sincos(const double x[2], double sc[4])
+{
+  static const double S[6] = {-1.6666666666666666e-1, 8.3333333333309480e-3, -1.9841269836758574e-4, 2.7557316102552439e-6, -2.5051131845003624e-8, 1.5918129294866608e-10};
+  static const double C[6] = {4.1666666666666664e-2, -1.3888888888887398e-3, 2.4801587298765689e-5, -2.7557317271729793e-7, 2.0876146268403199e-9, -1.1382632425521717e-11};
+  static const double SIGN[4] = {1, 1, -1, -1};
+  double k[2], r[2], z[2], z2[2], v[2][2];
+  int32_t n[2];
+  int i;
+  if (!(fabs(x[0]) <= 1.0485760000000000e+6 && fabs(x[1]) <= 1.0485760000000000e+6)) {
+    for (i = 0; i < 2; ++i) {
+      if (isfinite(x[i])) {
+        sc[2 * i] = sin(x[i]);
+        sc[2 * i + 1] = cos(x[i]);
+      } else {
+        sc[2 * i] = sc[2 * i + 1] = x[i] - x[i];
+      }
+    }
+    return;
+  }
+  for (i = 0; i < 2; ++i) {
+    n[i] = (int32_t)(x[i] * 6.3661977236758138e-1 + 1.0485765000000000e+6) - 1048576;
+    k[i] = (double)n[i];
+  }
+  for (i = 0; i < 2; ++i) {
+    r[i] = ((x[i] - k[i] * 1.5707963267341256) - k[i] * 6.0771005063039660e-11) - k[i] * 2.0222662487959506e-21;
+    z[i] = r[i] * r[i];
+    z2[i] = z[i] * z[i];
+    double z4 = z2[i] * z2[i];
+    v[i][0] = r[i] + r[i] * z[i] * ((S[0] + S[1] * z[i]) + z2[i] * (S[2] + S[3] * z[i]) + z4 * (S[4] + S[5] * z[i]));
+    v[i][1] = (1 - z[i] / 2) + z2[i] * ((C[0] + C[1] * z[i]) + z2[i] * (C[2] + C[3] * z[i]) + z4 * (C[4] + C[5] * z[i]));
+  }
+  for (i = 0; i < 2; ++i) {
+    uint32_t q = (uint32_t)n[i];
+    sc[2 * i] = SIGN[q & 3u] * v[i][q & 1u];
+    sc[2 * i + 1] = SIGN[(q + 1u) & 3u] * v[i][(q + 1u) & 1u];
+  }
+}
+
 /* ---- entry points (hand-written template codegen/c/ctrl.c.in; no formulas) */
 
-/* The law with its singularity test, for checked x, ref and an initialised p, k.
+/* The law with its singularity test, for an initialised p, k (x and ref finite or not: a
+ * NaN or an infinity gives a failure status, the caller tells which).
  * Refuses (WMR_E_SINGULAR) only where phi2 = -N / D of (43) is undefined or beyond
  * WMR_PHI2_MAX: D or N not finite, |N| > WMR_PHI2_MAX |D| (no division), or D = 0
  * (N/0 or 0/0).  Outputs written only on success; den = D when computed.
@@ -349,21 +393,28 @@ static int wmr_ctrl_paper_eval(const double *x, const double *ref, const double 
   double *res[2];
   int iw[1] = {0};
   double w[1] = {0};
-  double dn[6] = {0};
+  double dn[2] = {0};
+  double cs[4];
   /* theta_r in the representation nearest theta, heading error in (-pi, pi]: the law
    * depends on the heading only through theta - theta_r and sin, cos of theta (records P4,
    * P5), so any representation of theta or theta_r gives the same torques.  The kernels
    * read theta_r from arg[5] (codegen moves their reads of ref[WMR_REF_THETA] there), the
-   * rest of ref as given: nothing copied. */
-  double thr = ref[WMR_REF_THETA]
-      + 6.283185307179586 * ceil((x[WMR_X_THETA] - ref[WMR_REF_THETA]) / 6.283185307179586 - (double)0.5);
+   * rest of ref as given: nothing copied.  A NaN or an infinity stays one. */
+  double e = x[WMR_X_THETA] - ref[WMR_REF_THETA];
+  double thr = ref[WMR_REF_THETA];
+  if (!(e > -3.141592653589793 && e <= 3.141592653589793)) {
+    thr += 6.283185307179586 * ceil(e / 6.283185307179586 - (double)0.5);
+  }
+  /* the carry: sin, cos of theta and of theta_r, computed once for the guard and the law */
+  {
+    const double ang[2] = {x[WMR_X_THETA], thr};
+    wmr_ctrl_paper_sincos(ang, cs);
+  }
   arg[0] = x;
   arg[1] = ref;
   arg[2] = p;
   arg[3] = k;
-  /* dn = (D, N, carry): the carry (values the test needs anyway, e.g. sin and cos of the
-   * angles) is passed on to the law, so nothing is computed twice */
-  arg[4] = dn + 2;
+  arg[4] = cs;
   arg[5] = &thr;
   /* the denominator D and the numerator N of phi2 alone, before anything divides by D */
   res[0] = dn;
@@ -395,13 +446,19 @@ int wmr_ctrl_paper_step(const wmr_ctx *ctx, const double x[5], const double ref[
   int status;
   if (ctx == 0 || ctx->chk[0] != wmr_ctrl_paper_law_word(ctx) || x == 0 || ref == 0 || tau == 0) {
     status = WMR_E_BAD_CTX;
-  } else if (!(isfinite((x[0] - x[0]) + (x[1] - x[1]) + (x[2] - x[2]) + (x[3] - x[3]) + (x[4] - x[4]) +
-              (ref[0] - ref[0]) + (ref[1] - ref[1]) + (ref[2] - ref[2]) + (ref[3] - ref[3]) +
-              (ref[4] - ref[4]) + (ref[5] - ref[5]) + (ref[6] - ref[6]) + (ref[7] - ref[7]) +
-              (ref[8] - ref[8]) + (ref[9] - ref[9])))) {
+  } else if (!(isfinite(ref[9]))) {
+    /* entries whose non-finite value need not reach tau, D or N */
     status = WMR_E_NONFINITE_INPUT;
   } else {
+    /* x and ref are tested only when the evaluation fails: a NaN or an infinity in
+     * every entry of x and ref but ref[9] makes tau, D or N non-finite
+     * (codegen.lean.unchecked_entries proves it on the graph), so the status is the
+     * same as with the test first */
     status = wmr_ctrl_paper_eval(x, ref, ctx->p, ctx->k, out_tau, diag != 0 ? out_diag : 0, &den);
+    if (status != WMR_OK && !(wmr_ctrl_paper_all_finite(x, 5) && wmr_ctrl_paper_all_finite(ref, 10))) {
+      status = WMR_E_NONFINITE_INPUT;
+      den = 0;
+    }
   }
   if (tau != 0) {
     wmr_ctrl_paper_put(tau, out_tau, 2, status == WMR_OK);

@@ -10,7 +10,8 @@ from codegen.mcu import FLOAT_TOL
 from codegen.registry import cfunction
 
 
-from _codegen_common import N_POINTS, REL_DOUBLE, model, spec_names, sympy_eval  # noqa: F401
+from _codegen_common import (N_POINTS, REL_DOUBLE, c_carry_reference, model,  # noqa: F401
+                             spec_names, sympy_eval)
 
 WMR_OK, E_NONFINITE_IN, E_SINGULAR, E_NONFINITE_OUT, E_BAD_PARAM = 0, 1, 2, 3, 4
 PHI2_MAX = 1e3   # WMR_PHI2_MAX of wmr.h (checked against the header below)
@@ -204,10 +205,14 @@ def test_singular_only_where_phi2_is_undefined_or_beyond_the_bound(lib, name, re
 
 
 @pytest.mark.parametrize("name", CTRLS)
-def test_tiny_denominator_with_proportional_numerator_is_evaluated(lib, name):
-    """The posture law near its goal: |D| ~ 1e-12 with eta_e ~ D is the model, to 1e-12.
+def test_tiny_denominator_with_proportional_numerator_is_evaluated(lib, name, tmp_path):
+    """The posture law near its goal: |D| ~ 1e-12 with eta_e ~ D is evaluated, and is the
+    model's law to 1e-9 on the sines and cosines the C code computes.
 
     The old absolute threshold |D| < 1e-6 refused these points although the law is finite.
+    Here an ulp of sin(theta) moves tau by up to 1e-3 relative (tau ~ 1e20), so the
+    reference is the law on the C code's own carry (c_carry_reference); the routine's
+    accuracy is tests/test_trig.py's.
     """
     spec = model().function(name)
     cf = cfunction(spec)
@@ -223,9 +228,12 @@ def test_tiny_denominator_with_proportional_numerator_is_evaluated(lib, name):
     ok = status == WMR_OK
     assert ok.sum() > 100
     assert set(status[~ok]) <= {E_NONFINITE_OUT}
-    want = sampling.casadi_eval(cf.fun, [a[ok] for a in ins])
+    want = c_carry_reference(name, [a[ok] for a in ins], tmp_path)
     for g, w in zip(got, want):
         assert sampling.rel_error(g[ok], w).max() <= 1e-9
+    # the same points on the C library's sines and cosines: equal to the conditioning only
+    libm = sampling.casadi_eval(cf.fun, [a[ok] for a in ins])
+    assert sampling.rel_error(got[0][ok], libm[0]).max() <= 1e-2
 
 
 @pytest.mark.parametrize("real", PRECISIONS)

@@ -162,18 +162,24 @@ def test_step_equals_the_pure_function_and_diag_may_be_null(api):
 
 
 def test_step_checks_what_changes_per_call(api):
+    """A NaN or an infinity in any one entry of x or ref: WMR_E_NONFINITE_INPUT, zero
+    outputs, D reported as 0 (not computed), with or without diagnostics -- the steps test
+    x and ref only after a failed evaluation, so this holds only if every non-finite entry
+    makes the evaluation fail (or is tested first)."""
     p, k = _pk()
     _, ctx = api.init(p, k)
-    x, ref = [0.3, -0.2, 0.5, 1.0, -1.0], [0.1, 0, 0, 0.2, 0, 0, 0.4, 1.0, 0, 0]
-    for i in range(5):
-        xb = list(x)
-        xb[i] = math.nan
-        s, tau, diag = api.step("exact", ctx, xb, ref)
-        assert s == E_IN and (tau == 0).all() and (diag == 0).all()
-    for i in range(10):
-        rb = list(ref)
-        rb[i] = math.inf
-        assert api.step("exact", ctx, x, rb)[0] == E_IN
+    x, ref = [0.3, -0.2, 0.5, 1.0, -1.0], [0.1, 0.3, -0.2, 0.2, 0.1, 0.4, 0.4, 1.0, 0.2, -0.3]
+    for name in ("exact", "paper"):
+        assert api.step(name, ctx, x, ref)[0] == OK
+        for bad in (math.nan, math.inf, -math.inf):
+            for port, i in [("x", i) for i in range(5)] + [("ref", i) for i in range(10)]:
+                xb, rb = list(x), list(ref)
+                (xb if port == "x" else rb)[i] = bad
+                s, tau, diag = api.step(name, ctx, xb, rb)
+                assert s == E_IN, (name, bad, port, i)
+                assert (tau == 0).all() and (diag == 0).all(), (name, bad, port, i)
+                s, tau, _ = api.step(name, ctx, xb, rb, want_diag=False)
+                assert s == E_IN and (tau == 0).all(), (name, bad, port, i)
 
 
 # ----------------------------------------------------------------------------- posture

@@ -92,7 +92,44 @@ def test_registry_emits_the_lean_kernels():
         cf = cfunction(model().function(f"ctrl_{v}"))
         names = [sfx for sfx, _ in cf.emitted()]
         assert names == ["_kernel", "_kernel_den"]
+        assert [f for _, f in cf.emitted()] == [cf.law, cf.guard]
         assert cf.law.n_in() == 5 and cf.law.n_out() == 2 and cf.den.size1_out(0) == 6
+        assert cf.guard.n_in() == 5 and cf.guard.size1_out(0) == 2
+        # neither emitted kernel computes a sine or cosine: the entry point's carry does
+        for f in (cf.law, cf.guard):
+            ops = {f.instruction_id(i) for i in range(f.n_instructions())}
+            assert not ops & {ca.OP_SIN, ca.OP_COS}
+
+
+def test_guard_on_the_carry_is_the_den_kernel(case):
+    v, spec, ins, _ = case
+    ks = _kernels(v)
+    (den,) = sampling.casadi_eval(ks["den"], ins)
+    (guard,) = sampling.casadi_eval(ks["guard"], ins + [den[:, 2:]])
+    np.testing.assert_array_equal(guard, den[:, :2])
+
+
+def test_propagation_rule_on_small_graphs():
+    """Non-finite values survive +, -, *, sin, sqrt and numerators; divisors, fmax and
+    comparisons may absorb them (x / Inf = 0, fmax(NaN, 1) = 1)."""
+    x = ca.SX.sym("x", 6)
+    f = ca.Function("f", [x], [ca.vertcat(x[0] * ca.sin(x[1]) - ca.sqrt(x[2]) / x[3],
+                                          ca.fmax(x[4], 1) + (x[5] > 0))], ["x"], ["y"])
+    assert lean.propagating_inputs(f, [(0, None)]) == {("x", 0), ("x", 1), ("x", 2)}
+    assert lean.propagating_inputs(f, [(0, 1)]) == set()
+    assert lean.propagating_inputs(f, [(0, 0)]) == {("x", 0), ("x", 1), ("x", 2)}
+    import math
+    for i, bad in ((3, math.inf), (4, math.nan), (5, math.nan)):
+        v = [1.0] * 6
+        v[i] = bad
+        assert np.isfinite(np.asarray(f(v))).all()      # absorbed: why they do not count
+
+
+def test_unchecked_entries():
+    """Every entry of x and ref reaches tau, D or N through propagating operations, but the
+    paper variant's third derivative of theta_r, which its law does not use."""
+    assert lean.unchecked_entries(model().function("ctrl_exact")) == []
+    assert lean.unchecked_entries(model().function("ctrl_paper")) == [("ref", 9)]
 
 
 def test_derivative_beyond_the_jet_is_refused():

@@ -136,28 +136,33 @@ LOOP_D(loop_direct_paper, DIRECT(ref_direct_paper))
 LOOP_D(loop_direct_exact, DIRECT(ref_direct_exact))
 
 #ifdef BENCH_KERNELS
-/* the CasADi kernels of the step alone: the guard (D, N and the carry) and the law; they
- * read theta_r from a port of its own after the other four and the carry (ctrl.c.in) */
+/* the kernels of the step alone: the sines and cosines of the carry (codegen/c/sincos.c.in),
+ * the guard (D, N) and the law; they read theta_r from a port of its own after the other
+ * four and the carry (ctrl.c.in) */
 int wmr_ctrl_paper_kernel(const double **arg, double **res, int *iw, double *w, int mem);
 int wmr_ctrl_exact_kernel(const double **arg, double **res, int *iw, double *w, int mem);
 int wmr_ctrl_paper_kernel_den(const double **arg, double **res, int *iw, double *w, int mem);
 int wmr_ctrl_exact_kernel_den(const double **arg, double **res, int *iw, double *w, int mem);
-#define KERN(K)                                                            \
+void wmr_ctrl_paper_sincos(const double x[2], double sc[4]);
+void wmr_ctrl_exact_sincos(const double x[2], double sc[4]);
+#define KERN(K, V)                                                         \
   do {                                                                     \
     const double *arg[6];                                                  \
     double *res[2];                                                        \
-    double dn[8];                                                          \
+    double dn[2], cs[4], ang[2];                                           \
     int iw[1] = {0};                                                       \
     double w[1] = {0};                                                     \
+    ang[0] = r[WMR_X_THETA]; ang[1] = r[5 + WMR_REF_THETA];                \
+    wmr_ctrl_##V##_sincos(ang, cs);                                        \
     arg[0] = r; arg[1] = r + 5; arg[2] = r + 15; arg[3] = r + 20;          \
-    arg[4] = dn + 2; arg[5] = r + 5 + WMR_REF_THETA;                       \
+    arg[4] = cs; arg[5] = r + 5 + WMR_REF_THETA;                           \
     res[0] = dn; res[1] = 0;                                               \
     (void)K##_den(arg, res, iw, w, 0);                                     \
     res[0] = tau; res[1] = 0;                                              \
     (void)K(arg, res, iw, w, 0);                                           \
   } while (0)
-LOOP_D(loop_kern_paper, KERN(wmr_ctrl_paper_kernel))
-LOOP_D(loop_kern_exact, KERN(wmr_ctrl_exact_kernel))
+LOOP_D(loop_kern_paper, KERN(wmr_ctrl_paper_kernel, paper))
+LOOP_D(loop_kern_exact, KERN(wmr_ctrl_exact_kernel, exact))
 #endif
 
 static const struct { const char *name; void (*fn)(long); } IMPLS[] = {

@@ -488,43 +488,40 @@ static inline void wmr_ctrl_exact_kernel_den_lanes(const double *const *arg, dou
   const double *restrict A0 = arg[0];
   const double *restrict A1 = arg[1];
   const double *restrict A3 = arg[3];
+  const double *restrict A4 = arg[4];
   double *restrict R0 = res[0];
   int l;
 #pragma omp simd
   for (l = 0; l < WMR_LANES; ++l) {
-    double a0, a1, a2, a3, a4, a5, a6;
+    double a0, a1, a2, a3;
     a0=A1[7 * WMR_LANES + l];
     a1=A3[0 * WMR_LANES + l];
     a2=A0[2 * WMR_LANES + l];
     a3=A1[6 * WMR_LANES + l];
-    a4=(a2-a3);
-    a1=(a1*a4);
+    a2=(a2-a3);
+    a1=(a1*a2);
     a0=(a0-a1);
     R0[0 * WMR_LANES + l]=a0;
     a0=A3[2 * WMR_LANES + l];
     a1=A0[0 * WMR_LANES + l];
-    a4=sin(a2);
-    a1=(a1*a4);
-    a5=A0[1 * WMR_LANES + l];
-    a2=cos(a2);
-    a5=(a5*a2);
-    a1=(a1-a5);
+    a2=A4[0 * WMR_LANES + l];
+    a1=(a1*a2);
+    a2=A0[1 * WMR_LANES + l];
+    a3=A4[1 * WMR_LANES + l];
+    a2=(a2*a3);
+    a1=(a1-a2);
     a1=(a0*a1);
-    a5=A1[3 * WMR_LANES + l];
-    a5=(a5*a0);
-    a6=cos(a3);
-    a5=(a5*a6);
-    a1=(a1+a5);
-    a5=A1[0 * WMR_LANES + l];
-    a5=(a5*a0);
-    a3=sin(a3);
-    a5=(a5*a3);
-    a1=(a1-a5);
+    a2=A1[3 * WMR_LANES + l];
+    a2=(a2*a0);
+    a3=A4[3 * WMR_LANES + l];
+    a2=(a2*a3);
+    a1=(a1+a2);
+    a2=A1[0 * WMR_LANES + l];
+    a2=(a2*a0);
+    a0=A4[2 * WMR_LANES + l];
+    a2=(a2*a0);
+    a1=(a1-a2);
     R0[1 * WMR_LANES + l]=a1;
-    R0[2 * WMR_LANES + l]=a4;
-    R0[3 * WMR_LANES + l]=a2;
-    R0[4 * WMR_LANES + l]=a3;
-    R0[5 * WMR_LANES + l]=a6;
   }
 }
 

@@ -203,7 +203,7 @@ static void ref_lanes(int which, const double *t, const double *rp, double *ref)
 void wmr_loop_exact_lanes(const double *x, const double *ref, const double *p, const double *k,
                           double *tau, double *diag, int *st)
 {
-    double dn[6 * W], in_ok[W], a2[W], out_ok[W], den[W], refn[WMR_NREF * W];
+    double dn[2 * W], cs[4 * W], in_ok[W], a2[W], out_ok[W], den[W], refn[WMR_NREF * W];
     const double *arg[5];
     double *res[2];
     int j, l;
@@ -213,7 +213,16 @@ void wmr_loop_exact_lanes(const double *x, const double *ref, const double *p, c
         refn[WMR_REF_THETA * W + l] = ref[WMR_REF_THETA * W + l]
             + 2.0 * WMR_LOOP_PI * ceil((x[WMR_X_THETA * W + l] - ref[WMR_REF_THETA * W + l])
                                        / (2.0 * WMR_LOOP_PI) - 0.5);
-    arg[0] = x; arg[1] = refn; arg[2] = p; arg[3] = k; arg[4] = dn + 2 * W;
+    /* the carry of the kernels: sin, cos of theta and of theta_r (the library computes it
+     * with its own routine, here glibc's vector sin and cos: a few ulps apart) */
+#pragma omp simd
+    for (l = 0; l < W; l++) {
+        cs[l] = sin(x[WMR_X_THETA * W + l]);
+        cs[W + l] = cos(x[WMR_X_THETA * W + l]);
+        cs[2 * W + l] = sin(refn[WMR_REF_THETA * W + l]);
+        cs[3 * W + l] = cos(refn[WMR_REF_THETA * W + l]);
+    }
+    arg[0] = x; arg[1] = refn; arg[2] = p; arg[3] = k; arg[4] = cs;
     res[0] = dn; res[1] = 0;
     wmr_ctrl_exact_kernel_den_lanes(arg, res);
     lanes_finite(x, WMR_NX, in_ok);
