@@ -13,12 +13,17 @@ export PYTHONHASHSEED := 0
 unexport PYTHONDONTWRITEBYTECODE
 export PYTHONPYCACHEPREFIX := $(CURDIR)/build/pycache
 
-.PHONY: all model products venv sysdeps derive codegen check-generated sim figures bench mcu pil fuzz studies test clean
+.PHONY: all model harness-build products venv sysdeps derive codegen check-generated sim figures bench mcu pil fuzz studies test clean
 
-# The model is built (or loaded from build/cache, keyed by the hash of derive/) first; then
-# the derivation checks and the products (codegen -> sim -> figures) run side by side.
-all: model
+# The model is built (or loaded from build/cache, keyed by the hash of derive/) first, the
+# C simulator compiled beside it; then the derivation checks and the products
+# (codegen -> sim -> figures) run side by side.
+all: venv
+	@$(MAKE) --no-print-directory -j2 --output-sync=target model harness-build
 	@$(MAKE) --no-print-directory -j2 --output-sync=target derive products
+
+harness-build: venv
+	$(PY) -m harness build
 
 model: venv
 	$(PY) -m derive.model

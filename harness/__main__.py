@@ -1,5 +1,9 @@
 """Command line of the harness.
 
+``python -m harness build``
+    compile the C simulator and the batch driver against ``generated_c/`` (``make all``
+    runs it beside the model build; ``sim`` reuses the binaries while the sources hash
+    the same).
 ``python -m harness sim``
     every scenario x controller in C; ``build/sim/summary.json`` (``make sim``).
 ``python -m harness figures``
@@ -14,6 +18,14 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+
+
+def _cmd_build(args):
+    from . import batch, csim
+    t0 = time.perf_counter()
+    paths = [csim.build(), batch.build()]
+    print(f"built {', '.join(p.name for p in paths)} ({time.perf_counter() - t0:.1f} s)")
+    return 0
 
 
 def _cmd_sim(args):
@@ -82,6 +94,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m harness", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
+    b = sub.add_parser("build", help="compile the C simulator and the batch driver")
+    b.set_defaults(fn=_cmd_build)
     s = sub.add_parser("sim", help="run all scenarios (make sim)")
     s.add_argument("--horizon", type=float, default=None, help="override every t_end [s]")
     s.add_argument("--jobs", type=int, default=None, help="parallel runs")
