@@ -2,7 +2,8 @@
 
 Builds ``bench/c/fuzz_wmr.c`` with every ``generated_c/wmr_*.c`` using
 ``clang -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all`` into
-``build/fuzz/``, copies the committed seed corpus ``bench/corpus/`` into a working corpus
+``build/fuzz/`` (objects compiled in parallel and kept in ``build/fuzz/obj/`` by the hash of
+what makes them), copies the committed seed corpus ``bench/corpus/`` into a working corpus
 ``build/fuzz/corpus/`` (new inputs land there, the repository stays small), and runs the
 fuzzer for ``--seconds`` (default ``$FUZZ_SECONDS`` or 60) or ``--runs`` executions.
 Prints a summary (executions, coverage, features, corpus size, crashes) and writes
@@ -51,13 +52,52 @@ def clang():
                             "libclang-rt-14-dev)")
 
 
-def build(outdir=OUT):
-    """Compile the fuzz target; returns its path."""
+#: Compile flags of every object: the fuzzer's coverage instrumentation and the sanitizers
+#: (linked with SAN into the fuzz target, with the sanitizers alone into the replay tool).
+OBJ_FLAGS = ("-std=c99", "-g", "-O1", "-fsanitize=fuzzer-no-link,address,undefined",
+             "-fno-sanitize-recover=all")
+#: Objects by the hash of what makes them (compiler, flags, source, headers): shared by the
+#: fuzz target, the replay tool and builds against a modified copy of the generated C.
+OBJ_CACHE = OUT / "obj"
+
+
+def objects(sources, gdir=common.GENERATED, defines=()):
+    """Compile ``sources`` (against the headers of ``gdir``) to objects, those not already
+    in :data:`OBJ_CACHE`, in parallel; returns their paths in order."""
+    import concurrent.futures as cf
+    cc = clang()
+    flags = (*OBJ_FLAGS, *defines)
+    head = hashlib.sha256(" ".join((common.compiler_version(cc), *flags)).encode())
+    for h in sorted([*pathlib.Path(gdir).glob("*.h"), *common.BENCH_C.glob("*.h")]):
+        head.update(h.name.encode() + h.read_bytes())
+    OBJ_CACHE.mkdir(parents=True, exist_ok=True)
+    out, todo = [], []
+    for src in map(pathlib.Path, sources):
+        key = head.copy()
+        key.update(src.name.encode() + src.read_bytes())
+        obj = OBJ_CACHE / f"{src.stem}-{key.hexdigest()[:16]}.o"
+        out.append(obj)
+        if not obj.is_file():
+            todo.append((src, obj))
+
+    def compile_one(job):
+        src, obj = job
+        tmp = obj.with_suffix(f".tmp{os.getpid()}-{id(job)}")
+        common.run([cc, *flags, f"-I{gdir}", "-c", src, "-o", tmp])
+        os.replace(tmp, obj)
+    with cf.ThreadPoolExecutor(max_workers=max(1, len(os.sched_getaffinity(0)))) as ex:
+        list(ex.map(compile_one, todo))
+    return out
+
+
+def build(outdir=OUT, gdir=common.GENERATED):
+    """Compile the fuzz target against the generated C of ``gdir``; returns its path."""
     outdir = pathlib.Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     exe = outdir / "fuzz_wmr"
-    common.run([clang(), "-std=c99", "-g", "-O1", *SAN, f"-I{common.GENERATED}", "-o", exe,
-                common.BENCH_C / "fuzz_wmr.c", *common.generated_sources(), "-lm"])
+    objs = objects([common.BENCH_C / "fuzz_wmr.c", *sorted(pathlib.Path(gdir).glob("wmr_*.c"))],
+                   gdir)
+    common.run([clang(), *SAN, "-o", exe, *objs, "-lm"])
     return exe
 
 
@@ -73,10 +113,10 @@ def status_coverage(corpus_dir, outdir=OUT):
     """
     outdir = pathlib.Path(outdir)
     exe = outdir / "fuzz_wmr_replay"
-    common.run([clang(), "-std=c99", "-g", "-O1", "-DFUZZ_REPLAY_MAIN",
-                "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
-                f"-I{common.GENERATED}", "-o", exe, common.BENCH_C / "fuzz_wmr.c",
-                *common.generated_sources(), "-lm"])
+    objs = (objects([common.BENCH_C / "fuzz_wmr.c"], defines=("-DFUZZ_REPLAY_MAIN",))
+            + objects(common.generated_sources()))
+    common.run([clang(), "-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-o",
+                exe, *objs, "-lm"])
     files = sorted(str(f) for f in pathlib.Path(corpus_dir).glob("*") if f.is_file())
     out = common.run([exe, *files]).stdout
     cov = {m.group(1): [int(v) for v in m.group(2).split()]

@@ -99,9 +99,7 @@ def _fuzz_broken_copy(tmp_path, name, old, new):
     text = f.read_text()
     assert old in text
     f.write_text(text.replace(old, new))
-    exe = tmp_path / "fuzz_broken"
-    common.run([fuzz.clang(), "-std=c99", "-g", "-O1", *fuzz.SAN, f"-I{broken}", "-o", exe,
-                common.BENCH_C / "fuzz_wmr.c", *sorted(broken.glob("wmr_*.c")), "-lm"])
+    exe = fuzz.build(tmp_path / "out", gdir=broken)     # the other objects from the cache
     return subprocess.run([str(exe), "-runs=0", f"-artifact_prefix={tmp_path}/",
                            str(fuzz.CORPUS)], capture_output=True, text=True)
 
