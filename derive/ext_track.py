@@ -383,6 +383,8 @@ def simulate_lyapunov(shape="circle", tangent=True, t_end=20.0, seed=0, params=N
         right-hand side -k_x g e_x^2 - (k_theta'/k_y) sin^2 e_theta - k_v |z|^2) and
         ``rho_term`` (-rho g e_y cos e_theta), on the same grid.
     """
+    import math
+
     import numpy as np
     from scipy.integrate import solve_ivp
     from . import params as P
@@ -400,7 +402,9 @@ def simulate_lyapunov(shape="circle", tangent=True, t_end=20.0, seed=0, params=N
         jet = s6.reference_jet(shape)
         rate = P.table2_extra("tracking")["theta_r_d"]["value"]
         sub = {s6.A: A, s6.w: w, s6.th0: refs["theta_r0"], s6.thd: rate}
-    jet_f = sp.lambdify(s6.t, [sp.sympify(e).subs(sub) for e in jet], "numpy")
+    jet_e = [sp.sympify(e).subs(sub) for e in jet]
+    jet_f = sp.lambdify(s6.t, jet_e, "numpy")
+    jet_s = sp.lambdify(s6.t, jet_e, "math", cse=True)     # scalar t: the right-hand side
     fixed = {**dict(zip(PARAMS, p)), **kt, chi_y: 0}
     # the state carries (v, omega); the expressions take the wheel speeds W^-1 (v, omega)
     Winv = np.array(sp.lambdify(PARAMS, s2.wheel_to_body().inv(), "numpy")(*p), dtype=float)
@@ -415,8 +419,8 @@ def simulate_lyapunov(shape="circle", tangent=True, t_end=20.0, seed=0, params=N
     consts = list(fixed)
     cvals = [fixed[c] for c in consts]
 
-    def lam(e):
-        f = sp.lambdify(args + consts, sp.sympify(e), "numpy")
+    def lam(e, modules="numpy"):
+        f = sp.lambdify(args + consts, sp.sympify(e), modules, cse=modules == "math")
         return lambda *a: f(*a, *cvals)
 
     def point(s, jet):
@@ -424,16 +428,18 @@ def simulate_lyapunov(shape="circle", tangent=True, t_end=20.0, seed=0, params=N
         return [s[0], s[1], s[2], wr, wl, s[5], s[6], *jet]
     F = {n: lam(e) for n, e in (("vc", vc), ("wc", wc), ("ex", ex), ("ey", ey),
                                  ("eth", eth), ("g", g), ("rho", rho))}
-    law = lam([vc, wc, dvc, dwc, xv, xw])       # one call per right-hand side
+    # one call per right-hand side, on floats: the math module's functions, shared terms once
+    law = lam([vc, wc, dvc, dwc, xv, xw], "math")
     kv, ki = fixed[k_v], fixed[k_i]
 
     def rhs(t, s):
-        vc_, wc_, dvc_, dwc_, xv_, xw_ = law(*point(s, jet_f(t)))
+        s = [float(v) for v in s]
+        vc_, wc_, dvc_, dwc_, xv_, xw_ = law(*point(s, jet_s(t)))
         zv, zw = s[3] - vc_, s[4] - wc_
         av = dvc_ - kv * zv - ki * s[5] + xv_
         aw = dwc_ - kv * zw - ki * s[6] + xw_
         th = s[2]
-        return [s[3] * np.cos(th), s[3] * np.sin(th), s[4], av, aw, zv, zw]
+        return [s[3] * math.cos(th), s[3] * math.sin(th), s[4], av, aw, zv, zw]
     rng = np.random.default_rng([7, seed])
     r0 = jet_f(0.0)
     # a start off the reference, at rest: position within 0.3 m, heading within 0.5 rad
