@@ -343,28 +343,34 @@ def test_posture_under_a_limit_parks_from_random_starts_on_the_derived_plant(pre
 
 
 def _closed_loop(api, c, x0, ref_of_t, t_end, dt=1e-3):
-    """The derived plant (ten Euler sub-steps of wmr_plant, double) under wmr_track_step of
-    ``api``'s build, the heading wrapped as a sensor gives it; returns the final state and
-    the largest torque."""
+    """The derived plant (one classical Runge-Kutta step of wmr_plant, double, per period)
+    under wmr_track_step of ``api``'s build, the torque held over the period, the heading
+    wrapped as a sensor gives it; returns the final state and the largest torque."""
     plant = getattr(api.lib, "wmr_plant")
     plant.restype = ctypes.c_int
-    p = (ctypes.c_double * 5)(*P.table1().as_tuple())
+    D = ctypes.c_double
+    p = (D * 5)(*P.table1().as_tuple())
     s = api.state(c)
     x = np.array(x0, float)
     peak = 0.0
-    D = ctypes.c_double
+    td, xd, out = (D * 2)(), (D * 5)(), (D * 5)()
+
+    def f(xv):
+        xd[:] = xv.tolist()
+        assert plant(xd, td, p, out) == OK
+        return np.array(out[:])
     for i in range(int(round(t_end / dt))):
         xm = x.copy()
         xm[2] = math.atan2(math.sin(x[2]), math.cos(x[2]))
         st, tau, _ = api.track(c, s, xm, ref_of_t(i * dt))
         assert st == OK
         peak = max(peak, float(np.max(np.abs(tau))))
-        td = (D * 2)(*tau)
-        for _ in range(10):
-            xd = (D * 5)(*x)
-            out = (D * 5)()
-            assert plant(xd, td, p, out) == OK
-            x = x + 0.1 * dt * np.array(out[:])
+        td[:] = [float(v) for v in tau]
+        k1 = f(x)
+        k2 = f(x + 0.5 * dt * k1)
+        k3 = f(x + 0.5 * dt * k2)
+        k4 = f(x + dt * k3)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     return x, peak
 
 
