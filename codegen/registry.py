@@ -268,7 +268,24 @@ def _carry_fields(spec, real, pfx):
                      f"      + {shift('(x[WMR_X_THETA] - ref[WMR_REF_THETA])')};")
         carry_setup = "\n".join(f"  cs[{2 * i}] = sinf({a});\n  cs[{2 * i + 1}] = cosf({a});"
                                  for i, a in enumerate(("x[WMR_X_THETA]", "thr")))
+    # the pure function: in the double build p and k first (their validity is checked before
+    # anything divides by them), x and ref like the step; in the float build all four first
+    # (the later test costs a Cortex-M4F 56 B of text and 8 B of stack)
+    tested = spec.inputs[2:] if real == "double" else spec.inputs
+    finite_params = " && ".join([f"{pfx}all_finite({pt.name}, {pt.size})" for pt in tested]
+                                + [f"isfinite({port}[{i}])" for port, i in unchecked
+                                   if real == "double"])
+    recheck = ""
+    if real == "double":
+        recheck = ("  /* x and ref tested only after a failure, as in the step (a non-finite entry "
+                   "fails the\n   * evaluation); after a refused parameter too, so that "
+                   "WMR_E_NONFINITE_INPUT comes first */\n"
+                   "  if (status != WMR_OK && status != WMR_E_BAD_CTX\n"
+                   f"      && !({pfx}all_finite(x, {spec.inputs[0].size}) && "
+                   f"{pfx}all_finite(ref, {spec.inputs[1].size}))) {{\n"
+                   "    status = WMR_E_NONFINITE_INPUT;\n    den = 0;\n  }\n")
     return {"NCARRY": len(lean.CARRY), "thr_setup": thr_setup, "carry_setup": carry_setup,
+            "finite_params": finite_params, "pure_recheck": recheck,
             "carry_doc": "sin, cos of theta and of theta_r", "precheck_branch": pre,
             "proven": proven}
 

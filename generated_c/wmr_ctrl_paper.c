@@ -480,7 +480,7 @@ int wmr_ctrl_paper(const double x[5], const double ref[10], const double p[5], c
   int status = WMR_OK;
   if (x == 0 || ref == 0 || p == 0 || k == 0 || tau == 0 || diag == 0) {
     status = WMR_E_BAD_CTX;
-  } else if (!(wmr_ctrl_paper_all_finite(x, 5) && wmr_ctrl_paper_all_finite(ref, 10) && wmr_ctrl_paper_all_finite(p, 5) && wmr_ctrl_paper_all_finite(k, 5))) {
+  } else if (!(wmr_ctrl_paper_all_finite(p, 5) && wmr_ctrl_paper_all_finite(k, 5) && isfinite(ref[9]))) {
     status = WMR_E_NONFINITE_INPUT;
   } else if (!(p[0] > 0 &&
                p[1] > 0 &&
@@ -495,6 +495,13 @@ int wmr_ctrl_paper(const double x[5], const double ref[10], const double p[5], c
     status = WMR_E_BAD_PARAM;
   } else {
     status = wmr_ctrl_paper_eval(x, ref, p, k, out_tau, out_diag, &den);
+  }
+  /* x and ref tested only after a failure, as in the step (a non-finite entry fails the
+   * evaluation); after a refused parameter too, so that WMR_E_NONFINITE_INPUT comes first */
+  if (status != WMR_OK && status != WMR_E_BAD_CTX
+      && !(wmr_ctrl_paper_all_finite(x, 5) && wmr_ctrl_paper_all_finite(ref, 10))) {
+    status = WMR_E_NONFINITE_INPUT;
+    den = 0;
   }
   wmr_ctrl_paper_put(tau, out_tau, 2, status == WMR_OK);
   wmr_ctrl_paper_put(diag, out_diag, 7, status == WMR_OK);
