@@ -229,16 +229,18 @@ def _finite_sum(arrays):
     return ("\n" + " " * 14).join(lines)
 
 
-def _carry_fields(spec, real, pfx):
-    """The per-precision parts of a lean controller's entry point (codegen/c/ctrl.c.in):
-    theta_r nearest theta, the carry (sin and cos of theta and theta_r) and the deferred test
-    of x and ref (:func:`codegen.lean.unchecked_entries`).
+def _sections(name, **fields):
+    """The ``@@name`` sections of template ``name`` (what precedes the first is its comment),
+    substituted with ``fields``."""
+    pieces = _template(name).substitute(fields).split("@@")
+    return dict(piece.split("\n", 1) for piece in pieces[1:])
 
-    Double build (hosts: speed): no ``ceil`` unless the heading error is outside (-pi, pi]
-    (25 instructions), the carry from the routine of ``codegen/c/sincos.c.in``.  Float build
-    (microcontrollers: size): the shift always (the branch costs 8 B of stack on a
-    Cortex-M4F), the carry from ``sinf``/``cosf`` (see :mod:`codegen.trig`).
-    """
+
+def _carry_fields(spec, real, pfx):
+    """The per-precision parts of a lean controller's entry point (codegen/c/ctrl.c.in, the
+    sections of codegen/c/ctrl_precision.c.in): theta_r nearest theta, the carry (sin and cos
+    of theta and theta_r) and the deferred test of x and ref
+    (:func:`codegen.lean.unchecked_entries`)."""
     from derive.symbols import theta, thr
     from . import lean
     if lean.CARRY != (sp.sin(theta), sp.cos(theta), sp.sin(thr), sp.cos(thr)):
@@ -252,38 +254,17 @@ def _carry_fields(spec, real, pfx):
                "    status = WMR_E_NONFINITE_INPUT;\n")
     proven = "every entry of x and ref" + (
         " but " + ", ".join(f"{p}[{i}]" for p, i in unchecked) if unchecked else "")
-    h = _heading_fields(real)
-
-    def shift(e):
-        return f"{h['TWO_PI']} * {h['ceil']}({e} / {h['TWO_PI']} - ({real})0.5)"
-    if real == "double":
-        thr_setup = ("  double e = x[WMR_X_THETA] - ref[WMR_REF_THETA];\n"
-                     "  double thr = ref[WMR_REF_THETA];\n"
-                     "  if (!(e > -3.141592653589793 && e <= 3.141592653589793)) {\n"
-                     f"    thr += {shift('e')};\n  }}")
-        carry_setup = ("  {\n    const double ang[2] = {x[WMR_X_THETA], thr};\n"
-                       f"    {pfx}sincos(ang, cs);\n  }}")
-    else:
-        thr_setup = ("  float thr = ref[WMR_REF_THETA]\n"
-                     f"      + {shift('(x[WMR_X_THETA] - ref[WMR_REF_THETA])')};")
-        carry_setup = "\n".join(f"  cs[{2 * i}] = sinf({a});\n  cs[{2 * i + 1}] = cosf({a});"
-                                 for i, a in enumerate(("x[WMR_X_THETA]", "thr")))
+    parts = _sections("ctrl_precision.c.in", pfx=pfx, NX=spec.inputs[0].size,
+                      NREF=spec.inputs[1].size, **_heading_fields(real))
     # the pure function: in the double build p and k first (their validity is checked before
     # anything divides by them), x and ref like the step; in the float build all four first
-    # (the later test costs a Cortex-M4F 56 B of text and 8 B of stack)
     tested = spec.inputs[2:] if real == "double" else spec.inputs
     finite_params = " && ".join([f"{pfx}all_finite({pt.name}, {pt.size})" for pt in tested]
                                 + [f"isfinite({port}[{i}])" for port, i in unchecked
                                    if real == "double"])
-    recheck = ""
-    if real == "double":
-        recheck = ("  /* x and ref tested only after a failure, as in the step (a non-finite entry "
-                   "fails the\n   * evaluation); after a refused parameter too, so that "
-                   "WMR_E_NONFINITE_INPUT comes first */\n"
-                   "  if (status != WMR_OK && status != WMR_E_BAD_CTX\n"
-                   f"      && !({pfx}all_finite(x, {spec.inputs[0].size}) && "
-                   f"{pfx}all_finite(ref, {spec.inputs[1].size}))) {{\n"
-                   "    status = WMR_E_NONFINITE_INPUT;\n    den = 0;\n  }\n")
+    thr_setup, carry_setup, recheck = (parts[f"{n}_{real}"].rstrip("\n")
+                                       for n in ("thr", "carry", "recheck"))
+    recheck = recheck + "\n" if recheck else ""
     return {"NCARRY": len(lean.CARRY), "thr_setup": thr_setup, "carry_setup": carry_setup,
             "finite_params": finite_params, "pure_recheck": recheck,
             "carry_doc": "sin, cos of theta and of theta_r", "precheck_branch": pre,
