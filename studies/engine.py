@@ -121,16 +121,28 @@ def _worker_identity():
     return dict(_IDENTITY)
 
 
-def run_chunk(study_json, k, dest=None):
+def run_chunk(study_json, k, dest=None, expect=None):
     """Worker side: chunk ``k`` of the study.
 
     Returns ``(table or None, code identity, pid, peak RSS [MB], "host address", info)``;
     with ``dest`` (a path every worker can write) the worker writes the chunk there itself
     and returns no table, so nothing of the results passes through the client.  ``info``:
-    rows, RK4 steps and the chunk's provenance (also in the file's metadata).
+    rows, RK4 steps and the chunk's provenance (also in the file's metadata).  With
+    ``expect`` (the client's :func:`code_hash`) a worker whose code differs runs nothing
+    (no build, no cases, no file) and returns only its identity, ``info = {"refused":
+    True}``: the client names what differs.
     """
     import socket
     t_start = time.time()
+    ident = _worker_identity()
+    if expect is not None and code_hash(ident) != expect:
+        try:
+            from distributed import get_worker
+            where = get_worker().address
+        except (ImportError, ValueError):
+            where = "local"
+        return (None, ident, os.getpid(), _peak_rss_mb(), f"{socket.gethostname()} {where}",
+                {"refused": True})
     study = S.Study.from_json(study_json)
     n = S.n_cases(study)
     lo, hi = k * study.chunk, min((k + 1) * study.chunk, n)
@@ -141,7 +153,6 @@ def run_chunk(study_json, k, dest=None):
         where = get_worker().address
     except (ImportError, ValueError):
         where = "local"
-    ident = _worker_identity()
     where = f"{socket.gethostname()} {where}"
     tab = T.chunk_table(inputs, res)
     prov = T.chunk_provenance(where, ident, t_start, time.time())
@@ -344,7 +355,8 @@ def run(study, scheduler=None, workers=2, security=None, out=OUT, cache=True, lo
 
             def submit(k):
                 dest = str(files[k]) if workers_write else None
-                f = client.submit(run_chunk, sj, k, dest, key=f"studies-{chunk_key(sj, k, code)}",
+                f = client.submit(run_chunk, sj, k, dest, code,
+                                  key=f"studies-{chunk_key(sj, k, code)}",
                                   pure=False, retries=2)
                 futs[f.key] = k
                 return f

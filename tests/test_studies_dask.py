@@ -210,7 +210,8 @@ def test_local_cluster_binds_loopback_only():
 def test_a_worker_running_other_code_is_refused(tmp_path, changed, what):
     """A worker started from another checkout whose lane kernels (generated_c/sim) or
     case-drawing module (studies/spec.py) differ is refused on its first chunk, with a
-    message naming the worker and the component; nothing of it is kept."""
+    message naming the worker and the component; it runs nothing and nothing of it is
+    kept."""
     import shutil
     other = tmp_path / "other"
     for d in ("generated_c", "harness", "studies", "robots", "derive", "codegen"):
@@ -229,6 +230,8 @@ def test_a_worker_running_other_code_is_refused(tmp_path, changed, what):
     msg = str(err.value)
     assert "127.0.0.1" in msg and f"{what} differ" in msg, msg
     assert not list((tmp_path / "out").rglob("chunk-*.parquet"))
+    # refused before it ran anything: it did not even build its simulator
+    assert not list(other.rglob("libwmr_batch-*.so"))
 
 
 def test_a_scheduler_without_workers_times_out_with_a_message(tmp_path):
