@@ -20,28 +20,40 @@ def sympy_eval(name, inputs):
     return sampling.sympy_eval(build_model().function(name), inputs)
 
 
+def sincos_of(name, tmpdir):
+    """The double build's sin/cos routine (codegen/c/sincos.c.in) of controller ``name`` as
+    shipped, reached by building its file with ``-Dstatic=``: a function (a, b) -> [sin a,
+    cos a, sin b, cos b] and the loaded library (for errno)."""
+    import ctypes
+    import pathlib
+    import subprocess
+    root = pathlib.Path(__file__).resolve().parents[1]
+    so = pathlib.Path(tmpdir) / f"static_{name}.so"
+    if not so.exists():
+        subprocess.run(["gcc", "-std=c99", "-O2", "-ffp-contract=off", "-fPIC", "-shared",
+                        "-Dstatic=", f"-I{root / 'generated_c'}", "-o", str(so),
+                        str(root / "generated_c" / f"wmr_{name}.c"), "-lm"], check=True)
+    fn = getattr(ctypes.CDLL(str(so), use_errno=True), f"wmr_{name}_sincos")
+    fn.argtypes = [ctypes.POINTER(ctypes.c_double)] * 2
+
+    def call(a, b):
+        ang, out = (ctypes.c_double * 2)(a, b), (ctypes.c_double * 4)()
+        fn(ang, out)
+        return list(out)
+    return call
+
+
 def c_carry_reference(name, inputs, tmpdir):
     """The law of controller ``name`` evaluated by CasADi on the carry the double C entry
     point computes (its sin/cos routine, codegen/c/sincos.c.in, exposed by building its file
     with ``-Dstatic=``) and on theta_r in the representation it picks: the generated C
     without its own sines and cosines, for comparisons where an ulp of a sine is amplified
     far beyond the tolerance (near-singular points)."""
-    import ctypes
-    import pathlib
-    import subprocess
-
     import numpy as np
 
     from codegen.registry import cfunction
     from derive import symbols as S
-    root = pathlib.Path(__file__).resolve().parents[1]
-    so = pathlib.Path(tmpdir) / f"carry_{name}.so"
-    if not so.exists():
-        subprocess.run(["gcc", "-std=c99", "-O2", "-ffp-contract=off", "-fPIC", "-shared",
-                        "-Dstatic=", f"-I{root / 'generated_c'}", "-o", str(so),
-                        str(root / "generated_c" / f"wmr_{name}.c"), "-lm"], check=True)
-    fn = getattr(ctypes.CDLL(str(so)), f"wmr_{name}_sincos")
-    fn.argtypes = [ctypes.POINTER(ctypes.c_double)] * 2
+    sincos = sincos_of(name, tmpdir)
     x, ref = (np.array(a, dtype=float) for a in inputs[:2])
     ith, ithr = S.STATE.index(S.theta), S.REF.index(S.thr)
     two_pi = 6.283185307179586
@@ -49,11 +61,7 @@ def c_carry_reference(name, inputs, tmpdir):
     thr = ref[:, ithr].copy()
     wrap = ~((e > -3.141592653589793) & (e <= 3.141592653589793))
     thr[wrap] += two_pi * np.ceil(e[wrap] / two_pi - 0.5)
-    carry = np.zeros((len(x), 4))
-    for i in range(len(x)):
-        ang, out = (ctypes.c_double * 2)(x[i, ith], thr[i]), (ctypes.c_double * 4)()
-        fn(ang, out)
-        carry[i] = out[:]
+    carry = np.array([sincos(x[i, ith], thr[i]) for i in range(len(x))]).reshape(len(x), 4)
     refw = ref.copy()
     refw[:, ithr] = thr
     return sampling.casadi_eval(cfunction(build_model().function(name)).law,

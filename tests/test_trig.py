@@ -7,8 +7,6 @@ NaN and +-Inf without touching errno.
 """
 import ctypes
 import math
-import pathlib
-import subprocess
 
 import mpmath
 import numpy as np
@@ -16,25 +14,14 @@ import pytest
 
 from codegen import trig
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
+from _codegen_common import sincos_of
+
 RANGE = float(trig.FAST_RANGE)
 
 
 @pytest.fixture(scope="module", params=["ctrl_exact", "ctrl_paper"])
 def sincos(request, tmp_path_factory):
-    so = tmp_path_factory.mktemp("trig") / f"{request.param}.so"
-    subprocess.run(["gcc", "-std=c99", "-O2", "-ffp-contract=off", "-fPIC", "-shared",
-                    "-Dstatic=", f"-I{ROOT / 'generated_c'}", "-o", str(so),
-                    str(ROOT / "generated_c" / f"wmr_{request.param}.c"), "-lm"], check=True)
-    lib = ctypes.CDLL(str(so), use_errno=True)
-    fn = getattr(lib, f"wmr_{request.param}_sincos")
-    fn.argtypes = [ctypes.POINTER(ctypes.c_double)] * 2
-
-    def call(a, b):
-        ang, out = (ctypes.c_double * 2)(a, b), (ctypes.c_double * 4)()
-        fn(ang, out)
-        return list(out)
-    return call
+    return sincos_of(request.param, tmp_path_factory.mktemp("trig"))
 
 
 def _ulps(got, x, f):
