@@ -5,10 +5,14 @@
 z = (eta, xi1, xi2, xi3, xi4) and the reference jet are SX symbols, and the total time
 derivatives of the virtual controls (phi1dot, phi2dot, phi3dot) are CasADi forward-mode
 directional derivatives (``jtimes``) along the closed-loop vector field (30) and the jet,
-instead of SymPy's symbolic expansion.  The pieces that are not part of the recursion come
-from the derivation unchanged, converted by :func:`codegen.sx.to_sx`: z = T(x) (27), the
-reference normal coordinates of :func:`~derive.sec4_tracking.reference_normal_coordinates`
-and the linearizing feedback tau = beta(x)^-1 (u - alpha(x)) (23).
+instead of SymPy's symbolic expansion.  The reference normal coordinates of
+:func:`~derive.sec4_tracking.reference_normal_coordinates` that are not jet entries (eta_r,
+xi3r) enter as symbols chained with their derivatives (:func:`reference_chains`), so each
+is computed once from the jet however often the recursion differentiates it.  The pieces
+that are not part of the recursion come from the derivation unchanged, in the
+:func:`codegen.sx.compact` form of each expression, converted by :func:`codegen.sx.to_sx`:
+z = T(x) (27), the reference chains and the linearizing feedback
+tau = beta(x)^-1 (u - alpha(x)) (23), as the sum and difference of the wheel torques.
 
 The result is the same function as the SymPy-derived ``ctrl_<variant>`` of
 :func:`derive.model.build_model` (tests/test_codegen_lean.py checks both at 1000 random
@@ -45,7 +49,7 @@ from derive import sec3_normal_form as nf
 from derive import sec4_tracking as trk
 from derive import symbols as S
 
-from .sx import to_sx
+from .sx import compact, to_sx
 
 #: Values computed once by the ``den`` kernel and passed to the law (sin, cos of the two
 #: angles of the inputs).
@@ -65,6 +69,47 @@ def _algebra(k, u):
                        subs=lambda e, s, v: ca.substitute(e, s, v))
 
 
+def reference_chains():
+    """The reference normal coordinates that are not jet entries, with their time derivatives.
+
+    Returns
+    -------
+    dict
+        root name -> list of SymPy expressions of the jet: the root (``eta_r``, ``xi3r``)
+        and its successive total time derivatives along :data:`derive.symbols.REF_RATE`,
+        as far as the jet allows.
+    dict
+        name of every entry of :func:`~derive.sec4_tracking.reference_normal_coordinates`
+        -> ``("jet", symbol)`` or ``(root, order)``.
+
+    Raises
+    ------
+    AssertionError
+        If an entry is neither a jet entry nor a derivative in a chain.
+    """
+    ref = trk.reference_normal_coordinates()
+    chains = {key: [e] for key, e in ref.items() if e not in S.REF}
+    for es in chains.values():
+        while True:
+            try:
+                es.append(S.time_derivative(es[-1], S.REF_RATE))
+            except S.ReferenceJetTooShort:
+                break
+
+    def found(e, first):
+        return [(r, i) for r, es in chains.items() for i in range(first, len(es))
+                if sp.expand(es[i] - e) == 0]
+    # a root is no derivative of another entry
+    chains = {r: es for r, es in chains.items() if not found(es[0], 1)}
+    where = {}
+    for key, e in ref.items():
+        hits = [("jet", e)] if e in S.REF else found(e, 0)
+        if not hits:
+            raise AssertionError(f"{key} is neither a jet entry nor a derivative in a chain")
+        where[key] = hits[0]
+    return chains, where
+
+
 def sx_signals(z, jet, k, u, seed=None):
     """The :class:`~derive.sec4_tracking.Signals` of the concrete setting in CasADi SX.
 
@@ -80,45 +125,63 @@ def sx_signals(z, jet, k, u, seed=None):
         SymPy sub-expression -> SX value to use for it (e.g. ``sin(theta_r)`` -> a carry
         input) when converting the reference quantities.
 
+    Returns
+    -------
+    Signals
+        The reference normal coordinates that are not jet entries (eta_r, xi3r and their
+        derivatives, :func:`reference_chains`) are SX symbols in it.
+    (casadi.SX, casadi.SX)
+        Those symbols and their values from the jet (:func:`codegen.sx.compact` forms):
+        ``casadi.substitute`` them into what the law gives.
+
     Notes
     -----
-    :math:`\\dot e = \\frac{\\partial e}{\\partial v} \\dot v` with v = (z, jet) and
-    :math:`\\dot v` = (xi2 xi3, xi2, u1, xi4, u2, jet rates) of (30) and
-    :data:`derive.symbols.REF_RATE`, computed by ``casadi.jtimes``.  A derivative that
-    needs a jet entry beyond the jet raises :class:`derive.symbols.ReferenceJetTooShort`.
+    :math:`\\dot e = \\frac{\\partial e}{\\partial v} \\dot v` with v = (z, jet, chain
+    symbols) and :math:`\\dot v` = (xi2 xi3, xi2, u1, xi4, u2 of (30), the rates of
+    :data:`derive.symbols.REF_RATE`, the next symbol of each chain), computed by
+    ``casadi.jtimes``.  Each reference quantity is so computed once, in a compact form,
+    however often the recursion differentiates it.  A derivative that needs a jet entry
+    beyond the jet, or a chain beyond its end, raises
+    :class:`derive.symbols.ReferenceJetTooShort`.
     """
     table = {**(seed or {}), **{s: jet[i] for i, s in enumerate(S.REF)}}
-    ref = {key: to_sx(v, table) for key, v in trk.reference_normal_coordinates().items()}
-    missing = [(s, jet[i]) for i, s in enumerate(S.REF) if S.REF_RATE[s] is None]
+    chains, where = reference_chains()
+    missing = [(f"the derivative of {s}, which is not in the jet", jet[i])
+               for i, s in enumerate(S.REF) if S.REF_RATE[s] is None]
     jet_rate = [ca.SX(0) if S.REF_RATE[s] is None else jet[S.REF.index(S.REF_RATE[s])]
                 for s in S.REF]
+    csym, cval, v, vdot, sym_of = [], [], [z, jet], [], {}
+    for root, es in chains.items():
+        syms = [ca.SX.sym(f"{root}_d{i}") for i in range(len(es))]
+        missing.append((f"derivative {len(es)} of {root}, beyond the jet", syms[-1]))
+        for i, e in enumerate(es):
+            sym_of[(root, i)] = syms[i]
+        csym += syms
+        cval += [to_sx(compact(e), table) for e in es]
+        v += syms
+        vdot += syms[1:] + [ca.SX(0)]
+    ref = {key: jet[S.REF.index(w[1])] if w[0] == "jet" else sym_of[w]
+           for key, w in where.items()}
     eta_, xi1_, xi2_, xi3_, xi4_ = (z[i] for i in range(5))
     zrate = {S.eta: S.xi2 * S.xi3, S.xi1: S.xi2, S.xi2: S.u1, S.xi3: S.xi4, S.xi4: S.u2}
     if {s: zrate[s] for s in S.NORMAL} != {s: trk.CONCRETE_RATES[s] for s in S.NORMAL}:
         raise AssertionError("normal-form rates differ from derive.sec4_tracking")
     ztab = {**dict(zip(S.NORMAL, (z[i] for i in range(5)))), S.u1: u[0], S.u2: u[1]}
     rates = [to_sx(trk.CONCRETE_RATES[s], ztab) for s in S.NORMAL]
-    # seeded sub-expressions of the jet (e.g. sin(theta_r) as a carry input) are variables
-    # too, with their rates from the derivation
-    v, vdot = [z, jet], rates + jet_rate
-    for e, val in (seed or {}).items():
-        if e.free_symbols <= set(S.REF):
-            v.append(val)
-            vdot.append(to_sx(S.time_derivative(e, S.REF_RATE), table))
-    v, vdot = ca.vertcat(*v), ca.vertcat(*vdot)
+    v, vdot = ca.vertcat(*v), ca.vertcat(*rates, *jet_rate, *vdot)
 
     def dt(e):
-        for s, sym in missing:
+        for what, sym in missing:
             if ca.depends_on(e, sym):
-                raise S.ReferenceJetTooShort(
-                    f"d/dt needs the derivative of {s}, which is not in the jet")
+                raise S.ReferenceJetTooShort(f"d/dt needs {what}")
         return ca.jtimes(e, v, vdot)
 
     e_eta = eta_ - ref["eta_r"]
-    return trk.Signals(eta_e=e_eta, xi1e=xi1_ - ref["xi1r"], xi2e=xi2_ - ref["xi2r"],
-                       xi3e=xi3_ - ref["xi3r"], xi4e=xi4_ - ref["xi4r"], xi2r=ref["xi2r"],
-                       xi3r=ref["xi3r"], u1r=ref["u1r"], u2r=ref["u2r"],
-                       eta_e_dot_actual=dt(e_eta), dt=dt, alg=_algebra(k, u))
+    s = trk.Signals(eta_e=e_eta, xi1e=xi1_ - ref["xi1r"], xi2e=xi2_ - ref["xi2r"],
+                    xi3e=xi3_ - ref["xi3r"], xi4e=xi4_ - ref["xi4r"], xi2r=ref["xi2r"],
+                    xi3r=ref["xi3r"], u1r=ref["u1r"], u2r=ref["u2r"],
+                    eta_e_dot_actual=dt(e_eta), dt=dt, alg=_algebra(k, u))
+    return s, (ca.vertcat(*csym), ca.vertcat(*cval))
 
 
 @functools.lru_cache(maxsize=None)
@@ -135,13 +198,17 @@ def controller_sx(variant):
     Notes
     -----
     :math:`\\tau = \\beta(x)^{-1}(u - \\alpha(x))` (23), u = (u1, u2) of (39), (54) from
-    :func:`derive.sec4_tracking.backstepping` on :func:`sx_signals`, z = T(x) (27).
+    :func:`derive.sec4_tracking.backstepping` on :func:`sx_signals`, z = T(x) (27).  The
+    factors of (23) are converted as they are written, T(x) and alpha in their
+    :func:`codegen.sx.compact` form: W = u - alpha, then the sum s and the difference d of
+    the wheel torques beta^-1 W (force and moment, each compacted as one expression in W),
+    tau = ((s + d) / 2, (s - d) / 2).
     """
     x, ref, p, k = (ca.SX.sym(n, m) for n, m in (("x", 5), ("ref", 10), ("p", 5), ("k", 5)))
     z, u = ca.SX.sym("z", 5), ca.SX.sym("u", 2)
     c = ca.SX.sym("carry", len(CARRY))
     seed = {e: c[i] for i, e in enumerate(CARRY)}
-    s = sx_signals(z, ref, k, u, seed)
+    s, (csym, cval) = sx_signals(z, ref, k, u, seed)
     law = trk.backstepping(s, variant)
     diag = {"D": law["D"], "xi1e": s.xi1e, "z1": law["z1"], "z2": law["z2"], "z3": law["z3"],
             "eta_e": s.eta_e, "V": law["V"]}
@@ -149,14 +216,19 @@ def controller_sx(variant):
         raise AssertionError("diagnostics order differs from derive.sec4_tracking")
     xtab = {**seed, **dict(zip(S.STATE, (x[i] for i in range(5)))),
             **dict(zip(S.PARAMS, (p[i] for i in range(5))))}
-    Tx = ca.vertcat(*[to_sx(e, dict(xtab)) for e in nf.diffeomorphism()])
+    Tx = ca.vertcat(*[to_sx(compact(e), xtab) for e in nf.diffeomorphism()])
     uvec = ca.vertcat(law["u1"], law["u2"])
     dvec = ca.vertcat(*diag.values())
-    uvec, dvec = ca.substitute([uvec, dvec], [z], [Tx])
+    uvec, dvec = ca.substitute([uvec, dvec], [z, csym], [Tx, cval])
     alpha, beta = nf.alpha_beta()
-    fb = beta.inv() * (sp.Matrix([S.u1, S.u2]) - alpha)
-    ftab = {**xtab, S.u1: uvec[0], S.u2: uvec[1]}
-    tau = ca.vertcat(*[to_sx(e, ftab) for e in fb])
+    binv = beta.inv()
+    # W = u - alpha as symbols of their own in the torques
+    W = sp.symbols("W0:2", real=True)
+    for j in range(2):
+        xtab[W[j]] = uvec[j] - to_sx(compact(sp.factor(alpha[j])), xtab)
+    row = [sum(binv[i, j] * W[j] for j in range(2)) for i in range(2)]
+    sd = [to_sx(compact(row[0] + row[1]), xtab), to_sx(compact(row[0] - row[1]), xtab)]
+    tau = ca.vertcat((sd[0] + sd[1]) / 2, (sd[0] - sd[1]) / 2)
     return {"inputs": (x, ref, p, k), "carry": c, "tau": tau, "diag": dvec}
 
 
@@ -309,6 +381,20 @@ def propagating_inputs(f, outputs):
     return found
 
 
+def reads_before_writes(f, port):
+    """True when ``f`` reads every input entry it uses before its first write to output
+    ``port`` (CasADi's C follows the instruction order).
+
+    The controllers' entry points let the law kernel write the diagnostics into the
+    caller's array, which may alias x or ref; that is safe exactly when this holds for the
+    diagnostics port.
+    """
+    reads = [i for i in range(f.n_instructions()) if f.instruction_id(i) == ca.OP_INPUT]
+    writes = [i for i in range(f.n_instructions()) if f.instruction_id(i) == ca.OP_OUTPUT
+              and f.instruction_output(i)[0] == port]
+    return not writes or not reads or max(reads) < min(writes)
+
+
 def unchecked_entries(spec):
     """Entries of x and ref of the controller ``spec`` that need a finiteness test of their own.
 
@@ -337,5 +423,6 @@ def unchecked_entries(spec):
             if (port.name, i) not in seen]
 
 
-__all__ = ["CARRY", "VARIANT_OF", "den_function", "propagating_inputs", "unchecked_entries",
-           "sx_signals", "controller_sx", "kernels", "kernels_for"]
+__all__ = ["CARRY", "VARIANT_OF", "den_function", "propagating_inputs", "reads_before_writes",
+           "unchecked_entries",
+           "reference_chains", "sx_signals", "controller_sx", "kernels", "kernels_for"]

@@ -3,7 +3,7 @@
  * wmr_T: Diffeomorphism z = T(x).
  * Equations: eq. (27).
  * Precision: double.
- * CasADi work sizes: sz_arg 2, sz_res 1, sz_iw 0, sz_w 10; SX instructions: _kernel 31.
+ * CasADi work sizes: sz_arg 2, sz_res 1, sz_iw 0, sz_w 11; SX instructions: _kernel 30.
  */
 #include <math.h>
 
@@ -12,38 +12,37 @@
 /* ---- CasADi kernels of T (eq. (27)); arg/res/iw/w convention, generated */
 static int wmr_T_kernel(const double** arg, double** res, int* iw, double* w, int mem) {
   (void)iw; (void)w; (void)mem;
-  double a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
-  a0=arg[0][0];
-  a1=arg[0][2];
-  a2=sin(a1);
-  a3=(a0*a2);
-  a4=arg[0][1];
-  a5=cos(a1);
-  a6=(a4*a5);
-  a3=(a3-a6);
-  res[0][0]=a3;
-  res[0][1]=a1;
-  a1=5.0000000000000000e-01;
-  a6=arg[1][0];
-  a1=(a1*a6);
-  a6=arg[1][1];
-  a1=(a1/a6);
-  a7=arg[0][3];
-  a8=arg[0][4];
-  a9=(a7-a8);
-  a9=(a1*a9);
-  res[0][2]=a9;
-  a0=(a0*a5);
-  a4=(a4*a2);
-  a0=(a0+a4);
-  res[0][3]=a0;
-  a0=(a8+a7);
-  a6=(a6*a0);
-  a8=(a8-a7);
-  a8=(a8*a3);
-  a6=(a6+a8);
-  a1=(a1*a6);
-  res[0][4]=a1;
+  double a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
+  a00=arg[0][0];
+  a01=arg[0][2];
+  a02=sin(a01);
+  a03=(a00*a02);
+  a04=arg[0][1];
+  a05=cos(a01);
+  a06=(a04*a05);
+  a03=(a03-a06);
+  res[0][0]=a03;
+  res[0][1]=a01;
+  a01=5.0000000000000000e-01;
+  a06=arg[1][0];
+  a01=(a01*a06);
+  a06=arg[1][1];
+  a01=(a01/a06);
+  a07=arg[0][3];
+  a08=arg[0][4];
+  a09=(a07-a08);
+  a10=(a01*a09);
+  res[0][2]=a10;
+  a00=(a00*a05);
+  a04=(a04*a02);
+  a00=(a00+a04);
+  res[0][3]=a00;
+  a08=(a08+a07);
+  a06=(a06*a08);
+  a09=(a09*a03);
+  a06=(a06-a09);
+  a01=(a01*a06);
+  res[0][4]=a01;
   return 0;
 }
 

@@ -3,7 +3,7 @@
  * wmr_approach_plan: Plan of a turn - drive - turn approach to a goal pose within the tracking mode's limits (extension, not in the paper).
  * Equations: posture under limits (extension, derive/ext_track.py).
  * Precision: double.
- * CasADi work sizes: sz_arg 4, sz_res 2, sz_iw 0, sz_w 13; SX instructions: _kernel 98.
+ * CasADi work sizes: sz_arg 4, sz_res 2, sz_iw 0, sz_w 13; SX instructions: _kernel 96.
  */
 #include <math.h>
 
@@ -37,55 +37,53 @@ static int wmr_approach_plan_kernel(const double** arg, double** res, int* iw, d
   a07=1.5707963267948966e+00;
   a08=arg[3][0];
   a03=(a03-a08);
-  a03=(a07*a03);
-  a03=(a03-a02);
+  a09=(a07*a03);
+  a09=(a09-a02);
   a06=atan2(a06,a05);
-  a03=(a03+a06);
-  a05=sin(a03);
-  a03=cos(a03);
-  a05=atan2(a05,a03);
-  a03=(a04*a05);
-  res[0][3]=a03;
-  a09=(a08*a01);
-  a05=(a03-a05);
-  a05=cos(a05);
-  a09=(a09*a05);
-  res[0][4]=a09;
-  a09=arg[1][2];
-  a09=(a02-a09);
-  a09=(a09+a03);
-  a03=sin(a09);
-  a03=(-a03);
+  a09=(a09+a06);
+  a05=sin(a09);
   a09=cos(a09);
-  a03=atan2(a03,a09);
-  res[0][5]=a03;
-  a09=4.;
+  a05=atan2(a05,a09);
+  a09=(a04*a05);
+  res[0][3]=a09;
+  a10=(a08*a01);
+  a05=(a09-a05);
+  a05=cos(a05);
+  a10=(a10*a05);
+  res[0][4]=a10;
+  a10=arg[1][2];
+  a10=(a02-a10);
+  a10=(a10+a09);
+  a09=sin(a10);
+  a09=(-a09);
+  a10=cos(a10);
+  a09=atan2(a09,a10);
+  res[0][5]=a09;
+  a10=4.;
   a05=arg[2][1];
-  a10=(a09/a05);
+  a11=(a10/a05);
   a02=(a02-a06);
-  a06=-1.;
-  a06=(a06+a08);
-  a07=(a07*a06);
-  a02=(a02+a07);
+  a07=(a07*a03);
+  a02=(a02-a07);
   a07=sin(a02);
   a07=(-a07);
   a02=cos(a02);
   a07=atan2(a07,a02);
   a02=fabs(a07);
-  a10=(a10*a02);
-  a10=(a10*a04);
-  a06=3.5449077018110318e+00;
-  a11=arg[2][3];
-  a11=sqrt(a11);
-  a12=(a06/a11);
+  a11=(a11*a02);
+  a11=(a11*a04);
+  a03=3.5449077018110318e+00;
+  a06=arg[2][3];
+  a06=sqrt(a06);
+  a12=(a03/a06);
   a02=sqrt(a02);
   a12=(a12*a02);
   a02=sqrt(a04);
   a12=(a12*a02);
-  a10=fmax(a10,a12);
-  res[0][6]=a10;
+  a11=fmax(a11,a12);
+  res[0][6]=a11;
   a12=arg[2][0];
-  a12=(a09/a12);
+  a12=(a10/a12);
   a12=(a12*a01);
   a04=(a04*a07);
   a04=(a04-a07);
@@ -95,7 +93,7 @@ static int wmr_approach_plan_kernel(const double** arg, double** res, int* iw, d
   a12=(a12*a08);
   a04=arg[2][2];
   a04=sqrt(a04);
-  a04=(a06/a04);
+  a04=(a03/a04);
   a00=sqrt(a00);
   a00=sqrt(a00);
   a04=(a04*a00);
@@ -103,17 +101,17 @@ static int wmr_approach_plan_kernel(const double** arg, double** res, int* iw, d
   a04=(a04*a08);
   a12=fmax(a12,a04);
   res[0][7]=a12;
-  a09=(a09/a05);
-  a03=fabs(a03);
-  a09=(a09*a03);
-  a06=(a06/a11);
-  a03=sqrt(a03);
-  a06=(a06*a03);
-  a09=fmax(a09,a06);
-  res[0][8]=a09;
-  a09=(a09+a10);
-  a09=(a09+a12);
-  res[1][0]=a09;
+  a10=(a10/a05);
+  a09=fabs(a09);
+  a10=(a10*a09);
+  a03=(a03/a06);
+  a09=sqrt(a09);
+  a03=(a03*a09);
+  a10=fmax(a10,a03);
+  res[0][8]=a10;
+  a10=(a10+a11);
+  a10=(a10+a12);
+  res[1][0]=a10;
   return 0;
 }
 

@@ -3,7 +3,7 @@
  * wmr_plant: Plant of the WMR: kinematics (8) cascaded with dynamics (12).
  * Equations: eq. (8), (12), (13).
  * Precision: double.
- * CasADi work sizes: sz_arg 3, sz_res 1, sz_iw 0, sz_w 12; SX instructions: _kernel 60.
+ * CasADi work sizes: sz_arg 3, sz_res 1, sz_iw 0, sz_w 13; SX instructions: _kernel 59.
  */
 #include <math.h>
 
@@ -15,6 +15,7 @@ static double wmr_plant_sq(double x) { return x*x;}
 static int wmr_plant_kernel(const double** arg, double** res, int* iw, double* w, int mem) {
   (void)iw; (void)w; (void)mem;
   double a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  double a12;
   a00=5.0000000000000000e-01;
   a01=arg[2][0];
   a00=(a00*a01);
@@ -35,45 +36,44 @@ static int wmr_plant_kernel(const double** arg, double** res, int* iw, double* w
   a00=(a00*a05);
   res[0][2]=a00;
   a00=arg[1][1];
-  a05=arg[2][3];
-  a00=(a00/a05);
-  a06=arg[2][2];
+  a06=arg[2][3];
   a00=(a00/a06);
-  a07=wmr_plant_sq(a01);
+  a07=arg[2][2];
   a00=(a00/a07);
+  a08=wmr_plant_sq(a01);
+  a00=(a00/a08);
   a04=wmr_plant_sq(a04);
-  a08=(a06*a04);
-  a09=(a05-a08);
-  a10=(a00*a09);
-  a11=arg[1][0];
-  a11=(a11/a05);
-  a11=(a11/a06);
-  a11=(a11/a07);
-  a08=(a05+a08);
-  a07=(a11*a08);
-  a10=(a10+a07);
-  a07=-2.5000000000000000e-01;
-  a06=arg[2][4];
-  a07=(a07*a06);
-  a07=(a07*a01);
-  a07=(a07/a05);
-  a07=(a07/a04);
-  a04=(a02-a03);
-  a07=(a07*a04);
-  a04=(a02*a08);
-  a05=(a03*a09);
-  a04=(a04-a05);
-  a04=(a07*a04);
-  a10=(a10+a04);
-  res[0][3]=a10;
-  a00=(a00*a08);
-  a11=(a11*a09);
-  a00=(a00+a11);
-  a02=(a02*a09);
-  a03=(a03*a08);
+  a09=(a07*a04);
+  a10=(a06-a09);
+  a11=(a00*a10);
+  a12=arg[1][0];
+  a12=(a12/a06);
+  a12=(a12/a07);
+  a12=(a12/a08);
+  a09=(a06+a09);
+  a08=(a12*a09);
+  a11=(a11+a08);
+  a08=-2.5000000000000000e-01;
+  a07=arg[2][4];
+  a08=(a08*a07);
+  a08=(a08*a01);
+  a08=(a08/a06);
+  a08=(a08/a04);
+  a08=(a08*a05);
+  a05=(a02*a09);
+  a04=(a03*a10);
+  a05=(a05-a04);
+  a05=(a08*a05);
+  a11=(a11-a05);
+  res[0][3]=a11;
+  a00=(a00*a09);
+  a12=(a12*a10);
+  a00=(a00+a12);
+  a02=(a02*a10);
+  a03=(a03*a09);
   a02=(a02-a03);
-  a07=(a07*a02);
-  a00=(a00+a07);
+  a08=(a08*a02);
+  a00=(a00-a08);
   res[0][4]=a00;
   return 0;
 }

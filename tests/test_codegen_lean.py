@@ -3,6 +3,7 @@ CasADi derivatives) against the SymPy derivation, the source of truth."""
 import casadi as ca
 import numpy as np
 import pytest
+import sympy as sp
 
 from codegen import lean, sampling
 from codegen.sx import function_to_casadi
@@ -134,12 +135,47 @@ def test_unchecked_entries():
 
 def test_derivative_beyond_the_jet_is_refused():
     z, jet, k, u = ca.SX.sym("z", 5), ca.SX.sym("j", 10), ca.SX.sym("k", 5), ca.SX.sym("u", 2)
-    s = lean.sx_signals(z, jet, k, u)
+    s, (csym, cval) = lean.sx_signals(z, jet, k, u)
     with pytest.raises(S.ReferenceJetTooShort):
         s.dt(jet[S.REF.index(S.thr_ddd)])
     # one level below the end of the jet is fine: d/dt theta_r'' = theta_r'''
     d = s.dt(jet[S.REF.index(S.thr_dd)])
     assert ca.is_equal(ca.simplify(d - jet[S.REF.index(S.thr_ddd)]), ca.SX(0))
+    # the chains of the reference normal coordinates end where the jet does: u2r is
+    # d^2/dt^2 xi3r (x_r'', y_r''), its derivative would need x_r''', y_r'''
+    with pytest.raises(S.ReferenceJetTooShort):
+        s.dt(s.u2r)
+    # within a chain the derivative is the next symbol: d/dt xi3r = xi4r
+    assert ca.is_equal(ca.simplify(s.dt(s.xi3r) - csym[4]), ca.SX(0))
+
+
+def test_reference_chains_are_the_derivation_s_reference_coordinates():
+    """The chain symbols stand for the reference normal coordinates of
+    derive.sec4_tracking and their time derivatives: every entry is found (the jet entries
+    as themselves), each chain element is the derivative of the one before, and the values
+    substituted for the symbols agree with those expressions at random jets."""
+    chains, where = lean.reference_chains()
+    ref = trk.reference_normal_coordinates()
+    assert set(where) == set(ref)
+    assert list(chains) == ["eta_r", "xi3r"]
+    for key, (root, i) in where.items():
+        got = i if root == "jet" else chains[root][i]
+        assert sp.expand(got - ref[key]) == 0, key
+    for es in chains.values():
+        assert len(es) == 3
+        for a, b in zip(es, es[1:]):
+            assert sp.expand(S.time_derivative(a, S.REF_RATE) - b) == 0
+    z, jet, k, u = ca.SX.sym("z", 5), ca.SX.sym("j", 10), ca.SX.sym("k", 5), ca.SX.sym("u", 2)
+    _, (csym, cval) = lean.sx_signals(z, jet, k, u)
+    f = ca.Function("f", [jet], [cval])
+    exprs = [e for es in chains.values() for e in es]
+    assert csym.numel() == len(exprs)
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        j = rng.uniform(-3, 3, 10)
+        vals = np.asarray(f(j)).ravel()
+        want = [float(e.subs(dict(zip(S.REF, j)))) for e in exprs]
+        np.testing.assert_allclose(vals, want, rtol=1e-12, atol=1e-12)
 
 
 def test_ports_are_checked():
@@ -171,3 +207,16 @@ def test_the_law_reads_theta_r_from_its_own_port_and_ref_is_not_copied():
         cpost.move_input(k, 1, 7, 5)                 # no such read
     with pytest.raises(cpost.UnexpectedCasadiOutput):
         cpost.move_input(k + "a3=arg[5][1];\n", 1, 6, 5)   # the port is taken
+
+
+def test_reads_before_writes():
+    """The law kernels read every input before their first write to diag (the entry
+    points let them write it in place); a function that reads after a write is told."""
+    for v in VARIANTS:
+        assert lean.reads_before_writes(_kernels(v)["full"], 1)
+    a, b = ca.SX.sym("a"), ca.SX.sym("b")
+    late = ca.Function("late", [a, b], [a * 2, a * b])   # output 0 before b is read
+    order = [late.instruction_id(i) for i in range(late.n_instructions())]
+    if order.index(ca.OP_OUTPUT) < max(i for i, op in enumerate(order) if op == ca.OP_INPUT):
+        assert not lean.reads_before_writes(late, 0)
+    assert lean.reads_before_writes(late, 1)
