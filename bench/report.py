@@ -100,7 +100,8 @@ def _steps(c):
     lines = ["## Step functions and the direct CasADi construction", "",
              "The step functions on a context made once per input row by `wmr_init` (the "
              "context's check word, theta_r wrap, singularity test, output check, x and ref "
-             "tested after a failed evaluation; the law of the lean graph `codegen/lean.py`; "
+             "tested after a failed evaluation in the double build with diag NULL and first "
+             "otherwise; the law of the lean graph `codegen/lean.py`; "
              "in the double build the sines and cosines of `codegen/c/sincos.c.in`). Reference "
              "**(c) direct**: `bench/direct.py`, the same law built by hand straight in CasADi "
              "SX (virtual-control derivatives by `jtimes`, outputs tau and D, no checks, no "

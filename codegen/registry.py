@@ -171,6 +171,9 @@ def cfunction(spec):
     from . import lean
     if spec.name in lean.VARIANT_OF:
         kern = lean.kernels_for(spec)
+        if not lean.reads_before_writes(kern["full"], 1):
+            raise ValueError(f"{spec.name}: the law kernel reads an input after writing diag, "
+                             "which the entry points write in place")
         j, i = _den_position(spec)
         return CFunction(spec, kern["fun"], kern["den"], j, i, kern["full"], kern["guard"])
     fun = _cse_function(function_to_casadi(spec))
@@ -249,26 +252,47 @@ def _carry_fields(spec, real, pfx):
     pre = ""
     if unchecked:
         test = " && ".join(f"isfinite({port}[{i}])" for port, i in unchecked)
-        pre = (f"  }} else if (!({test})) {{\n"
+        pre = (f"  if (!({test})) {{\n"
                "    /* entries whose non-finite value need not reach tau, D or N */\n"
-               "    status = WMR_E_NONFINITE_INPUT;\n")
+               f"    return {pfx}refuse(tau, diag, WMR_E_NONFINITE_INPUT);\n"
+               "  }\n")
     proven = "every entry of x and ref" + (
         " but " + ", ".join(f"{p}[{i}]" for p, i in unchecked) if unchecked else "")
     parts = _sections("ctrl_precision.c.in", pfx=pfx, NX=spec.inputs[0].size,
                       NREF=spec.inputs[1].size, **_heading_fields(real))
-    # the pure function: in the double build p and k first (their validity is checked before
-    # anything divides by them), x and ref like the step; in the float build all four first
-    tested = spec.inputs[2:] if real == "double" else spec.inputs
-    finite_params = " && ".join([f"{pfx}all_finite({pt.name}, {pt.size})" for pt in tested]
-                                + [f"isfinite({port}[{i}])" for port, i in unchecked
-                                   if real == "double"])
-    thr_setup, carry_setup, recheck = (parts[f"{n}_{real}"].rstrip("\n")
-                                       for n in ("thr", "carry", "recheck"))
-    recheck = recheck + "\n" if recheck else ""
+    # the pure function: p and k first (their validity is checked before anything divides
+    # by them) and the entries the law need not carry; x and ref where the law tests them
+    finite_params = " && ".join([f"{pfx}all_finite({pt.name}, {pt.size})"
+                                 for pt in spec.inputs[2:]]
+                                + [f"isfinite({port}[{i}])" for port, i in unchecked])
+    thr_setup, carry_setup = (parts[f"{n}_{real}"].rstrip("\n") for n in ("thr", "carry"))
     return {"NCARRY": len(lean.CARRY), "thr_setup": thr_setup, "carry_setup": carry_setup,
-            "finite_params": finite_params, "pure_recheck": recheck,
+            **_law_test_fields(real, pfx, spec, proven),
+            "finite_params": finite_params,
             "carry_doc": "sin, cos of theta and of theta_r", "precheck_branch": pre,
             "proven": proven}
+
+
+def _law_test_fields(real, pfx, spec, proven):
+    """Where the lean controllers' evaluation tests x and ref (codegen/c/ctrl.c.in): before
+    it with diag (the kernel writes diag in place) and always in the float build (one copy
+    of the test: Cortex-M4F text); in the double build without diag only after a failure
+    (:func:`codegen.lean.unchecked_entries`: the status is the same)."""
+    test = (f"!({pfx}all_finite(x, {spec.inputs[0].size}) && "
+            f"{pfx}all_finite(ref, {spec.inputs[1].size}))")
+    if real != "double":
+        return {"test_first": "",
+                "test_after": "",
+                "test_doc": " * x and ref are tested before the evaluation (float build: one "
+                            "copy of the test)."}
+    return {"test_first": "diag != 0 && ",
+            "test_after": (f"    if (status != WMR_OK && diag == 0\n        && {test}) {{\n"
+                           "      status = WMR_E_NONFINITE_INPUT;\n    }\n"),
+            "test_doc": (" * x and ref are tested before the evaluation with diag, otherwise "
+                         "only when it fails: a\n * NaN or an infinity in " + proven
+                         + " makes tau, D or N non-finite\n * "
+                         "(codegen.lean.unchecked_entries proves it on the graph), so the "
+                         "status is the same\n * as with the test first.")}
 
 
 def _heading_fields(real):
@@ -591,7 +615,7 @@ class GenerateContext:
                           fabs="fabs" if real == "double" else "fabsf",
                           step_proto=cf.step_prototype(real), NX=spec.inputs[0].size,
                           NREF=spec.inputs[1].size, **_heading_fields(real),
-                          tau_finite=_all_finite(real, pfx, (("out_tau", tau.size),)))
+                          tau_finite=_all_finite(real, pfx, (("out", tau.size),)))
             fields["arg_rest"] = fields["arg_rest"].replace("    arg", "  arg")
             entry = _template("ctrl.c.in").substitute(fields)
         else:

@@ -11,8 +11,9 @@
  *    the *_step functions check only what changes per call; stateful modes keep their state
  *    in a caller-owned wmr_state (wmr_state_init); the pure functions (all arguments every
  *    call) stay;
- *  - plain arrays of the documented sizes; outputs are written only after all work is done,
- *    from internal temporaries, so an output may alias an input;
+ *  - plain arrays of the documented sizes; an output is written only after every input
+ *    has been read (from internal temporaries, or, for the controllers' diag, by a kernel
+ *    that reads all its inputs first), so an output may alias an input;
  *  - return an int status (WMR_OK = 0); on any non-zero status the outputs are safe
  *    (zeros; see the controller notes for diag);
  *  - reentrant: no global or static mutable state, no heap, fixed-size stack work arrays;

@@ -382,104 +382,116 @@ static void wmr_ctrl_exact_sincos(const double x[2], double sc[4])
 
 /* ---- entry points (hand-written template codegen/c/ctrl.c.in; no formulas) */
 
-/* The law with its singularity test, for an initialised p, k (x and ref finite or not: a
- * NaN or an infinity gives a failure status, the caller tells which).
+/* a refused call: zeros in the outputs given (a NULL one is skipped), the status returned.
+ * Kept out of line with GCC and Clang (noinline): otherwise its stores are copied
+ * onto every failure path of the law (70 B more of Cortex-M4F text). */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static int wmr_ctrl_exact_refuse(double *tau, double *diag, int status)
+{
+  wmr_ctrl_exact_put(tau, 0, 2, 0);
+  wmr_ctrl_exact_put(diag, 0, 7, 0);
+  return status;
+}
+
+/* The one evaluation of the step and the pure function, for an initialised p, k: the law
+ * with its singularity test, then the outputs.
  * Refuses (WMR_E_SINGULAR) only where phi2 = -N / D of (43) is undefined or beyond
  * WMR_PHI2_MAX: D or N not finite, |N| > WMR_PHI2_MAX |D| (no division), or D = 0
- * (N/0 or 0/0).  Outputs written only on success; den = D when computed.
- * out_diag NULL: the kernel skips the diagnostics (what only they need is not computed). */
-static int wmr_ctrl_exact_eval(const double *x, const double *ref, const double *p, const double *k,
-                      double out_tau[2], double *out_diag, double *den)
+ * (N/0 or 0/0).
+ * x and ref are tested before the evaluation with diag, otherwise only when it fails: a
+ * NaN or an infinity in every entry of x and ref makes tau, D or N non-finite
+ * (codegen.lean.unchecked_entries proves it on the graph), so the status is the same
+ * as with the test first.
+ * diag NULL: the kernel skips the diagnostics (what only they need is not computed).
+ * diag given: the kernel writes it in place (it reads every input before its first write
+ * to diag, which codegen checks); zeros and D on a failure.  tau goes to the caller's array
+ * at the end (it may alias x or ref); the frame holds 8 B of results (the guard's D and N,
+ * then tau). */
+static int wmr_ctrl_exact_law(const double *x, const double *ref, const double *p, const double *k,
+                     double *tau, double *diag)
 {
-  const double *arg[6];
-  double *res[2];
-  int iw[1] = {0};
-  double w[1] = {0};
-  double dn[2] = {0};
-  double cs[4];
-  /* theta_r in the representation nearest theta, heading error in (-pi, pi]: the law
-   * depends on the heading only through theta - theta_r and sin, cos of theta (records P4,
-   * P5), so any representation of theta or theta_r gives the same torques.  The kernels
-   * read theta_r from arg[5] (codegen moves their reads of ref[WMR_REF_THETA] there), the
-   * rest of ref as given: nothing copied.  A NaN or an infinity stays one. */
-  double e = x[WMR_X_THETA] - ref[WMR_REF_THETA];
-  double thr = ref[WMR_REF_THETA];
-  if (!(e > -3.141592653589793 && e <= 3.141592653589793)) {
-    thr += 6.283185307179586 * ceil(e / 6.283185307179586 - (double)0.5);
+  double out[2] = {0};
+  double den = 0;
+  int status = WMR_OK;
+  if (diag != 0 && !(wmr_ctrl_exact_all_finite(x, 5) && wmr_ctrl_exact_all_finite(ref, 10))) {
+    status = WMR_E_NONFINITE_INPUT;
+  } else {
+    const double *arg[6];
+    double *res[2];
+    int iw[1] = {0};
+    double w[1] = {0};
+    double cs[4];
+    /* theta_r in the representation nearest theta, heading error in (-pi, pi]: the law
+     * depends on the heading only through theta - theta_r and sin, cos of theta (records
+     * P4, P5), so any representation of theta or theta_r gives the same torques.  The
+     * kernels read theta_r from arg[5] (codegen moves their reads of ref[WMR_REF_THETA]
+     * there), the rest of ref as given: nothing copied.  A NaN or an infinity stays one. */
+    double e = x[WMR_X_THETA] - ref[WMR_REF_THETA];
+    double thr = ref[WMR_REF_THETA];
+    if (!(e > -3.141592653589793 && e <= 3.141592653589793)) {
+      thr += 6.283185307179586 * ceil(e / 6.283185307179586 - (double)0.5);
+    }
+    /* the carry: sin, cos of theta and of theta_r, computed once for the guard and the law */
+    {
+      const double ang[2] = {x[WMR_X_THETA], thr};
+      wmr_ctrl_exact_sincos(ang, cs);
+    }
+    arg[0] = x;
+    arg[1] = ref;
+    arg[2] = p;
+    arg[3] = k;
+    arg[4] = cs;
+    arg[5] = &thr;
+    /* the denominator D and the numerator N of phi2 alone, before anything divides by D */
+    res[0] = out;
+    res[1] = 0;
+    (void)wmr_ctrl_exact_kernel_den(arg, res, iw, w, 0);
+    den = isfinite(out[0]) ? out[0] : 0;
+    /* D = 0: phi2 = N/0 or 0/0 */
+    if (!isfinite(out[0]) || !isfinite(out[1])
+        || fabs(out[1]) > (double)(WMR_PHI2_MAX) * fabs(out[0]) || !(fabs(out[0]) > 0)) {
+      status = WMR_E_SINGULAR;
+    } else {
+      res[0] = out;
+      res[1] = diag;
+      (void)wmr_ctrl_exact_kernel(arg, res, iw, w, 0);
+      if (!(isfinite((out[0] - out[0]) + (out[1] - out[1]))) || (diag != 0 && !wmr_ctrl_exact_all_finite(diag, 7))) {
+        status = WMR_E_NONFINITE_OUTPUT;
+      }
+    }
+    if (status != WMR_OK && diag == 0
+        && !(wmr_ctrl_exact_all_finite(x, 5) && wmr_ctrl_exact_all_finite(ref, 10))) {
+      status = WMR_E_NONFINITE_INPUT;
+    }
   }
-  /* the carry: sin, cos of theta and of theta_r, computed once for the guard and the law */
-  {
-    const double ang[2] = {x[WMR_X_THETA], thr};
-    wmr_ctrl_exact_sincos(ang, cs);
+  if (status != WMR_OK) {
+    (void)wmr_ctrl_exact_refuse(tau, diag, status);
+    if (diag != 0) {
+      diag[0] = den;
+    }
+    return status;
   }
-  arg[0] = x;
-  arg[1] = ref;
-  arg[2] = p;
-  arg[3] = k;
-  arg[4] = cs;
-  arg[5] = &thr;
-  /* the denominator D and the numerator N of phi2 alone, before anything divides by D */
-  res[0] = dn;
-  res[1] = 0;
-  (void)wmr_ctrl_exact_kernel_den(arg, res, iw, w, 0);
-  *den = isfinite(dn[0]) ? dn[0] : 0;
-  if (!isfinite(dn[0]) || !isfinite(dn[1])) {
-    return WMR_E_SINGULAR;
-  }
-  /* D = 0: phi2 = N/0 or 0/0 */
-  if (fabs(dn[1]) > (double)(WMR_PHI2_MAX) * fabs(dn[0]) || !(fabs(dn[0]) > 0)) {
-    return WMR_E_SINGULAR;
-  }
-  res[0] = out_tau;
-  res[1] = out_diag;
-  (void)wmr_ctrl_exact_kernel(arg, res, iw, w, 0);
-  if (!(isfinite((out_tau[0] - out_tau[0]) + (out_tau[1] - out_tau[1])))
-      || (out_diag != 0 && !wmr_ctrl_exact_all_finite(out_diag, 7))) {
-    return WMR_E_NONFINITE_OUTPUT;
-  }
+  wmr_ctrl_exact_put(tau, out, 2, 1);
   return WMR_OK;
 }
 
 int wmr_ctrl_exact_step(const wmr_ctx *ctx, const double x[5], const double ref[10], double tau[2], double *diag)
 {
-  double out_tau[2] = {0};
-  double out_diag[7] = {0};
-  double den = 0;
-  int status;
   if (ctx == 0 || ctx->chk[0] != wmr_ctrl_exact_law_word(ctx) || x == 0 || ref == 0 || tau == 0) {
-    status = WMR_E_BAD_CTX;
-  } else {
-    /* x and ref are tested only when the evaluation fails: a NaN or an infinity in
-     * every entry of x and ref makes tau, D or N non-finite
-     * (codegen.lean.unchecked_entries proves it on the graph), so the status is the
-     * same as with the test first */
-    status = wmr_ctrl_exact_eval(x, ref, ctx->p, ctx->k, out_tau, diag != 0 ? out_diag : 0, &den);
-    if (status != WMR_OK && !(wmr_ctrl_exact_all_finite(x, 5) && wmr_ctrl_exact_all_finite(ref, 10))) {
-      status = WMR_E_NONFINITE_INPUT;
-      den = 0;
-    }
+    return wmr_ctrl_exact_refuse(tau, diag, WMR_E_BAD_CTX);
   }
-  if (tau != 0) {
-    wmr_ctrl_exact_put(tau, out_tau, 2, status == WMR_OK);
-  }
-  if (diag != 0) {
-    wmr_ctrl_exact_put(diag, out_diag, 7, status == WMR_OK);
-    if (status != WMR_OK) {
-      diag[0] = den;
-    }
-  }
-  return status;
+  return wmr_ctrl_exact_law(x, ref, ctx->p, ctx->k, tau, diag);
 }
 
 int wmr_ctrl_exact(const double x[5], const double ref[10], const double p[5], const double k[5], double tau[2], double diag[7])
 {
-  double out_tau[2] = {0};
-  double out_diag[7] = {0};
-  double den = 0;
-  int status = WMR_OK;
+  int status;
   if (x == 0 || ref == 0 || p == 0 || k == 0 || tau == 0 || diag == 0) {
-    status = WMR_E_BAD_CTX;
-  } else if (!(wmr_ctrl_exact_all_finite(p, 5) && wmr_ctrl_exact_all_finite(k, 5))) {
+    return wmr_ctrl_exact_refuse(tau, diag, WMR_E_BAD_CTX);
+  }
+  if (!(wmr_ctrl_exact_all_finite(p, 5) && wmr_ctrl_exact_all_finite(k, 5))) {
     status = WMR_E_NONFINITE_INPUT;
   } else if (!(p[0] > 0 &&
                p[1] > 0 &&
@@ -493,20 +505,12 @@ int wmr_ctrl_exact(const double x[5], const double ref[10], const double p[5], c
                k[4] > 0)) {
     status = WMR_E_BAD_PARAM;
   } else {
-    status = wmr_ctrl_exact_eval(x, ref, p, k, out_tau, out_diag, &den);
+    return wmr_ctrl_exact_law(x, ref, p, k, tau, diag);
   }
-  /* x and ref tested only after a failure, as in the step (a non-finite entry fails the
-   * evaluation); after a refused parameter too, so that WMR_E_NONFINITE_INPUT comes first */
-  if (status != WMR_OK && status != WMR_E_BAD_CTX
-      && !(wmr_ctrl_exact_all_finite(x, 5) && wmr_ctrl_exact_all_finite(ref, 10))) {
+  /* x and ref tested after a refused parameter too (the law tests them before its
+   * evaluation): WMR_E_NONFINITE_INPUT comes first */
+  if (status == WMR_E_BAD_PARAM && !(wmr_ctrl_exact_all_finite(x, 5) && wmr_ctrl_exact_all_finite(ref, 10))) {
     status = WMR_E_NONFINITE_INPUT;
-    den = 0;
   }
-  wmr_ctrl_exact_put(tau, out_tau, 2, status == WMR_OK);
-  wmr_ctrl_exact_put(diag, out_diag, 7, status == WMR_OK);
-  if (status != WMR_OK && diag != 0) {
-    /* den is 0 unless it was computed (finite inputs, valid parameters) */
-    diag[0] = den;
-  }
-  return status;
+  return wmr_ctrl_exact_refuse(tau, diag, status);
 }

@@ -161,6 +161,45 @@ def test_step_equals_the_pure_function_and_diag_may_be_null(api):
             np.testing.assert_array_equal(tau2, tau0)
 
 
+def test_step_outputs_may_alias_x_and_ref(api):
+    """tau and diag may overlap x or ref (wmr.h): the same status and outputs as with
+    separate arrays, on success and when the evaluation fails (a non-finite entry, the
+    singular denominator), whichever entries they overlap.  diag is written by the law
+    kernel in place, which codegen allows only for a kernel that reads every input before
+    its first write to diag (codegen.lean.reads_before_writes)."""
+    p, k = _pk()
+    _, ctx = api.init(p, k)
+    x0 = [0.3, -0.2, 0.5, 1.0, -1.0]
+    ref0 = [0.1, 0.3, -0.2, 0.2, 0.1, 0.4, 0.4, 1.0, 0.2, -0.3]
+    singular = list(ref0)
+    singular[7] = 0.0          # D = theta_r' - k1 (theta - theta_r) = 0 at theta = theta_r
+    singular[6] = x0[2]
+    nan_x = list(x0)
+    nan_x[4] = math.nan
+    cases = [(x0, ref0), (x0, singular), (nan_x, ref0)]
+    nt, nd = 2, 7
+    for name in ("exact", "paper"):
+        fn = api.fn(f"ctrl_{name}_step")
+        assert [api.step(name, ctx, x, ref)[0] for x, ref in cases] == [OK, E_SING, E_IN]
+        for x, ref in cases:
+            want = api.step(name, ctx, x, ref)
+            for into, n in (("x", 5), ("ref", 10)):
+                for off in range(0, n):
+                    for what in ("tau", "diag"):
+                        size = nt if what == "tau" else nd
+                        buf = api.arr((x if into == "x" else ref) + [5.0] * size)
+                        base = ctypes.addressof(buf)
+                        view = (api.ct * size).from_address(base + off * ctypes.sizeof(api.ct))
+                        other = (api.ct * (nd if what == "tau" else nt))()
+                        args = ((buf, api.arr(ref)) if into == "x" else (api.arr(x), buf))
+                        tau, diag = (view, other) if what == "tau" else (other, view)
+                        st = fn(ctx, *args, tau, diag)
+                        got_tau, got_diag = np.array(tau[:]), np.array(diag[:nd])
+                        assert st == want[0], (name, into, off, what)
+                        np.testing.assert_array_equal(got_tau, want[1])
+                        np.testing.assert_array_equal(got_diag, want[2])
+
+
 def test_step_checks_what_changes_per_call(api):
     """A NaN or an infinity in any one entry of x or ref: WMR_E_NONFINITE_INPUT, zero
     outputs, D reported as 0 (not computed), with or without diagnostics -- the steps test
