@@ -52,6 +52,7 @@ from __future__ import annotations
 import sympy as sp
 
 from . import memo
+from .constants import DEFAULT_B_RANGE, DEFAULT_CHI_MAX, DEFAULT_RGAINS  # noqa: F401
 from . import sec3_normal_form as nf
 from . import sec4_tracking as trk
 from .symbols import (NORMAL, eta_e, u1, u2, xi1e, xi2e, xi3e, xi4e, xi2r, xi3r, u1r, u2r,
@@ -73,9 +74,8 @@ LIMITS = (tau_max, h, chi1_max, chi2_max)
 LIMIT_NAMES = ("tau_max", "h", "chi1_max", "chi2_max")
 LIMIT_UNITS = ("N*m", "s", "rad*s", "m*s")
 
-#: default integral gains and bounds (our choice; see the report's Extensions section)
+#: default integral gains (our choice; see the report's Extensions section)
 DEFAULT_C = (1.0, 1.0)
-DEFAULT_CHI_MAX = (1.0, 1.0)
 
 DIAGNOSTICS = ("D", "xi1e", "z1", "z2", "z3", "eta_e", "V", "sigma")
 """Diagnostics of the robust variant: those of the paper's variants plus sigma."""
@@ -298,10 +298,7 @@ RLIMITS = (tau_max, h, chi1_max, chi2_max, b_lo, b_hi)
 RLIMIT_NAMES = ("tau_max", "h", "chi1_max", "chi2_max", "b_lo", "b_hi")
 RLIMIT_UNITS = ("N*m", "s", "rad*s", "m*s", "-", "-")
 #: defaults (our choice): c1, c2, l_o, gamma_b; chi bounds; b bounds relative to the
-#: controller's r/(2L)
-DEFAULT_RGAINS = (1.0, 1.0, 10.0, 1.0)
-DEFAULT_CHI_MAX = (1.0, 1.0)
-DEFAULT_B_RANGE = (0.5, 1.5)
+#: controller's r/(2L) (:mod:`derive.constants`)
 
 
 def _nomin(*a):

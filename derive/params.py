@@ -10,7 +10,7 @@ import pathlib
 import tomllib
 from dataclasses import dataclass
 
-from . import symbols as S
+from . import constants as C
 
 TABLES_PATH = pathlib.Path(__file__).with_name("tables.toml")
 
@@ -38,7 +38,7 @@ class Physical:
     d: float
 
     def __post_init__(self):
-        for name in S.PARAM_NAMES:
+        for name in C.PARAM_NAMES:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v)):
                 raise InvalidParameter(f"parameter {name}={v!r} is not a finite number")
@@ -51,10 +51,11 @@ class Physical:
 
     def as_tuple(self):
         """Values in the order of :data:`derive.symbols.PARAMS` (r, L, m, I, d)."""
-        return tuple(getattr(self, n) for n in S.PARAM_NAMES)
+        return tuple(getattr(self, n) for n in C.PARAM_NAMES)
 
     def subs(self):
         """SymPy substitution dict."""
+        from . import symbols as S
         return dict(zip(S.PARAMS, self.as_tuple()))
 
 
@@ -69,15 +70,16 @@ class Gains:
     k5: float
 
     def __post_init__(self):
-        for name in S.GAIN_NAMES:
+        for name in C.GAIN_NAMES:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v)) or v <= 0:
                 raise InvalidParameter(f"gain {name}={v!r} must be a finite number > 0")
 
     def as_tuple(self):
-        return tuple(getattr(self, n) for n in S.GAIN_NAMES)
+        return tuple(getattr(self, n) for n in C.GAIN_NAMES)
 
     def subs(self):
+        from . import symbols as S
         return dict(zip(S.GAINS, self.as_tuple()))
 
     def theorem3_c1(self):
@@ -104,13 +106,13 @@ def table2(task: str, path=TABLES_PATH) -> Gains:
     if task not in t:
         raise InvalidParameter(f"unknown task {task!r}; expected one of {sorted(t)}")
     t = t[task]
-    return Gains(*(float(t[n]) for n in S.GAIN_NAMES))
+    return Gains(*(float(t[n]) for n in C.GAIN_NAMES))
 
 
 def table2_extra(task: str, path=TABLES_PATH) -> dict:
     """Non-gain entries of Table 2 (heading rate, initial postures)."""
     t = load_tables(path)["table2"][task]
-    return {k: v for k, v in t.items() if k not in S.GAIN_NAMES}
+    return {k: v for k, v in t.items() if k not in C.GAIN_NAMES}
 
 
 def table3(path=TABLES_PATH) -> dict:

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import sympy as sp
 
+from .constants import GAIN_NAMES, PARAM_NAMES, PARAM_UNITS  # noqa: F401 (re-exported)
+
 # --- generalized coordinates and wheel velocities: x = (x0, y0, theta, omega_r, omega_l), eq. (13)
 x0, y0, theta = sp.symbols("x0 y0 theta", real=True)
 omega_r, omega_l = sp.symbols("omega_r omega_l", real=True)
@@ -36,15 +38,12 @@ TAU = (tau_r, tau_l)
 r, L, m, d = sp.symbols("r L m d", positive=True)
 I_ = sp.Symbol("I", positive=True)
 PARAMS = (r, L, m, I_, d)
-PARAM_NAMES = ("r", "L", "m", "I", "d")
-PARAM_UNITS = ("m", "m", "kg", "kg*m^2", "m")
 # multi-body constituents named in the text below eq. (9)
 I_c, I_m, m_c, m_w = sp.symbols("I_c I_m m_c m_w", positive=True)
 
 # --- controller gains, Table 2
 k1, k2, k3, k4, k5 = sp.symbols("k1 k2 k3 k4 k5", positive=True)
 GAINS = (k1, k2, k3, k4, k5)
-GAIN_NAMES = ("k1", "k2", "k3", "k4", "k5")
 
 # --- auxiliary inputs of the linearized system, eq. (23)
 u1, u2 = sp.symbols("u1 u2", real=True)

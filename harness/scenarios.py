@@ -94,8 +94,8 @@ NOISE_POWER = {"circle": (0.0, 0.0), "lemniscate": (0.01, 0.05),
                "forward_parking": (0.0, 0.0), "parallel_parking": (0.015, 0.001)}
 
 
-from derive.ext_robust import (DEFAULT_B_RANGE as ROBUST_B_RANGE,  # noqa: E402
-                               DEFAULT_CHI_MAX as ROBUST_CHI_MAX, DEFAULT_RGAINS as ROBUST_G)
+from derive.constants import (DEFAULT_B_RANGE as ROBUST_B_RANGE,  # noqa: E402
+                              DEFAULT_CHI_MAX as ROBUST_CHI_MAX, DEFAULT_RGAINS as ROBUST_G)
 
 
 class InvalidScenario(ValueError):
