@@ -111,12 +111,12 @@ fuzz: venv sysdeps
 	$(PY) -m bench.fuzz --seconds $(FUZZ_SECONDS)
 
 # pytest on PYTEST_JOBS processes (pytest-xdist; whole test files per process, so module
-# fixtures are built once); PYTEST_JOBS=0 runs in this process.
+# fixtures are built once); PYTEST_JOBS=0 runs in this process.  The Cortex-M4F build and
+# its QEMU run are tests/test_mcu.py's (the same codegen.mcu.build as `make mcu`).
 PYTEST_JOBS ?= 2
 test: venv sysdeps
 	$(MAKE) --no-print-directory check-generated
-	$(MAKE) --no-print-directory mcu
-	$(PY) -m pytest $(if $(filter 0,$(PYTEST_JOBS)),,-n $(PYTEST_JOBS) --dist loadfile)
+	$(PY) -m pytest $(if $(filter 0,$(PYTEST_JOBS)),,-n $(PYTEST_JOBS) --dist loadfile --no-loadscope-reorder)
 
 clean:
 	rm -rf build

@@ -122,13 +122,24 @@ def test_bad_keys_are_refused(keys, msg):
         check(parse_assignments(["scenario=circle", "controller=exact", *keys]))
 
 
-def test_cli_refuses_bad_plant_keys_with_exit_2(tmp_path):
-    for key in ("plant=bogus", "robot=roomba", "wheel=square"):
-        res = subprocess.run([sys.executable, "-m", "harness", "run", "--scenario", "circle",
-                              "--controller", "exact", key, "--out", str(tmp_path / "x.csv")],
-                             capture_output=True, text=True, cwd=csim.ROOT)
-        assert res.returncode == 2, (key, res.stdout, res.stderr)
-        assert key.split("=")[0] in res.stderr
+def test_cli_refuses_bad_plant_keys_with_exit_2(tmp_path, capsys):
+    """The process for the first key, its main() in this process for the others."""
+    from harness.__main__ import main
+    for n, key in enumerate(("plant=bogus", "robot=roomba", "wheel=square")):
+        argv = ["run", "--scenario", "circle", "--controller", "exact", key,
+                "--out", str(tmp_path / "x.csv")]
+        if n == 0:
+            res = subprocess.run([sys.executable, "-m", "harness", *argv],
+                                 capture_output=True, text=True, cwd=csim.ROOT)
+            code, err = res.returncode, res.stderr
+        else:
+            try:
+                code = main(argv)
+            except SystemExit as exc:
+                code = exc.code
+            err = capsys.readouterr().err
+        assert code == 2, (key, err)
+        assert key.split("=")[0] in err
 
 
 def test_mujoco_runs_in_the_batch_driver_as_in_the_csv_harness(tmp_path):

@@ -153,7 +153,12 @@ def _cli(*args, timeout=120):
                           text=True, cwd=csim.ROOT, timeout=timeout)
 
 
-def test_cli_refuses_bad_input_before_running(tmp_path):
+def test_cli_refuses_bad_input_before_running(tmp_path, capsys):
+    """Exit status 2 and the message, nothing run: the process once, then its main() in this
+    process for each case (the same parser and checks, without a Python start-up each)."""
+    from studies.__main__ import main
+    res = _cli("run", "nope", "--out", str(tmp_path))
+    assert res.returncode == 2 and "unknown study 'nope'" in res.stderr, res.stderr
     for args, msg in ((["run", "nope"], "unknown study 'nope'"),
                       (["run", "posture", "--cases", "0"], "--cases 0"),
                       (["run", "posture", "--rel", "0.2"], "--rel applies to the mismatch studies only"),
@@ -166,9 +171,13 @@ def test_cli_refuses_bad_input_before_running(tmp_path):
                       (["run", "posture", "--scheduler", "tls://127.0.0.1:8786"],
                        "a tls:// scheduler needs --tls-ca"),
                       (["run", "posture", "--shared-out"], "--shared-out applies to --scheduler")):
-        res = _cli(*args, "--out", str(tmp_path))
-        assert res.returncode == 2, (args, res.stderr)
-        assert msg in res.stderr, (args, res.stderr)
+        try:
+            code = main([*args, "--out", str(tmp_path)])
+        except SystemExit as exc:      # argparse's own refusals
+            code = exc.code
+        err = capsys.readouterr().err
+        assert code == 2, (args, err)
+        assert msg in err, (args, err)
     assert not list(tmp_path.rglob("*.parquet"))
 
 
@@ -241,19 +250,27 @@ def test_absolute_threshold_loses_the_goal_the_posture_mode_holds_it():
     assert (res["worst_status"][var == "aicardi"] == 0).all()
 
 
-def test_unknown_keys_are_refused_with_exit_2(tmp_path):
+def test_unknown_keys_are_refused_with_exit_2(tmp_path, capsys):
     """A typo changes nothing silently: an unknown key in samples (e.g. "param" for
-    "params") or at the top level of a study file exits 2 naming the key."""
+    "params") or at the top level of a study file exits 2 naming the key (the process for
+    the first, its main() in this process for the second)."""
+    from studies.__main__ import main
     base = {"name": "typo", "scenario": "circle", "controllers": ["exact"],
             "samples": {"kind": "mismatch", "draws": 3, "rel": 0.2, "seed": 1, "params": ["r"]},
             "horizon": 0.5}
-    for change, key in (({"samples": dict(base["samples"], param=["r"])}, "'param'"),
-                        ({"horizn": 2.0}, "'horizn'")):
-        f = tmp_path / "study.json"
+    for n, (change, key) in enumerate(((
+            {"samples": dict(base["samples"], param=["r"])}, "'param'"),
+            ({"horizn": 2.0}, "'horizn'"))):
+        f = tmp_path / f"study{n}.json"
         f.write_text(json.dumps({**base, **change}))
-        res = _cli("run", str(f), "--out", str(tmp_path / "out"))
-        assert res.returncode == 2, res.stderr
-        assert f"unknown key {key}" in res.stderr, res.stderr
+        argv = ["run", str(f), "--out", str(tmp_path / "out")]
+        if n == 0:
+            res = _cli(*argv)
+            code, err = res.returncode, res.stderr
+        else:
+            code, err = main(argv), capsys.readouterr().err
+        assert code == 2, err
+        assert f"unknown key {key}" in err, err
     assert not list(tmp_path.rglob("*.parquet"))
     with pytest.raises(spec.InvalidStudy, match="unknown key 'nn'"):
         spec.validate(spec.Study("s", "circle", ("exact",), {"kind": "seeds", "n": 2, "seed": 0, "nn": 3}))

@@ -66,10 +66,12 @@ class Cluster:
                 c.wait_for_workers(nworkers, timeout=60)
 
     def close(self):
-        for p in self.procs:
+        # workers first: a scheduler stopped before its workers waits for them (10 s each
+        # close here), workers stopped first leave at once
+        for p in self.procs[::-1]:
             if p.poll() is None:
                 p.terminate()
-        for p in self.procs:
+        for p in self.procs[::-1]:
             try:
                 p.wait(10)
             except subprocess.TimeoutExpired:
