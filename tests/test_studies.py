@@ -1,5 +1,6 @@
 """Studies: validation before anything runs, deterministic cases, the cache, the CLI."""
 import json
+import os
 import subprocess
 import sys
 
@@ -274,3 +275,14 @@ def test_unknown_keys_are_refused_with_exit_2(tmp_path, capsys):
     assert not list(tmp_path.rglob("*.parquet"))
     with pytest.raises(spec.InvalidStudy, match="unknown key 'nn'"):
         spec.validate(spec.Study("s", "circle", ("exact",), {"kind": "seeds", "n": 2, "seed": 0, "nn": 3}))
+
+
+def test_a_worker_process_does_not_import_sympy():
+    """What a Dask worker imports to run a chunk (the engine, the batch driver, the CLIs'
+    modules) leaves SymPy out: 2.5 s less per worker or command start-up."""
+    code = ("import sys, studies.engine, studies.__main__, harness.batch, harness.__main__; "
+            "print(sorted(m for m in sys.modules if m == 'sympy' or m.startswith('sympy.')))")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=csim.ROOT, env={**os.environ, "PYTHONPATH": str(csim.ROOT)})
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == "[]", res.stdout
