@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from harness import metrics, sim
+from harness import csim, metrics, sim
 from harness.scenarios import BASELINE, SCENARIOS
 
 
@@ -62,3 +62,25 @@ def test_summary_structure(tmp_path):
             assert m["peak_abs_tau"] > 0
     fc = json.loads((tmp_path / "float_check.json").read_text())
     assert set(fc) == set(SCENARIOS)
+
+
+def test_load_csv_reads_what_numpy_loadtxt_reads(tmp_path):
+    """The simulator's CSV loader gives the values numpy.loadtxt gives, bit for bit:
+    17-digit numbers, subnormals, signed zeros, infinities and NaN."""
+    rng = np.random.default_rng(3)
+    vals = np.concatenate([rng.normal(size=200) * 10.0 ** rng.integers(-300, 300, 200),
+                           [0.0, -0.0, 5e-324, -2.2250738585072014e-308, np.inf, -np.inf,
+                            np.nan, 1.0, 0.1, 1 / 3]])
+    rows = vals[: len(vals) // 3 * 3].reshape(-1, 3)
+    path = tmp_path / "run.csv"
+    with open(path, "w") as fh:
+        fh.write("t,a,b\n")
+        for r in rows:
+            fh.write(",".join(f"{v:.17g}" for v in r) + "\n")
+    got = csim.load_csv(path)
+    want = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    assert list(got) == ["t", "a", "b"]
+    for i, name in enumerate(got):
+        np.testing.assert_array_equal(got[name], want[:, i])
+        assert (np.signbit(got[name]) == np.signbit(want[:, i])).all()
+        assert got[name].dtype == np.float64
