@@ -34,14 +34,18 @@ products: venv
 	@$(MAKE) --no-print-directory figures
 
 # uv installs the pinned requirements in a few seconds (pip takes ~40 s here); pip is the
-# fallback when uv cannot be installed or cannot reach the index.
+# fallback when uv cannot be installed or cannot reach the index.  The venv is made without
+# pip (its ensurepip takes 4 s here) and uv put in by the interpreter's own pip
+# (pip --python); without such a pip, ensurepip after all.
 UV_VERSION := 0.13.8
+PIP_FLAGS := -q --disable-pip-version-check
 venv: $(STAMP)
 $(STAMP): requirements.txt
-	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	@{ $(PY) -m pip install -q --disable-pip-version-check uv==$(UV_VERSION) && \
+	@test -x $(PY) || $(PYTHON) -m venv --without-pip $(VENV)
+	@{ { $(PYTHON) -m pip --python $(PY) install $(PIP_FLAGS) uv==$(UV_VERSION) 2>/dev/null || \
+	     { $(PY) -m ensurepip >/dev/null && $(PY) -m pip install $(PIP_FLAGS) uv==$(UV_VERSION); }; } && \
 	   $(PY) -m uv pip install -q --python $(PY) -r requirements.txt; } || \
-	 $(PY) -m pip install -q --disable-pip-version-check -r requirements.txt
+	 { $(PY) -m ensurepip >/dev/null; $(PY) -m pip install $(PIP_FLAGS) -r requirements.txt; }
 	@rm -f $(VENV)/.installed-*; touch $@
 
 # Debian packages for the cross build, the emulator, clang/libFuzzer and cppcheck.
