@@ -35,8 +35,9 @@ from .scenarios import Scenario
 ROOT = csim.ROOT
 C_DIR = ROOT / "harness" / "c"
 BATCH_SOURCES = (*csim.LOOP_SOURCES, C_DIR / "wmr_batch.c")
-#: the harness's flags (the results are those of ``wmr_sim``) plus a shared library
-CFLAGS = (*csim.CFLAGS, "-fPIC", "-shared")
+#: the harness's flags (the objects are those of ``wmr_sim``: the same results) plus a
+#: shared library
+CFLAGS = (*csim.OBJ_FLAGS, "-shared")
 
 #: WMR_LOOP_* of harness/c/wmr_loop.h (``robust``: the extension beyond the paper)
 CONTROLLERS = {"paper": 0, "exact": 1, "kanayama": 2, "aicardi": 3, "robust": 4, "open": 5, "track": 6}
@@ -116,12 +117,12 @@ def _build(cc):
     if lib.is_file():
         return lib
     tmp = lib.with_suffix(f".tmp{os.getpid()}-{threading.get_ident()}")
-    cmd = [cc, *CFLAGS, *csim.includes(gdir), *map(str, sources),
-           *map(str, BATCH_SOURCES), *csim.LIBS, "-o", str(tmp)]
+    cmd = [cc, "-shared", *map(str, csim.objects([*sources, *BATCH_SOURCES], cc, gdir)),
+           *csim.LIBS, "-o", str(tmp)]
     import subprocess
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode != 0:
-        raise csim.BuildError("compiling the batch driver failed:\n" + " ".join(cmd) + "\n"
+        raise csim.BuildError("linking the batch driver failed:\n" + " ".join(cmd) + "\n"
                               + res.stderr)
     os.replace(tmp, lib)
     return lib

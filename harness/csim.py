@@ -98,6 +98,42 @@ def includes(gdir):
 BUILD_LOCK = threading.Lock()
 
 
+#: Flags of the object files the simulator and the batch library share (position
+#: independent for the library; the same code in both, so their results are the same).
+OBJ_FLAGS = (*CFLAGS, "-fPIC")
+
+
+def objects(sources, cc, gdir):
+    """Object files of ``sources`` compiled with :data:`OBJ_FLAGS` and the loop's includes,
+    in parallel (one compiler per CPU) and kept in ``build/harness/obj`` by the hash of the
+    compiler, the flags, the source and every header it may include: the simulator and the
+    batch library compile the generated C once between them."""
+    import concurrent.futures as cf
+    inc = includes(gdir)
+    base = hashlib.sha256(" ".join((cc, *OBJ_FLAGS, *inc)).encode())
+    for p in [*sorted(SIM_SOURCE.parent.glob("*.h")), *headers(gdir)]:
+        base.update(p.name.encode())
+        base.update(p.read_bytes())
+    (BUILD / "obj").mkdir(parents=True, exist_ok=True)
+
+    def one(src):
+        h = base.copy()
+        h.update(src.name.encode())
+        h.update(src.read_bytes())
+        obj = BUILD / "obj" / f"{src.stem}-{h.hexdigest()[:16]}.o"
+        if not obj.is_file():
+            tmp = obj.with_suffix(f".tmp{os.getpid()}-{threading.get_ident()}")
+            cmd = [cc, *OBJ_FLAGS, *inc, "-c", str(src), "-o", str(tmp)]
+            res = subprocess.run(cmd, capture_output=True, text=True)
+            if res.returncode != 0:
+                raise BuildError(f"compiling {src.name} failed:\n" + " ".join(cmd) + "\n"
+                                 + res.stderr)
+            os.replace(tmp, obj)
+        return obj
+    with cf.ThreadPoolExecutor(max_workers=len(os.sched_getaffinity(0))) as ex:
+        return list(ex.map(one, sources))
+
+
 def build(cc=None):
     """Compile the simulator against the generated C; return the binary's path.
 
@@ -124,17 +160,16 @@ def _build(cc):
     for p in [*SIM_SOURCES, *sorted(SIM_SOURCE.parent.glob("*.h")), *headers(gdir), *sources]:
         h.update(p.name.encode())
         h.update(p.read_bytes())
-    h.update(" ".join((cc, *CFLAGS, *includes(gdir), *LIBS)).encode())
+    h.update(" ".join((cc, *OBJ_FLAGS, *includes(gdir), *LIBS)).encode())
     BUILD.mkdir(parents=True, exist_ok=True)
     exe = BUILD / f"wmr_sim-{h.hexdigest()[:12]}"
     if exe.is_file():
         return exe
     tmp = exe.with_suffix(f".tmp{os.getpid()}-{threading.get_ident()}")
-    cmd = [cc, *CFLAGS, *includes(gdir), *map(str, sources), *map(str, SIM_SOURCES), *LIBS,
-           "-o", str(tmp)]
+    cmd = [cc, *map(str, objects([*sources, *SIM_SOURCES], cc, gdir)), *LIBS, "-o", str(tmp)]
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode != 0:
-        raise BuildError("compiling the simulator failed:\n" + " ".join(cmd) + "\n" + res.stderr)
+        raise BuildError("linking the simulator failed:\n" + " ".join(cmd) + "\n" + res.stderr)
     os.replace(tmp, exe)
     link = BUILD / "wmr_sim"
     try:
