@@ -259,40 +259,20 @@ def _carry_fields(spec, real, pfx):
     proven = "every entry of x and ref" + (
         " but " + ", ".join(f"{p}[{i}]" for p, i in unchecked) if unchecked else "")
     parts = _sections("ctrl_precision.c.in", pfx=pfx, NX=spec.inputs[0].size,
-                      NREF=spec.inputs[1].size, **_heading_fields(real))
+                      NREF=spec.inputs[1].size, proven=proven, **_heading_fields(real))
     # the pure function: p and k first (their validity is checked before anything divides
     # by them) and the entries the law need not carry; x and ref where the law tests them
     finite_params = " && ".join([f"{pfx}all_finite({pt.name}, {pt.size})"
                                  for pt in spec.inputs[2:]]
                                 + [f"isfinite({port}[{i}])" for port, i in unchecked])
-    thr_setup, carry_setup = (parts[f"{n}_{real}"].rstrip("\n") for n in ("thr", "carry"))
+    thr_setup, carry_setup, test_doc, test_first = (
+        parts[f"{n}_{real}"].rstrip("\n") for n in ("thr", "carry", "doc", "first"))
     return {"NCARRY": len(lean.CARRY), "thr_setup": thr_setup, "carry_setup": carry_setup,
-            **_law_test_fields(real, pfx, spec, proven),
+            # where the evaluation tests x and ref
+            "test_doc": test_doc, "test_first": test_first, "test_after": parts[f"after_{real}"],
             "finite_params": finite_params,
             "carry_doc": "sin, cos of theta and of theta_r", "precheck_branch": pre,
             "proven": proven}
-
-
-def _law_test_fields(real, pfx, spec, proven):
-    """Where the lean controllers' evaluation tests x and ref (codegen/c/ctrl.c.in): before
-    it with diag (the kernel writes diag in place) and always in the float build (one copy
-    of the test: Cortex-M4F text); in the double build without diag only after a failure
-    (:func:`codegen.lean.unchecked_entries`: the status is the same)."""
-    test = (f"!({pfx}all_finite(x, {spec.inputs[0].size}) && "
-            f"{pfx}all_finite(ref, {spec.inputs[1].size}))")
-    if real != "double":
-        return {"test_first": "",
-                "test_after": "",
-                "test_doc": " * x and ref are tested before the evaluation (float build: one "
-                            "copy of the test)."}
-    return {"test_first": "diag != 0 && ",
-            "test_after": (f"    if (status != WMR_OK && diag == 0\n        && {test}) {{\n"
-                           "      status = WMR_E_NONFINITE_INPUT;\n    }\n"),
-            "test_doc": (" * x and ref are tested before the evaluation with diag, otherwise "
-                         "only when it fails: a\n * NaN or an infinity in " + proven
-                         + " makes tau, D or N non-finite\n * "
-                         "(codegen.lean.unchecked_entries proves it on the graph), so the "
-                         "status is the same\n * as with the test first.")}
 
 
 def _heading_fields(real):
