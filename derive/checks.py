@@ -115,7 +115,7 @@ def evaluate(exprs, vals, n):
     missing = [s for s in syms if s not in vals]
     if missing:
         raise KeyError(f"no samples for {missing}")
-    f = sp.lambdify(syms, exprs, modules="numpy", dummify=True)
+    f = sp.lambdify(syms, exprs, modules="numpy", dummify=True, cse=True)
     with np.errstate(all="ignore"):
         out = f(*[vals[s] for s in syms])
     return np.array([np.broadcast_to(np.asarray(o, dtype=complex), (n,)) for o in out])

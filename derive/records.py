@@ -689,8 +689,8 @@ def _heading_record(eq, what, expr, sec, seed, points=200, use=HEADING_USE):
     expr = sp.Matrix(expr)
     others = sorted((expr.free_symbols | {theta, thr}) - set(), key=str)
     rest = [q for q in others if q not in (theta, thr)]
-    f_ex = sp.lambdify(others, list(expr), "numpy")
-    f_F = sp.lambdify([S, C, e, *rest], list(F), "numpy")
+    f_ex = sp.lambdify(others, list(expr), "numpy", cse=True)
+    f_F = sp.lambdify([S, C, e, *rest], list(F), "numpy", cse=True)
     signed = {*STATE, *REF}
     rng = np.random.default_rng([4, seed])
 
