@@ -250,7 +250,9 @@ def _carry_fields(spec, real, pfx):
         raise ValueError("the entry point computes the carry as sin, cos of theta, theta_r")
     unchecked = lean.unchecked_entries(spec)
     pre = ""
-    if unchecked:
+    # the double build's step without diag tests x and ref only after a failure: the entries
+    # the law need not carry first (the float build's law tests every entry first anyway)
+    if unchecked and real == "double":
         test = " && ".join(f"isfinite({port}[{i}])" for port, i in unchecked)
         pre = (f"  if (!({test})) {{\n"
                "    /* entries whose non-finite value need not reach tau, D or N */\n"
@@ -261,10 +263,9 @@ def _carry_fields(spec, real, pfx):
     parts = _sections("ctrl_precision.c.in", pfx=pfx, NX=spec.inputs[0].size,
                       NREF=spec.inputs[1].size, proven=proven, **_heading_fields(real))
     # the pure function: p and k first (their validity is checked before anything divides
-    # by them) and the entries the law need not carry; x and ref where the law tests them
-    finite_params = " && ".join([f"{pfx}all_finite({pt.name}, {pt.size})"
-                                 for pt in spec.inputs[2:]]
-                                + [f"isfinite({port}[{i}])" for port, i in unchecked])
+    # by them); x and ref where the law tests them (before its evaluation: diag is given)
+    finite_params = " && ".join(f"{pfx}all_finite({pt.name}, {pt.size})"
+                                for pt in spec.inputs[2:])
     thr_setup, carry_setup, test_doc, test_first = (
         parts[f"{n}_{real}"].rstrip("\n") for n in ("thr", "carry", "doc", "first"))
     return {"NCARRY": len(lean.CARRY), "thr_setup": thr_setup, "carry_setup": carry_setup,

@@ -464,7 +464,7 @@ int wmr_ctrl_paper(const double x[5], const double ref[10], const double p[5], c
   if (x == 0 || ref == 0 || p == 0 || k == 0 || tau == 0 || diag == 0) {
     return wmr_ctrl_paper_refuse(tau, diag, WMR_E_BAD_CTX);
   }
-  if (!(wmr_ctrl_paper_all_finite(p, 5) && wmr_ctrl_paper_all_finite(k, 5) && isfinite(ref[9]))) {
+  if (!(wmr_ctrl_paper_all_finite(p, 5) && wmr_ctrl_paper_all_finite(k, 5))) {
     status = WMR_E_NONFINITE_INPUT;
   } else if (!(p[0] > 0 &&
                p[1] > 0 &&

@@ -383,10 +383,6 @@ int wmr_ctrl_paper_step_f(const wmr_ctx_f *ctx, const float x[5], const float re
   if (ctx == 0 || ctx->chk[0] != wmr_ctrl_paper_f_law_word(ctx) || x == 0 || ref == 0 || tau == 0) {
     return wmr_ctrl_paper_f_refuse(tau, diag, WMR_E_BAD_CTX);
   }
-  if (!(isfinite(ref[9]))) {
-    /* entries whose non-finite value need not reach tau, D or N */
-    return wmr_ctrl_paper_f_refuse(tau, diag, WMR_E_NONFINITE_INPUT);
-  }
   return wmr_ctrl_paper_f_law(x, ref, ctx->p, ctx->k, tau, diag);
 }
 
@@ -396,7 +392,7 @@ int wmr_ctrl_paper_f(const float x[5], const float ref[10], const float p[5], co
   if (x == 0 || ref == 0 || p == 0 || k == 0 || tau == 0 || diag == 0) {
     return wmr_ctrl_paper_f_refuse(tau, diag, WMR_E_BAD_CTX);
   }
-  if (!(wmr_ctrl_paper_f_all_finite(p, 5) && wmr_ctrl_paper_f_all_finite(k, 5) && isfinite(ref[9]))) {
+  if (!(wmr_ctrl_paper_f_all_finite(p, 5) && wmr_ctrl_paper_f_all_finite(k, 5))) {
     status = WMR_E_NONFINITE_INPUT;
   } else if (!(p[0] > 0 &&
                p[1] > 0 &&
