@@ -29,7 +29,10 @@ MJ_SOURCE = ROOT / "harness" / "c" / "wmr_mj.c"
 #: of the derived plant, the MuJoCo plant
 LOOP_SOURCES = (LOOP_SOURCE, *(ROOT / "harness" / "c" / f for f in
                                ("wmr_case.c", "wmr_control.c", "wmr_actuate.c")), MJ_SOURCE)
-SIM_SOURCES = (SIM_SOURCE, *LOOP_SOURCES)
+#: the simulator's number format (the text of "%.17g", without glibc's multi-precision
+#: conversion)
+FMT_SOURCE = ROOT / "harness" / "c" / "wmr_fmt.c"
+SIM_SOURCES = (SIM_SOURCE, FMT_SOURCE, *LOOP_SOURCES)
 BUILD = ROOT / "build" / "harness"
 def _host_isa():
     """``-mavx2`` when this machine has AVX2 (the loop's lane kernels then run 4 cases per

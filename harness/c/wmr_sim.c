@@ -65,6 +65,7 @@
 #include <string.h>
 
 #include "wmr.h"
+#include "wmr_fmt.h"
 #include "wmr_loop.h"
 
 #define MAXPATH 1024
@@ -299,25 +300,55 @@ static const char *CSV_HEADER =
 
 typedef struct { FILE *out; const Scenario *sc; } Writer;
 
+/* One CSV field: "," (unless first) and the number as "%.17g" writes it. */
+static char *put(char *p, double v, int first)
+{
+    if (!first) *p++ = ',';
+    return p + wmr_fmt_g17(p, v);
+}
+
+static char *put_int(char *p, int v)
+{
+    return p + sprintf(p, ",%d", v);
+}
+
 static int write_row(void *user, const wmr_row *r)
 {
     Writer *w = (Writer *)user;
-    FILE *out = w->out;
+    char line[40 * (WMR_FMT_G17_SIZE + 1) + 2];
+    char *p = line;
     double vw[2];
     int j;
     wmr_body_vel(r->x, w->sc->c.p, vw);
-    fprintf(out, "%.17g", r->t);
-    for (j = 0; j < WMR_NX; j++) fprintf(out, ",%.17g", r->x[j]);
-    fprintf(out, ",%.17g,%.17g,%.17g", r->ref[0], r->ref[3], r->th_ref);
-    fprintf(out, ",%.17g,%.17g,%.17g", r->x[0] - r->ref[0], r->x[1] - r->ref[3], wrap(r->x[2] - r->th_ref));
-    fprintf(out, ",%.17g,%.17g", r->tau[0], r->tau[1]);
-    for (j = 0; j < WMR_NDIAG; j++) fprintf(out, ",%.17g", r->diag[j]);
-    fprintf(out, ",%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", r->status, vw[0], vw[1],
-            r->xm[3], r->xm[4], r->cmd[0], r->cmd[1]);
-    fprintf(out, ",%.17g,%d,%.17g,%d", r->tau_abs_max_win, r->status_worst_win, r->tau_sq_int,
-            r->mode);
-    fprintf(out, ",%.17g,%.17g,%.17g,%.17g,%.17g\n", r->slip[0], r->slip[1], r->cone[0], r->cone[1],
-            r->xm[2]);
+    p = put(p, r->t, 1);
+    for (j = 0; j < WMR_NX; j++) p = put(p, r->x[j], 0);
+    p = put(p, r->ref[0], 0);
+    p = put(p, r->ref[3], 0);
+    p = put(p, r->th_ref, 0);
+    p = put(p, r->x[0] - r->ref[0], 0);
+    p = put(p, r->x[1] - r->ref[3], 0);
+    p = put(p, wrap(r->x[2] - r->th_ref), 0);
+    p = put(p, r->tau[0], 0);
+    p = put(p, r->tau[1], 0);
+    for (j = 0; j < WMR_NDIAG; j++) p = put(p, r->diag[j], 0);
+    p = put_int(p, r->status);
+    p = put(p, vw[0], 0);
+    p = put(p, vw[1], 0);
+    p = put(p, r->xm[3], 0);
+    p = put(p, r->xm[4], 0);
+    p = put(p, r->cmd[0], 0);
+    p = put(p, r->cmd[1], 0);
+    p = put(p, r->tau_abs_max_win, 0);
+    p = put_int(p, r->status_worst_win);
+    p = put(p, r->tau_sq_int, 0);
+    p = put_int(p, r->mode);
+    p = put(p, r->slip[0], 0);
+    p = put(p, r->slip[1], 0);
+    p = put(p, r->cone[0], 0);
+    p = put(p, r->cone[1], 0);
+    p = put(p, r->xm[2], 0);
+    *p++ = '\n';
+    fwrite(line, 1, (size_t)(p - line), w->out);
     return 0;
 }
 
