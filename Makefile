@@ -13,14 +13,25 @@ export PYTHONHASHSEED := 0
 unexport PYTHONDONTWRITEBYTECODE
 export PYTHONPYCACHEPREFIX := $(CURDIR)/build/pycache
 
-.PHONY: all model harness-build products venv sysdeps derive codegen check-generated sim figures bench mcu pil fuzz studies test clean
+.PHONY: all derivation model harness-build products venv sysdeps derive codegen check-generated sim figures bench mcu pil fuzz studies test clean
 
-# The model is built (or loaded from build/cache, keyed by the hash of derive/) first, the
-# C simulator compiled beside it; then the derivation checks and the products
-# (codegen -> sim -> figures) run side by side.
+# Two chains side by side: the derivation (the model, built or loaded from build/cache
+# keyed by the hash of derive/, then codegen and the equation checks) and the products (the
+# C simulator and batch driver, the runs of Sec. 6, the figures), which use the committed
+# generated C.  When codegen changed that C (or the MuJoCo models), the runs and figures are
+# made again on the new files, so the products are always those of the generated C.
+GENERATED_DIGEST = find generated_c robots -type f -print0 | sort -z | xargs -0 md5sum | md5sum
 all: venv
-	@$(MAKE) --no-print-directory -j2 --output-sync=target model harness-build
-	@$(MAKE) --no-print-directory -j2 --output-sync=target derive products
+	@mkdir -p build && $(GENERATED_DIGEST) > build/generated.digest
+	@$(MAKE) --no-print-directory -j2 --output-sync=target derivation products
+	@$(GENERATED_DIGEST) | cmp -s - build/generated.digest || { \
+	  echo "make all: codegen changed generated_c/ or robots/: sim and figures again on the new files"; \
+	  $(MAKE) --no-print-directory sim figures; }
+
+derivation: venv
+	@$(MAKE) --no-print-directory model
+	@$(MAKE) --no-print-directory codegen
+	@$(MAKE) --no-print-directory derive
 
 harness-build: venv
 	$(PY) -m harness build
@@ -29,7 +40,7 @@ model: venv
 	$(PY) -m derive.model
 
 products: venv
-	@$(MAKE) --no-print-directory codegen
+	@$(MAKE) --no-print-directory harness-build
 	@$(MAKE) --no-print-directory sim
 	@$(MAKE) --no-print-directory figures
 

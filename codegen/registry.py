@@ -18,6 +18,7 @@ Layout of one generated C file ``wmr_<name>[_f].c``:
 from __future__ import annotations
 
 import dataclasses
+import os
 import pathlib
 import re
 import string
@@ -345,7 +346,8 @@ class GenerateContext:
         return out
 
     def generate(self, outdir):
-        """Write :meth:`render` into ``outdir``; remove stale ``wmr*.c``/``wmr*.h`` there.
+        """Write :meth:`render` into ``outdir`` (only the files whose text changed, each
+        replaced whole); remove stale ``wmr*.c``/``wmr*.h`` there.
 
         Returns
         -------
@@ -363,7 +365,11 @@ class GenerateContext:
             path = outdir / name
             path.parent.mkdir(parents=True, exist_ok=True)
             if not path.exists() or path.read_text() != text:
-                path.write_text(text)
+                # whole files only (a compiler reading beside this process sees the old or
+                # the new one, never a part)
+                tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+                tmp.write_text(text)
+                os.replace(tmp, path)
             written.append(path)
         return written
 

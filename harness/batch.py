@@ -25,7 +25,6 @@ import ctypes
 import hashlib
 import os
 import pathlib
-import threading
 
 import numpy as np
 
@@ -105,27 +104,9 @@ def _build(cc):
     header = gdir / "wmr.h"
     if not header.is_file():
         raise csim.BuildError(f"{header} not found: run `make codegen` first")
-    sources = sorted(gdir.glob("*.c"))
     cc = cc or os.environ.get("CC", "cc")
-    h = hashlib.sha256()
-    for p in [*BATCH_SOURCES, *sorted(C_DIR.glob("*.h")), *csim.headers(gdir), *sources]:
-        h.update(p.name.encode())
-        h.update(p.read_bytes())
-    h.update(" ".join((cc, *CFLAGS, *csim.includes(gdir), *csim.LIBS)).encode())
-    csim.BUILD.mkdir(parents=True, exist_ok=True)
-    lib = csim.BUILD / f"libwmr_batch-{h.hexdigest()[:12]}.so"
-    if lib.is_file():
-        return lib
-    tmp = lib.with_suffix(f".tmp{os.getpid()}-{threading.get_ident()}")
-    cmd = [cc, "-shared", *map(str, csim.objects([*sources, *BATCH_SOURCES], cc, gdir)),
-           *csim.LIBS, "-o", str(tmp)]
-    import subprocess
-    res = subprocess.run(cmd, capture_output=True, text=True)
-    if res.returncode != 0:
-        raise csim.BuildError("linking the batch driver failed:\n" + " ".join(cmd) + "\n"
-                              + res.stderr)
-    os.replace(tmp, lib)
-    return lib
+    return csim.link_cached("libwmr_batch", ".so", BATCH_SOURCES, ("-shared",), cc, gdir,
+                            "the batch driver")
 
 
 def generated_hash():

@@ -110,29 +110,44 @@ def objects(sources, cc, gdir):
     """Object files of ``sources`` compiled with :data:`OBJ_FLAGS` and the loop's includes,
     in parallel (one compiler per CPU) and kept in ``build/harness/obj`` by the hash of the
     compiler, the flags, the source and every header it may include: the simulator and the
-    batch library compile the generated C once between them."""
+    batch library compile the generated C once between them.  An object is kept only when
+    its source and the headers still hash the same after its compilation (codegen may
+    rewrite generated_c/ beside a build); otherwise it is compiled again."""
     import concurrent.futures as cf
     inc = includes(gdir)
-    base = hashlib.sha256(" ".join((cc, *OBJ_FLAGS, *inc)).encode())
-    for p in [*sorted(SIM_SOURCE.parent.glob("*.h")), *headers(gdir)]:
-        base.update(p.name.encode())
-        base.update(p.read_bytes())
-    (BUILD / "obj").mkdir(parents=True, exist_ok=True)
 
-    def one(src):
+    def base_hash():
+        base = hashlib.sha256(" ".join((cc, *OBJ_FLAGS, *inc)).encode())
+        for p in [*sorted(SIM_SOURCE.parent.glob("*.h")), *headers(gdir)]:
+            base.update(p.name.encode())
+            base.update(p.read_bytes())
+        return base
+
+    def src_hash(base, src):
         h = base.copy()
         h.update(src.name.encode())
         h.update(src.read_bytes())
-        obj = BUILD / "obj" / f"{src.stem}-{h.hexdigest()[:16]}.o"
-        if not obj.is_file():
+        return h.hexdigest()[:16]
+    (BUILD / "obj").mkdir(parents=True, exist_ok=True)
+
+    def one(src):
+        for _ in range(3):
+            key = src_hash(base_hash(), src)
+            obj = BUILD / "obj" / f"{src.stem}-{key}.o"
+            if obj.is_file():
+                return obj
             tmp = obj.with_suffix(f".tmp{os.getpid()}-{threading.get_ident()}")
             cmd = [cc, *OBJ_FLAGS, *inc, "-c", str(src), "-o", str(tmp)]
             res = subprocess.run(cmd, capture_output=True, text=True)
             if res.returncode != 0:
+                tmp.unlink(missing_ok=True)
                 raise BuildError(f"compiling {src.name} failed:\n" + " ".join(cmd) + "\n"
                                  + res.stderr)
-            os.replace(tmp, obj)
-        return obj
+            if src_hash(base_hash(), src) == key:
+                os.replace(tmp, obj)
+                return obj
+            tmp.unlink(missing_ok=True)     # changed while compiling: not this content's object
+        raise BuildError(f"{src} or a header kept changing while it was compiled")
     with cf.ThreadPoolExecutor(max_workers=len(os.sched_getaffinity(0))) as ex:
         return list(ex.map(one, sources))
 
@@ -149,31 +164,50 @@ def build(cc=None):
         return _build(cc)
 
 
+def link_cached(stem, suffix, own_sources, link_flags, cc, gdir, what):
+    """``build/harness/<stem>-<hash><suffix>``: the generated C of ``gdir`` and
+    ``own_sources`` compiled (:func:`objects`) and linked with ``link_flags``, named by the
+    hash of every source, header and flag; kept only when nothing changed while it was made
+    (else made again)."""
+    sources = sorted(gdir.glob("*.c"))
+    if not sources:
+        raise BuildError(f"no generated C sources in {gdir}")
+
+    def digest():
+        h = hashlib.sha256()
+        for p in [*own_sources, *sorted(SIM_SOURCE.parent.glob("*.h")), *headers(gdir),
+                  *sources]:
+            h.update(p.name.encode())
+            h.update(p.read_bytes())
+        h.update(" ".join((cc, *OBJ_FLAGS, *includes(gdir), *LIBS, *link_flags)).encode())
+        return h.hexdigest()[:12]
+    BUILD.mkdir(parents=True, exist_ok=True)
+    for _ in range(3):
+        key = digest()
+        out = BUILD / f"{stem}-{key}{suffix}"
+        if out.is_file():
+            return out
+        tmp = out.with_name(f"{out.name}.tmp{os.getpid()}-{threading.get_ident()}")
+        cmd = [cc, *link_flags, *map(str, objects([*sources, *own_sources], cc, gdir)), *LIBS,
+               "-o", str(tmp)]
+        res = subprocess.run(cmd, capture_output=True, text=True)
+        if res.returncode != 0:
+            raise BuildError(f"linking {what} failed:\n" + " ".join(cmd) + "\n" + res.stderr)
+        if digest() == key:             # the sources did not change during the build
+            os.replace(tmp, out)
+            return out
+        tmp.unlink(missing_ok=True)
+    raise BuildError(f"the sources of {what} kept changing while it was built")
+
+
 def _build(cc):
     gdir = generated_dir()
     header = gdir / "wmr.h"
     if not header.is_file():
         raise BuildError(f"{header} not found: run `make codegen` first (the harness links the "
                          f"generated controller and plant)")
-    sources = sorted(p for p in gdir.glob("*.c"))
-    if not sources:
-        raise BuildError(f"no generated C sources in {gdir}")
     cc = cc or os.environ.get("CC", "cc")
-    h = hashlib.sha256()
-    for p in [*SIM_SOURCES, *sorted(SIM_SOURCE.parent.glob("*.h")), *headers(gdir), *sources]:
-        h.update(p.name.encode())
-        h.update(p.read_bytes())
-    h.update(" ".join((cc, *OBJ_FLAGS, *includes(gdir), *LIBS)).encode())
-    BUILD.mkdir(parents=True, exist_ok=True)
-    exe = BUILD / f"wmr_sim-{h.hexdigest()[:12]}"
-    if exe.is_file():
-        return exe
-    tmp = exe.with_suffix(f".tmp{os.getpid()}-{threading.get_ident()}")
-    cmd = [cc, *map(str, objects([*sources, *SIM_SOURCES], cc, gdir)), *LIBS, "-o", str(tmp)]
-    res = subprocess.run(cmd, capture_output=True, text=True)
-    if res.returncode != 0:
-        raise BuildError("linking the simulator failed:\n" + " ".join(cmd) + "\n" + res.stderr)
-    os.replace(tmp, exe)
+    exe = link_cached("wmr_sim", "", SIM_SOURCES, (), cc, gdir, "the simulator")
     link = BUILD / "wmr_sim"
     try:
         if link.is_symlink() or link.exists():

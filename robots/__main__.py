@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import pathlib
 import sys
 import tempfile
@@ -11,7 +12,8 @@ from .mjcf import WHEELS, mjcf, path
 
 
 def generate(root):
-    """Write every robot's models under ``root`` (one folder per robot); return the paths."""
+    """Write every robot's models under ``root`` (one folder per robot; a file only when its
+    text changed); return the paths."""
     root = pathlib.Path(root)
     out = []
     for name in ROBOTS:
@@ -19,7 +21,11 @@ def generate(root):
         for wheel in WHEELS:
             p = path(name, wheel, root)
             p.parent.mkdir(parents=True, exist_ok=True)
-            p.write_text(mjcf(rob, wheel))
+            text = mjcf(rob, wheel)
+            if not p.is_file() or p.read_text() != text:
+                tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
+                tmp.write_text(text)
+                os.replace(tmp, p)       # whole: a simulation reading it sees one version
             out.append(p)
     return out
 

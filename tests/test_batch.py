@@ -184,3 +184,43 @@ def test_threads_building_at_once_share_one_build(tmp_path, monkeypatch):
     assert len(set(libs)) == 1 and libs[0].is_file()
     assert len(set(exes)) == 1 and exes[0].is_file()
     assert sorted(p.name for p in tmp_path.iterdir() if ".tmp" in p.name) == []
+
+
+
+def _rewriting_cc(tmp_path, header):
+    """A compiler that appends a comment to ``header`` on its first run (as codegen
+    rewriting generated_c/ beside a build) and fails once ``forbid`` exists."""
+    cc = tmp_path / "cc"
+    cc.write_text("#!/bin/sh\n"
+                  f"if [ -e {tmp_path / 'forbid'} ]; then echo 'compiler called' >&2; exit 1; fi\n"
+                  f"if [ ! -e {tmp_path / 'changed'} ]; then touch {tmp_path / 'changed'}; "
+                  f"echo '/* rewritten */' >> {header}; fi\n"
+                  'exec cc "$@"\n')
+    cc.chmod(0o755)
+    return str(cc)
+
+
+def test_a_source_changed_while_compiling_is_not_kept_as_the_old(tmp_path, monkeypatch):
+    """codegen may rewrite generated_c/ while `make all` builds the simulator beside it: an
+    object or a binary made while its header changed is not kept under the old content's
+    hash; the build ends with those of the content on disk (asked again, nothing is
+    compiled)."""
+    gdir = tmp_path / "gen"
+    gdir.mkdir()
+    (gdir / "wmr.h").write_text("#define WMR_TEST_VALUE 3\n")
+    (gdir / "a.c").write_text('#include "wmr.h"\nint main(void) { return WMR_TEST_VALUE - 3; }\n')
+    monkeypatch.setattr(csim, "BUILD", tmp_path / "build")
+    cc = _rewriting_cc(tmp_path, gdir / "wmr.h")
+    obj, = csim.objects([gdir / "a.c"], cc, gdir)
+    assert (tmp_path / "changed").exists()
+    assert [p.name for p in (tmp_path / "build" / "obj").glob("*.o")] == [obj.name]
+    (tmp_path / "forbid").touch()
+    assert csim.objects([gdir / "a.c"], cc, gdir) == [obj]
+    # the same for a linked binary
+    (tmp_path / "forbid").unlink()
+    (tmp_path / "changed").unlink()
+    exe = csim.link_cached("t", "", (), (), cc, gdir, "the test program")
+    assert (tmp_path / "changed").exists()
+    assert [p.name for p in (tmp_path / "build").glob("t-*")] == [exe.name]
+    (tmp_path / "forbid").touch()
+    assert csim.link_cached("t", "", (), (), cc, gdir, "the test program") == exe
