@@ -191,19 +191,17 @@ def test_equation_numbers_in_generated_comments():
 
 
 def test_generation_is_deterministic(tmp_path):
+    """The files of `python -m codegen` in another process with another hash seed are
+    those rendered here, and name no path or time."""
     first = GenerateContext(model()).render()
-    second = GenerateContext(model()).render()
-    assert first == second
-    outs = []
-    for seed in ("0", "4711"):
-        d = tmp_path / seed
-        env = dict(os.environ, PYTHONHASHSEED=seed, PYTHONPATH=str(ROOT))
-        subprocess.run([sys.executable, "-m", "codegen", "--out", str(d)], check=True,
-                       env=env, cwd=tmp_path, capture_output=True)
-        outs.append({p.relative_to(d).as_posix(): p.read_bytes()
-                     for p in sorted(d.rglob("*")) if p.is_file()})
-    assert outs[0] == outs[1]
-    assert {k: v.decode() for k, v in outs[0].items()} == first
+    seed = "4711" if os.environ.get("PYTHONHASHSEED") != "4711" else "0"
+    d = tmp_path / "out"
+    env = dict(os.environ, PYTHONHASHSEED=seed, PYTHONPATH=str(ROOT))
+    subprocess.run([sys.executable, "-m", "codegen", "--out", str(d)], check=True,
+                   env=env, cwd=tmp_path, capture_output=True)
+    out = {p.relative_to(d).as_posix(): p.read_bytes() for p in sorted(d.rglob("*"))
+           if p.is_file()}
+    assert {k: v.decode() for k, v in out.items()} == first
     for name, text in first.items():
         for bad in (str(ROOT), str(tmp_path), "/tmp/", "/home/", "/work/", "/usr/"):
             assert bad not in text, (name, bad)

@@ -189,6 +189,11 @@ def test_concrete_and_abstract_laws_agree_for_feasible_reference():
     law_c = s4.backstepping(s4.concrete_signals(), "exact")
     law_a = s4.abstract_laws("exact")
     ref = s4.reference_normal_coordinates()
+    ref_fn = {k: sp.lambdify(list(S.NORMAL) + list(S.REF), ref[k], modules="math")
+              for k in ("eta_r", "xi3r", "xi4r", "u2r")}
+    feas = sp.lambdify(list(S.NORMAL) + list(S.REF), s4.reference_feasibility_residual(),
+                       modules="math")
+    points_a, points_c = [], []
     for _ in range(20):
         vals = dict(zip(S.NORMAL, rng.uniform(-1, 1, 5)))
         thr_, thd = rng.uniform(-1, 1), rng.uniform(1, 2)
@@ -199,17 +204,24 @@ def test_concrete_and_abstract_laws_agree_for_feasible_reference():
         # accelerations consistent with constant speed and heading rate
         vals[S.xr_dd] = -v * thd * math.sin(thr_)
         vals[S.yr_dd] = v * thd * math.cos(thr_)
-        assert abs(float(s4.reference_feasibility_residual().subs(vals))) < 1e-12
-        sub_a = {S.eta_e: vals[S.eta] - float(ref["eta_r"].subs(vals)),
+        at = [vals[q] for q in (*S.NORMAL, *S.REF)]
+        assert abs(feas(*at)) < 1e-12
+        r = {k: f(*at) for k, f in ref_fn.items()}
+        sub_a = {S.eta_e: vals[S.eta] - r["eta_r"],
                  S.xi1e: vals[S.xi1] - thr_, S.xi2e: vals[S.xi2] - thd,
-                 S.xi3e: vals[S.xi3] - float(ref["xi3r"].subs(vals)),
-                 S.xi4e: vals[S.xi4] - float(ref["xi4r"].subs(vals)),
-                 S.xi2r: thd, S.xi3r: float(ref["xi3r"].subs(vals)), S.xi4r: float(ref["xi4r"].subs(vals)),
-                 S.u1r: 0.0, S.u2r: float(ref["u2r"].subs(vals)), S.u1r_d: 0.0}
+                 S.xi3e: vals[S.xi3] - r["xi3r"], S.xi4e: vals[S.xi4] - r["xi4r"],
+                 S.xi2r: thd, S.xi3r: r["xi3r"], S.xi4r: r["xi4r"],
+                 S.u1r: 0.0, S.u2r: r["u2r"], S.u1r_d: 0.0}
         gains = dict(zip(S.GAINS, rng.uniform(0.5, 3, 5)))
-        for key in ("u1", "u2", "phi2", "phi3", "z3", "V"):
-            a = float(sp.sympify(law_a[key]).subs(gains).subs(sub_a))
-            c = float(sp.sympify(law_c[key]).subs(gains).subs(vals))
+        points_a.append({**gains, **sub_a})
+        points_c.append({**gains, **vals})
+    for key in ("u1", "u2", "phi2", "phi3", "z3", "V"):
+        ea, ec = sp.sympify(law_a[key]), sp.sympify(law_c[key])
+        sa, sc = sorted(ea.free_symbols, key=str), sorted(ec.free_symbols, key=str)
+        fa = sp.lambdify(sa, ea, modules="math")
+        fc = sp.lambdify(sc, ec, modules="math")
+        for pa, pc in zip(points_a, points_c):
+            a, c = fa(*[pa[q] for q in sa]), fc(*[pc[q] for q in sc])
             assert c == pytest.approx(a, rel=1e-9, abs=1e-9), key
 
 

@@ -66,16 +66,18 @@ class Cluster:
                 c.wait_for_workers(nworkers, timeout=60)
 
     def close(self):
-        # workers first: a scheduler stopped before its workers waits for them (10 s each
-        # close here), workers stopped first leave at once
-        for p in self.procs[::-1]:
-            if p.poll() is None:
-                p.terminate()
-        for p in self.procs[::-1]:
-            try:
-                p.wait(10)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        # the workers first, and gone before the scheduler is stopped: a worker whose
+        # scheduler closes while it leaves hangs in its close until killed (10 s here)
+        for group in (self.procs[:0:-1], self.procs[:1]):
+            for p in group:
+                if p.poll() is None:
+                    p.terminate()
+            for p in group:
+                try:
+                    p.wait(10)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.wait()
         self.log.close()
 
 
