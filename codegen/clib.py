@@ -17,13 +17,40 @@ GENERATED = ROOT / "generated_c"
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Werror", "-pedantic")
 
 
+#: Built libraries by content: ``build/cache/clib/libwmr-<hash>.so``
+CACHE = ROOT / "build" / "cache" / "clib"
+
+
 def build_shared(outdir, srcdir=GENERATED, cc="cc", extra=()):
-    """Compile every ``*.c`` of ``srcdir`` into ``outdir/libwmr.so``; returns its path."""
+    """Compile every ``*.c`` of ``srcdir`` into ``outdir/libwmr.so``; returns its path.
+
+    The library is compiled once per content: it is kept in :data:`CACHE` under the hash
+    of the compiler (its name and ``--version``), the flags, and the names and text of
+    every source and header of ``srcdir``, and ``outdir/libwmr.so`` is a copy of it (the
+    round-trip tests of several files, and their processes, load the same build).
+    """
+    import hashlib
+    import os
+    import shutil
     outdir = pathlib.Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     lib = outdir / "libwmr.so"
-    srcs = sorted(str(p) for p in pathlib.Path(srcdir).glob("*.c"))
-    subprocess.run([cc, *CFLAGS, *extra, "-shared", "-o", str(lib), *srcs, "-lm"], check=True)
+    srcdir = pathlib.Path(srcdir)
+    srcs = sorted(srcdir.glob("*.c"))
+    ver = subprocess.run([cc, "--version"], capture_output=True, text=True).stdout
+    h = hashlib.sha256("\0".join((cc, ver, *CFLAGS, *extra)).encode())
+    for f in [*srcs, *sorted(srcdir.rglob("*.h"))]:
+        h.update(f.relative_to(srcdir).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
+    cached = CACHE / f"libwmr-{h.hexdigest()[:20]}.so"
+    if not cached.is_file():
+        CACHE.mkdir(parents=True, exist_ok=True)
+        tmp = cached.with_name(f"{cached.name}.{os.getpid()}.tmp")
+        subprocess.run([cc, *CFLAGS, *extra, "-shared", "-o", str(tmp), *map(str, srcs), "-lm"],
+                       check=True)
+        os.replace(tmp, cached)
+    tmp = lib.with_name(f"{lib.name}.{os.getpid()}.tmp")
+    shutil.copyfile(cached, tmp)
+    os.replace(tmp, lib)                # a new file: a loaded one under that name stays as is
     return lib
 
 

@@ -499,8 +499,8 @@ def records():
                             "(T5). Everything with a limit active, the lateral integral, the "
                             "observer and the sampling is measured, not proven."))
     from .records import _heading_record
-    from .model import build_model
-    spec = build_model().function("track")
+    from .model import spec as model_spec
+    spec = model_spec("track")
     outs = [e for p in spec.outputs if p.name in ("cmd", "err", "dyn", "V") for e in p.entries]
     out.append(_heading_record("T3", "the tracking mode's kernel (virtual control, its "
                                "derivative, errors, cross terms, inverse dynamics)",

@@ -196,6 +196,28 @@ def build_model() -> WMRModel:
     return model
 
 
+def load_cached():
+    """The model if this process has it or its cache holds it (loading it restores the
+    derivation steps saved with it), else None: nothing is built."""
+    if build_model.cache_info().currsize:
+        return build_model()
+    if os.environ.get("WMR_MODEL_CACHE", "1") == "0":
+        return None
+    if not (CACHE_DIR / f"model-{source_digest()}.pkl").exists():
+        return None
+    return build_model()
+
+
+def spec(name):
+    """One function of the model: from the model when :func:`load_cached` has it, else
+    built alone by the code :func:`build_model` uses for it (``"track"``: the records of
+    the tracking mode need its kernel, not the whole model)."""
+    m = load_cached()
+    if m is not None:
+        return m.function(name)
+    return {"track": _track_spec}[name]()
+
+
 def save_cache(model=None):
     """Write the model and every derivation step computed so far (:mod:`derive.memo`)
     to the cache of this source version (atomically: concurrent writers leave one whole

@@ -794,10 +794,11 @@ SECTIONS = (("2", "Sec. 2 - kinematic and dynamic model", section2),
 
 def _warm():
     """The derivation steps several sections build on (cached in the process), computed
-    before the fork so that every section process inherits them instead of redoing them;
-    the model itself is loaded (or built) from its cache."""
-    from .model import build_model, save_cache
-    build_model()
+    before the fork so that every section process inherits them instead of redoing them.
+    The model's cache is loaded when it exists (with the steps saved in it) and extended
+    with the steps computed here; the model is not built for the records."""
+    from .model import load_cached, save_cache
+    model = load_cached()
     before = memo.size()
     s2.state_space()
     s3.normal_form_rhs()
@@ -807,8 +808,8 @@ def _warm():
     for variant in ("paper", "exact"):
         s4.controller(variant)
         s5.posture_laws(variant)
-    if memo.size() > before:        # steps the cache did not hold yet: keep them
-        save_cache()
+    if model is not None and memo.size() > before:  # steps the cache did not hold yet
+        save_cache(model)
 
 
 def _section(i):
@@ -819,13 +820,20 @@ def _section(i):
 #: hands them out.
 _COST_ORDER = ("T", "4", "3", "P", "2", "X", "5", "6")
 
+#: Sections that need none of :func:`_warm`'s steps (they work on the error-coordinate
+#: laws, the references or the extensions' own steps): one process runs them from the
+#: start, beside the steps the others share.
+_WITHOUT_WARM = ("4", "X", "5", "6")
+
 
 def all_records(jobs=None):
     """Every record, in the order of :data:`SECTIONS`.
 
     The sections are independent: with ``jobs`` > 1 (default: the CPUs this process may
-    use, at most the number of sections) they run in that many forked processes, longest
-    first; the records are the same as in one process.
+    use, at most the number of sections) they run in forked processes, the records the
+    same as in one process.  One process runs the sections of :data:`_WITHOUT_WARM` from
+    the start while this one computes :func:`_warm`'s steps; then ``jobs`` processes,
+    which inherit those steps, run the others, longest first.
     """
     if jobs is None:
         jobs = min(len(SECTIONS), len(os.sched_getaffinity(0)))
@@ -833,10 +841,17 @@ def all_records(jobs=None):
         return [r for i in range(len(SECTIONS)) for r in _section(i)]
     import concurrent.futures as cf
     import multiprocessing as mp
+    from .model import load_cached
     keys = [k for k, _, _ in SECTIONS]
     order = sorted(range(len(SECTIONS)),
                    key=lambda i: _COST_ORDER.index(keys[i]) if keys[i] in _COST_ORDER else 99)
-    _warm()
-    with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork")) as ex:
-        futs = {i: ex.submit(_section, i) for i in order}
-        return [r for i in range(len(SECTIONS)) for r in futs[i].result()]
+    early = [i for i in order if keys[i] in _WITHOUT_WARM]
+    late = [i for i in order if keys[i] not in _WITHOUT_WARM]
+    load_cached()                       # the cached steps, before any fork
+    fork = mp.get_context("fork")
+    with cf.ProcessPoolExecutor(max_workers=1, mp_context=fork) as first:
+        futs = {i: first.submit(_section, i) for i in early}
+        _warm()
+        with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=fork) as ex:
+            futs.update({i: ex.submit(_section, i) for i in late})
+            return [r for i in range(len(SECTIONS)) for r in futs[i].result()]

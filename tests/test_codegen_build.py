@@ -241,3 +241,29 @@ def test_float_postprocessing_and_whitelist():
         cpost.validate("a0=casadi_mystery(a1);", {"sinf"}, "float")
     with pytest.raises(cpost.UnexpectedCasadiOutput):
         cpost.validate("a0=global_state;", set(), "double")
+
+
+def test_the_host_library_is_rebuilt_when_a_source_header_or_flag_changes(tmp_path, monkeypatch):
+    """codegen.clib keeps one build per content: the same sources and flags load the kept
+    library; a changed source, header or flag gives a new build, with the new behaviour."""
+    import ctypes
+    from codegen import clib
+    monkeypatch.setattr(clib, "CACHE", tmp_path / "cache")
+    src = tmp_path / "src"
+    src.mkdir()
+    (src / "v.h").write_text("#define V 1\n")
+    (src / "v.c").write_text('#include "v.h"\nint v(void);\nint v(void) { return V; }\n')
+
+    calls = []
+
+    def value(**kw):
+        calls.append(1)                 # a folder per load (one path is dlopen'ed once)
+        lib = clib.build_shared(tmp_path / f"out{len(calls)}", src, **kw)
+        return ctypes.CDLL(str(lib)).v(), len(list(clib.CACHE.glob("*.so")))
+    assert value() == (1, 1)
+    assert value() == (1, 1)                        # kept: nothing compiled
+    (src / "v.h").write_text("#define V 2\n")
+    assert value() == (2, 2)
+    (src / "v.c").write_text('#include "v.h"\nint v(void);\nint v(void) { return -V; }\n')
+    assert value() == (-2, 3)
+    assert value(extra=("-DV_UNUSED=1",)) == (-2, 4)

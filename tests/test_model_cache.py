@@ -64,3 +64,26 @@ def test_the_key_follows_the_sources(tmp_path):
     f.write_text(f.read_text() + "\n# a comment changes the key\n")
     assert M.source_digest(src) != M.source_digest()
 
+
+
+def test_without_a_cache_nothing_is_built_and_one_spec_is_the_models(tmp_path):
+    """`make derive` on a fresh clone does not build the model for its records: with no
+    cache, load_cached() builds nothing and spec("track") is the tracking kernel built
+    alone by the code the model uses, equal to the model's."""
+    import os
+    import subprocess
+    import sys
+    code = ("import sys; sys.path.insert(0, 'tests')\n"
+            "from derive import model as M\n"
+            "from test_model_cache import _fingerprint\n"
+            "assert M.load_cached() is None\n"
+            "one = M.spec('track')\n"
+            "assert not M.build_model.cache_info().currsize\n"
+            "print(repr(_fingerprint(M.WMRModel((one,)))))\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       env={**os.environ, "WMR_CACHE_DIR": str(tmp_path)},
+                       cwd=M.pathlib.Path(M.__file__).parents[1])
+    assert r.returncode == 0, r.stderr
+    assert list(tmp_path.iterdir()) == []
+    whole = M.build_model().function("track")
+    assert r.stdout.strip() == repr(_fingerprint(M.WMRModel((whole,))))
