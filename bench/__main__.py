@@ -62,8 +62,8 @@ def wall_times():
 
     ``derive`` runs with ``--check`` (the same work, but the committed report is only
     compared, not rewritten), once with the model cache of ``build/cache`` (``derive``)
-    and once with an empty cache folder (``derive_cold``: the model and the derivation
-    steps built first, as in a fresh clone); ``codegen`` writes into
+    and once with an empty cache folder (``derive_cold``, as in a fresh clone: the records
+    compute the derivation steps they need, the model is not built); ``codegen`` writes into
     ``build/bench/codegen_out`` (the committed ``generated_c/`` is not touched).
     """
     import os

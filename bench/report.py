@@ -375,7 +375,7 @@ def render(res):
     w = res.get("wall_times")
     if w:
         for key, label in (("derive", "model cached"),
-                           ("derive_cold", "cold: the model built first, as in a fresh clone")):
+                           ("derive_cold", "cold: no model cache, as in a fresh clone; the records compute their steps, the model is not built")):
             if key in w:
                 lines.append(f"| `make derive` <= {w[key]['target_s']:g} s ({label}) | "
                              f"{w[key]['wall_s']:.1f} s | {_met(w[key]['met'])} |")

@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from .symbols import substitute
 from . import memo
 from .constants import DEFAULT_B_RANGE, DEFAULT_CHI_MAX, DEFAULT_RGAINS  # noqa: F401
 from . import sec3_normal_form as nf
@@ -346,7 +347,7 @@ def controller(bounded=True):
                                 bound=None if not bounded else EPS_PER_NM * tau_max)
     to_x = dict(zip(NORMAL, nf.diffeomorphism()))
     alpha, beta = nf.alpha_beta()
-    u = sp.Matrix([law["u1"], law["u2"]]).subs(to_x, simultaneous=True)
+    u = substitute(sp.Matrix([law["u1"], law["u2"]]), to_x)
     tau = beta.inv() * (u - alpha)
     on_bhat = {L: r / (2 * b_hat)}
     tau = tau.subs(on_bhat)
@@ -354,8 +355,7 @@ def controller(bounded=True):
                                                    sp.Abs(tau[1], evaluate=False)))
     tau_cmd = sp.Matrix([sp.Mul(sigma, tau[0], evaluate=False),
                          sp.Mul(sigma, tau[1], evaluate=False)])
-    rates = [sp.sympify(s.xi1e).subs(to_x, simultaneous=True),
-             sp.sympify(s.eta_e).subs(to_x, simultaneous=True)]
+    rates = [substitute(s.xi1e, to_x), substitute(s.eta_e, to_x)]
     chi_next = [_nomin(_nomax(c + h * sigma * rt, -cm), cm)
                 for c, rt, cm in zip(CHI, rates, (chi1_max, chi2_max))]
     est = b_estimator()
@@ -366,9 +366,9 @@ def controller(bounded=True):
     b_next = _nomin(_nomax(b_hat + h * gamma_b * e_w * est["dw"], b_lo), b_hi)
     diag = {"D": law["D"], "xi1e": s.xi1e, "z1": law["z1"], "z2": law["z2"], "z3": law["z3"],
             "eta_e": s.eta_e, "V": law["V"]}
-    diag = {k: sp.sympify(v).subs(to_x, simultaneous=True).subs(on_bhat) for k, v in diag.items()}
+    diag = {k: substitute(v, to_x).subs(on_bhat) for k, v in diag.items()}
     diag["sigma"] = sigma
-    num = sp.sympify(-law["phi2"] * law["D"]).subs(to_x, simultaneous=True).subs(on_bhat)
+    num = substitute(-law["phi2"] * law["D"], to_x).subs(on_bhat)
     return {"N": sp.expand(num), "tau": tau, "tau_cmd": tau_cmd, "sigma": sigma,
             "w_next": sp.Matrix([*chi_next, th_next, b_next]), "u": u, **diag}
 

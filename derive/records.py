@@ -11,6 +11,7 @@ import os
 import numpy as np
 import sympy as sp
 
+from .symbols import substitute
 from . import paper as P
 from . import checks, memo, params, sec2_model as s2, sec3_normal_form as s3, sec4_tracking as s4
 from . import sec5_posture as s5, sec6_simulation as s6
@@ -257,10 +258,10 @@ def section3():
                      derived=detJ, section=sec))
     Tinv = s3.inverse_T()
     zsym = (eta, xi1, xi2, xi3, xi4)
-    rt1 = Tinv.subs(dict(zip(zsym, T)), simultaneous=True)
+    rt1 = substitute(Tinv, dict(zip(zsym, T)))
     out.append(compare("28", "round trip T^-1(T(x)) = x", rt1, sp.Matrix(STATE), section=sec,
                        identity=True))
-    rt2 = T.subs(dict(zip(STATE, Tinv)), simultaneous=True)
+    rt2 = substitute(T, dict(zip(STATE, Tinv)))
     out.append(compare("28", "round trip T(T^-1(z)) = z", rt2, sp.Matrix(zsym), section=sec,
                        identity=True))
     out.append(compare("28", "printed inverse T^-1(z)", _on_state(pr("Tinv").expr), Tinv, section=sec,

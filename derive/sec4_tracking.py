@@ -32,6 +32,7 @@ from typing import Callable
 
 import sympy as sp
 
+from .symbols import substitute
 from . import memo
 from . import sec3_normal_form as nf
 from .symbols import (NORMAL, REF_RATE, STATE, eta, eta_e, k1, k2, k3, k4, k5, theta,
@@ -212,8 +213,8 @@ def reference_normal_coordinates():
     the actual reference signals).
     """
     on_ref = {x0: xr, y0: yr, theta: thr}
-    eta_r_ = nf.psi().subs(on_ref, simultaneous=True)
-    xi3r_ = nf.outputs()[1].subs(on_ref, simultaneous=True)
+    eta_r_ = substitute(nf.psi(), on_ref)
+    xi3r_ = substitute(nf.outputs()[1], on_ref)
     xi4r_ = time_derivative(xi3r_, REF_RATE)
     u2r_ = time_derivative(xi4r_, REF_RATE)
     return {"eta_r": eta_r_, "xi1r": thr, "xi2r": thr_d, "xi3r": xi3r_, "xi4r": xi4r_,
@@ -269,13 +270,13 @@ def controller(variant):
     law = backstepping(s, variant)
     to_x = dict(zip(NORMAL, nf.diffeomorphism()))
     alpha, beta = nf.alpha_beta()
-    u = sp.Matrix([law["u1"], law["u2"]]).subs(to_x, simultaneous=True)
+    u = substitute(sp.Matrix([law["u1"], law["u2"]]), to_x)
     tau = beta.inv() * (u - alpha)
     diag = {"D": law["D"], "xi1e": s.xi1e, "z1": law["z1"], "z2": law["z2"], "z3": law["z3"],
             "eta_e": s.eta_e, "V": law["V"]}
     # numerator N of phi2 = -N / D (43): what the singularity test weighs against D
     diag["phi2_num"] = sp.cancel(-law["phi2"] * law["D"])
-    diag = {k: sp.sympify(v).subs(to_x, simultaneous=True) for k, v in diag.items()}
+    diag = {k: substitute(v, to_x) for k, v in diag.items()}
     return {"tau": tau, "u": u, **diag}
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from .symbols import substitute
 from . import memo
 from . import sec4_tracking as trk
 from .symbols import (eta, eta_e, u1, u1r, u1r_d, u2, u2r, xi1, xi1e, xi2, xi2e,
@@ -20,7 +21,7 @@ TO_NORMAL = {eta_e: eta, xi1e: xi1, xi2e: xi2, xi3e: xi3, xi4e: xi4}
 
 def on_zero_reference(expr):
     """Set the reference to zero and rename errors to normal coordinates."""
-    return sp.sympify(expr).subs(ZERO_REFERENCE).subs(TO_NORMAL, simultaneous=True)
+    return substitute(sp.sympify(expr).subs(ZERO_REFERENCE), TO_NORMAL)
 
 
 @memo.step
@@ -172,7 +173,7 @@ def plant_goal_frame_residual():
     G = sp.Matrix(goal_frame_state(wrap=False))
     f = sp.Matrix(sec2_model.xdot())
     Gdot = G.jacobian(STATE) * f
-    fG = f.subs(dict(zip(STATE, G)), simultaneous=True)
+    fG = substitute(f, dict(zip(STATE, G)))
     return sp.simplify(Gdot - fG), TAU
 
 
@@ -250,7 +251,7 @@ def hold_energy_rate():
     ph = sp.Matrix(hold_angles())
     k_d, k_p = PARK[5], PARK[6]
     V = (w.T * Mbar * w)[0] / 2 + k_p * (ph.T * ph)[0] / 2
-    f = sp.Matrix(sec2_model.xdot()).subs(dict(zip(TAU, hold_torque())), simultaneous=True)
+    f = substitute(sp.Matrix(sec2_model.xdot()), dict(zip(TAU, hold_torque())))
     Vdot = sp.simplify(sum(sp.diff(V, s_) * f[i] for i, s_ in enumerate(STATE)))
     v = sec2_model.body_velocities()[0]
     claimed = -k_d * (omega_r ** 2 + omega_l ** 2) + k_p * (ph[0] + ph[1]) * v * (
@@ -308,8 +309,7 @@ def arc_estimate():
     th1 = theta_p + w * dt_s
     arc = {x0: x_p + v / w * (sp.sin(th1) - sp.sin(theta_p)),
            y0: y_p - v / w * (sp.cos(th1) - sp.cos(theta_p)), theta: th1}
-    est = (sec2_model.wheel_to_body() * sp.Matrix(wheel_speeds_from_pose())).subs(
-        arc, simultaneous=True)
+    est = substitute(sec2_model.wheel_to_body() * sp.Matrix(wheel_speeds_from_pose()), arc)
     # |omega dt| < pi: atan2(sin(omega dt), cos(omega dt)) = omega dt
     est = est.replace(sp.atan2(sp.sin(w * dt_s), sp.cos(w * dt_s)), w * dt_s)
     u = w * dt_s / 2

@@ -79,6 +79,23 @@ class ReferenceJetTooShort(ValueError):
     """A time derivative needed a reference derivative beyond the documented jet."""
 
 
+def substitute(expr, mapping):
+    """``expr`` (an expression or a matrix) with the symbols of ``mapping`` replaced by
+    their values, all at once.
+
+    Notes
+    -----
+    By structure (``xreplace``): for symbol keys the substitution
+    ``subs(mapping, simultaneous=True)`` makes, without its pattern matching on every
+    node (several times faster on the controllers' expressions).
+    """
+    mapping = {sp.sympify(k): sp.sympify(v) for k, v in dict(mapping).items()}
+    bad = [k for k in mapping if not isinstance(k, sp.Symbol)]
+    if bad:
+        raise TypeError(f"substitute replaces symbols only, not {bad}")
+    return (expr if isinstance(expr, sp.MatrixBase) else sp.sympify(expr)).xreplace(mapping)
+
+
 def time_derivative(expr, rates):
     """Total time derivative of ``expr`` along a vector field.
 
