@@ -380,3 +380,19 @@ def test_every_model_expression_is_rational_in_the_signed_offset_d():
     for name, val in pieces.items():
         for e in sp.Matrix(val):
             assert sp.sympify(e).is_rational_function(d) is True, name
+
+
+def test_substitute_is_the_simultaneous_substitution():
+    """symbols.substitute (xreplace) gives what subs(simultaneous=True) gives for symbol keys,
+    on the controller's law and on a swap (x -> y, y -> x); other keys are refused."""
+    from derive import symbols as S
+    law = s4.abstract_laws("exact")["z3"]
+    xs, ys, th, wr, wl = STATE
+    to_x = dict(zip(NORMAL, (xs * sp.cos(th) + ys * sp.sin(th), th, wr - wl, ys * wr, xs**2 - wl)))
+    a, b = S.substitute(sp.Matrix([law]), to_x), sp.Matrix([law]).subs(to_x, simultaneous=True)
+    assert sp.expand(a[0] - b[0]) == 0 and sp.srepr(a) == sp.srepr(b)
+    x, y = sp.symbols("x y")
+    e = x**2 * sp.sin(y) + y
+    assert S.substitute(e, {x: y, y: x}) == y**2 * sp.sin(x) + x
+    with pytest.raises(TypeError):
+        S.substitute(e, {x**2: y})
