@@ -464,9 +464,14 @@ def simulate_lyapunov(shape="circle", tangent=True, t_end=20.0, seed=0, params=N
 
 
 def records():
-    """The records of the report section of the tracking mode (extension, not the paper's)."""
-    import numpy as np
-    from .checks import claim, compare
+    """The records of the report section of the tracking mode (extension, not the paper's):
+    :func:`records_kernel`, then :func:`records_closed_loop`."""
+    return records_kernel() + records_closed_loop()
+
+
+def records_kernel():
+    """The records T0-T4 of the tracking mode's section."""
+    from .checks import compare
     from .symbols import k1, xi1e
     sec = "T"
     out = []
@@ -518,6 +523,16 @@ def records():
                        note="Newton and Euler for the whole robot (I about p0, the centre of "
                             "mass at d from p0), each wheel carrying half the force; the "
                             "budgets of wmr_track_step divide the torque limit by these."))
+    return out
+
+
+def records_closed_loop():
+    """The record T5 of the tracking mode's section: T2's claim along simulated closed loops
+    (a part of its own: it needs neither the model nor the normal form)."""
+    import numpy as np
+    from .checks import claim
+    sec = "T"
+    out = []
     # closed-loop checks of T2 (the claim along simulated trajectories)
     lines = []
     worst = 0.0

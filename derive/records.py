@@ -5,6 +5,7 @@ from :mod:`derive.paper`, the derived ones from the section modules.
 """
 from __future__ import annotations
 
+import functools
 import math
 import os
 
@@ -793,6 +794,16 @@ SECTIONS = (("2", "Sec. 2 - kinematic and dynamic model", section2),
                 "derive.ext_track", fromlist=["records"]).records()))
 
 
+def _ext_track(part):
+    return getattr(__import__("derive.ext_track", fromlist=[part]), part)()
+
+
+#: Sections whose records come in parts that the parallel run hands out separately (the
+#: records in the order of the parts, as the section's own function gives them).
+PARTS = {"T": (functools.partial(_ext_track, "records_kernel"),
+               functools.partial(_ext_track, "records_closed_loop"))}
+
+
 def _warm():
     """The derivation steps several sections build on (cached in the process), computed
     before the fork so that every section process inherits them instead of redoing them.
@@ -817,24 +828,32 @@ def _section(i):
     return SECTIONS[i][2]()
 
 
-#: Sections in the order of their cost (measured, longest first): how the parallel run
-#: hands them out.
-_COST_ORDER = ("T", "4", "3", "P", "2", "X", "5", "6")
+def _task(key, j):
+    """Part ``j`` of section ``key`` (:data:`PARTS`), or the whole section (j None)."""
+    if j is None:
+        return SECTIONS[[k for k, _, _ in SECTIONS].index(key)][2]()
+    return PARTS[key][j]()
 
-#: Sections that need none of :func:`_warm`'s steps (they work on the error-coordinate
-#: laws, the references or the extensions' own steps): one process runs them from the
-#: start, beside the steps the others share.
-_WITHOUT_WARM = ("4", "X", "5", "6")
+
+#: The tasks of the parallel run, (section, part or None), in the order of their cost
+#: (measured, longest first): how it hands them out.
+_COST_ORDER = (("3", None), ("P", None), ("T", 0), ("T", 1), ("4", None), ("2", None),
+               ("X", None), ("5", None), ("6", None))
+
+#: Tasks that need none of :func:`_warm`'s steps (the error-coordinate laws, the
+#: references, the extensions' own steps, the closed-loop simulations): one process runs
+#: them from the start, beside the steps the others share.
+_WITHOUT_WARM = (("4", None), ("X", None), ("T", 1), ("6", None))
 
 
 def all_records(jobs=None):
     """Every record, in the order of :data:`SECTIONS`.
 
-    The sections are independent: with ``jobs`` > 1 (default: the CPUs this process may
-    use, at most the number of sections) they run in forked processes, the records the
-    same as in one process.  One process runs the sections of :data:`_WITHOUT_WARM` from
-    the start while this one computes :func:`_warm`'s steps; then ``jobs`` processes,
-    which inherit those steps, run the others, longest first.
+    The sections (and the parts of :data:`PARTS`) are independent: with ``jobs`` > 1
+    (default: the CPUs this process may use, at most the number of sections) they run in
+    forked processes, the records the same as in one process.  One process runs the tasks
+    of :data:`_WITHOUT_WARM` from the start while this one computes :func:`_warm`'s steps;
+    then ``jobs`` processes, which inherit those steps, run the others, longest first.
     """
     if jobs is None:
         jobs = min(len(SECTIONS), len(os.sched_getaffinity(0)))
@@ -843,16 +862,17 @@ def all_records(jobs=None):
     import concurrent.futures as cf
     import multiprocessing as mp
     from .model import load_cached
-    keys = [k for k, _, _ in SECTIONS]
-    order = sorted(range(len(SECTIONS)),
-                   key=lambda i: _COST_ORDER.index(keys[i]) if keys[i] in _COST_ORDER else 99)
-    early = [i for i in order if keys[i] in _WITHOUT_WARM]
-    late = [i for i in order if keys[i] not in _WITHOUT_WARM]
+    tasks = [(k, j) for k, _, _ in SECTIONS
+             for j in (range(len(PARTS[k])) if k in PARTS else (None,))]
+    if sorted(tasks, key=str) != sorted(_COST_ORDER, key=str):
+        raise RuntimeError(f"derive.records._COST_ORDER lists {_COST_ORDER}, the tasks are {tasks}")
+    early = [t for t in _COST_ORDER if t in _WITHOUT_WARM]
+    late = [t for t in _COST_ORDER if t not in _WITHOUT_WARM]
     load_cached()                       # the cached steps, before any fork
     fork = mp.get_context("fork")
     with cf.ProcessPoolExecutor(max_workers=1, mp_context=fork) as first:
-        futs = {i: first.submit(_section, i) for i in early}
+        futs = {t: first.submit(_task, *t) for t in early}
         _warm()
         with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=fork) as ex:
-            futs.update({i: ex.submit(_section, i) for i in late})
-            return [r for i in range(len(SECTIONS)) for r in futs[i].result()]
+            futs.update({t: ex.submit(_task, *t) for t in late})
+            return [r for t in tasks for r in futs[t].result()]
