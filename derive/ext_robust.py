@@ -51,12 +51,11 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .symbols import substitute
 from . import memo
 from .constants import DEFAULT_B_RANGE, DEFAULT_CHI_MAX, DEFAULT_RGAINS  # noqa: F401
 from . import sec3_normal_form as nf
 from . import sec4_tracking as trk
-from .symbols import (NORMAL, eta_e, u1, u2, xi1e, xi2e, xi3e, xi4e, xi2r, xi3r, u1r, u2r,
+from .symbols import (substitute, NORMAL, eta_e, u1, u2, xi1e, xi2e, xi3e, xi4e, xi2r, xi3r, u1r, u2r,
                       k1, k2, k3, k4, k5)
 
 #: integrator states chi = (chi1, chi2): integrals of xi1e [rad s] and eta_e [m s]

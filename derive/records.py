@@ -12,12 +12,11 @@ import os
 import numpy as np
 import sympy as sp
 
-from .symbols import substitute
 from . import paper as P
 from . import checks, memo, params, sec2_model as s2, sec3_normal_form as s3, sec4_tracking as s4
 from . import sec5_posture as s5, sec6_simulation as s6
 from .checks import claim, compare, dim_str, dimension
-from .symbols import (I_, L, STATE, TAU, d, eta, eta_e, k1, k2, k3, k4, k5, m,
+from .symbols import (substitute, I_, L, STATE, TAU, d, eta, eta_e, k1, k2, k3, k4, k5, m,
                       omega_l, omega_r, r, theta, theta_d, time_derivative, u1, u1r, u2,
                       u2r, x0, x0_d, xi1, xi1e, xi2, xi2e, xi2r, xi3, xi3e, xi3r, xi4,
                       xi4e, xi4r, xr_d, y0, y0_d, yr_d, thr, z1, z2, z3, eta_r)
@@ -790,8 +789,7 @@ SECTIONS = (("2", "Sec. 2 - kinematic and dynamic model", section2),
             ("X", "Extensions (our design, not the paper's)", lambda: __import__(
                 "derive.ext_robust", fromlist=["records"]).records()),
             ("T", "Extension (ours, not the paper's) - the tracking mode wmr_track_step "
-                  "(derive/ext_track.py)", lambda: __import__(
-                "derive.ext_track", fromlist=["records"]).records()))
+                  "(derive/ext_track.py)", lambda: _ext_track("records")))
 
 
 def _ext_track(part):
@@ -831,7 +829,7 @@ def _section(i):
 def _task(key, j):
     """Part ``j`` of section ``key`` (:data:`PARTS`), or the whole section (j None)."""
     if j is None:
-        return SECTIONS[[k for k, _, _ in SECTIONS].index(key)][2]()
+        return _section([k for k, _, _ in SECTIONS].index(key))
     return PARTS[key][j]()
 
 

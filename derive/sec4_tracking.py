@@ -32,10 +32,9 @@ from typing import Callable
 
 import sympy as sp
 
-from .symbols import substitute
 from . import memo
 from . import sec3_normal_form as nf
-from .symbols import (NORMAL, REF_RATE, STATE, eta, eta_e, k1, k2, k3, k4, k5, theta,
+from .symbols import (substitute, NORMAL, REF_RATE, STATE, eta, eta_e, k1, k2, k3, k4, k5, theta,
                       thr, thr_d, thr_dd, time_derivative, u1, u1r, u1r_d, u2, u2r,
                       x0, xi1, xi1e, xi1r, xi2, xi2e, xi2r, xi3, xi3e, xi3r, xi4, xi4e,
                       xi4r, xr, y0, yr, eta_r)

@@ -8,10 +8,9 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .symbols import substitute
 from . import memo
 from . import sec4_tracking as trk
-from .symbols import (eta, eta_e, u1, u1r, u1r_d, u2, u2r, xi1, xi1e, xi2, xi2e,
+from .symbols import (substitute, eta, eta_e, u1, u1r, u1r_d, u2, u2r, xi1, xi1e, xi2, xi2e,
                       xi2r, xi3, xi3e, xi3r, xi4, xi4e, xi4r, z1, z2, z3)
 
 #: Zero reference: the error coordinates become the normal coordinates.
