@@ -191,11 +191,10 @@ def casadi_eval(fun, inputs):
 
 @functools.lru_cache(maxsize=None)
 def _sympy_functions(spec):
-    """One :func:`sympy.lambdify` callable per output port of ``spec`` (built once)."""
-    import sympy as sp
+    """One :func:`derive.symbols.lambdify` callable per output port of ``spec`` (built once)."""
+    from derive.symbols import lambdify
     syms = [s for p in spec.inputs for s in p.entries]
-    return tuple(sp.lambdify(syms, list(port.entries), modules="numpy", dummify=True,
-                             cse=True)
+    return tuple(lambdify(syms, list(port.entries), modules="numpy", dummify=True, cse=True)
                  for port in spec.outputs)
 
 

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from .symbols import lambdify
+
 N_POINTS = 200          # random points per numeric confirmation (>= 100)
 SEED = 20211          # fixed: the report is deterministic
 RTOL = 1e-9
@@ -67,6 +69,30 @@ def _as_list(e):
     return [sp.sympify(e)]
 
 
+def pythagorean_normal_form(e):
+    """The numerator of ``e`` with every sine and cosine of a sum or multiple expanded,
+    then reduced modulo sin(a)^2 + cos(a)^2 - 1 for each angle a left: a polynomial of
+    degree at most 1 in each sin(a) (as Dummy symbols), 0 when ``e`` is zero by these rules.
+
+    Notes
+    -----
+    Every rewrite is an equality (:math:`\\sin^{2k+j}a = \\sin^j a\\,(1-\\cos^2 a)^k`), so a
+    zero result proves :math:`e \\equiv 0`; a nonzero one proves nothing (the angles may be
+    dependent).  It decides the trigonometric identities of the report in a tenth of the
+    time of :func:`sympy.trigsimp`.
+    """
+    n = sp.expand(sp.numer(sp.together(sp.expand_trig(sp.expand(e)))))
+    for a in sorted({f.args[0] for f in n.atoms(sp.sin, sp.cos)}, key=sp.default_sort_key):
+        if n == 0:
+            break
+        s, c = sp.Dummy("s"), sp.Dummy("c")
+        n = n.xreplace({sp.sin(a): s, sp.cos(a): c})
+        n = sp.expand(n.replace(
+            lambda x: x.is_Pow and x.base == s and x.exp.is_Integer and x.exp >= 2,
+            lambda x: s ** (x.exp % 2) * (1 - c**2) ** (x.exp // 2)))
+    return n
+
+
 def is_zero(e) -> bool:
     """Symbolic zero test with increasingly strong (and slow) simplifications."""
     e = sp.sympify(e)
@@ -76,6 +102,7 @@ def is_zero(e) -> bool:
         lambda x: sp.expand(x),
         lambda x: sp.cancel(sp.together(sp.expand(x))),
         lambda x: sp.expand(sp.numer(sp.together(sp.expand(x)))),
+        pythagorean_normal_form,
         lambda x: sp.trigsimp(sp.expand(sp.numer(sp.together(x)))),
         lambda x: sp.simplify(x),
     )
@@ -107,17 +134,86 @@ def _sample(symbols, n, rng, overrides=None):
     return vals
 
 
+class _NotTabulated(Exception):
+    """An expression node that :func:`_tree_value` does not evaluate."""
+
+
+#: The functions :func:`_tree_value` evaluates, with their NumPy ufuncs (those of
+#: SymPy's NumPy printer, as lambdify would call them).
+_UFUNCS = {sp.sin: np.sin, sp.cos: np.cos, sp.tan: np.tan, sp.exp: np.exp, sp.log: np.log,
+           sp.atan: np.arctan, sp.atan2: np.arctan2, sp.Abs: np.abs, sp.sign: np.sign,
+           sp.tanh: np.tanh, sp.asin: np.arcsin, sp.acos: np.arccos}
+_HALF = sp.Rational(1, 2)
+
+
+def _tree_value(e, vals, seen):
+    """The value of ``e`` at the sampled ``vals`` (float arrays), node by node; ``seen``
+    holds the values of the subexpressions already evaluated (each is evaluated once)."""
+    try:
+        return seen[e]
+    except KeyError:
+        pass
+    if e.is_Symbol:
+        v = vals[e]
+    elif e.is_Number or e.is_NumberSymbol or e is sp.I:
+        if not e.is_finite:                 # oo, zoo, nan: as lambdify prints them
+            raise _NotTabulated(e)
+        v = float(e) if e.is_extended_real else complex(e)
+    elif e.is_Add:
+        args = [_tree_value(a, vals, seen) for a in e.args]
+        v = args[0]
+        for a in args[1:]:
+            v = v + a
+    elif e.is_Mul:
+        args = [_tree_value(a, vals, seen) for a in e.args]
+        v = args[0]
+        for a in args[1:]:
+            v = v * a
+    elif e.is_Pow:
+        b, x = _tree_value(e.base, vals, seen), e.exp
+        if x == _HALF:
+            v = np.sqrt(b)
+        elif x == -_HALF:
+            v = 1.0 / np.sqrt(b)
+        elif x == -1:
+            v = np.divide(1.0, b)
+        elif x.is_Integer:
+            v = np.power(b, int(x) if x > 0 else float(x))
+        elif x.is_Number:
+            v = np.power(b, float(x))
+        else:
+            v = np.power(b, _tree_value(x, vals, seen))
+    elif e.func in _UFUNCS:
+        v = _UFUNCS[e.func](*[_tree_value(a, vals, seen) for a in e.args])
+    else:
+        raise _NotTabulated(e)
+    seen[e] = v
+    return v
+
+
 def evaluate(exprs, vals, n):
-    """Evaluate a list of expressions at sampled values (vectorized), shape (len, n)."""
+    """Evaluate a list of expressions at sampled values (vectorized), shape (len, n).
+
+    Notes
+    -----
+    Arithmetic and the elementary functions are evaluated node by node in NumPy (float64,
+    as :func:`sympy.lambdify` with NumPy would: NaN where that gives NaN, each repeated
+    subexpression once); anything else (a relation, a piecewise function, ...) through
+    :func:`derive.symbols.lambdify`.
+    """
     exprs = _as_list(exprs)
     syms = sorted(set().union(*[e.free_symbols for e in exprs]) if exprs else set(),
                   key=sp.default_sort_key)
     missing = [s for s in syms if s not in vals]
     if missing:
         raise KeyError(f"no samples for {missing}")
-    f = sp.lambdify(syms, exprs, modules="numpy", dummify=True, cse=True)
     with np.errstate(all="ignore"):
-        out = f(*[vals[s] for s in syms])
+        try:
+            seen = {}
+            out = [_tree_value(e, vals, seen) for e in exprs]
+        except _NotTabulated:
+            f = lambdify(syms, exprs, modules="numpy", dummify=True, cse=True)
+            out = f(*[vals[s] for s in syms])
     return np.array([np.broadcast_to(np.asarray(o, dtype=complex), (n,)) for o in out])
 
 

@@ -16,8 +16,8 @@ from . import paper as P
 from . import checks, memo, params, sec2_model as s2, sec3_normal_form as s3, sec4_tracking as s4
 from . import sec5_posture as s5, sec6_simulation as s6
 from .checks import claim, compare, dim_str, dimension
-from .symbols import (substitute, I_, L, STATE, TAU, d, eta, eta_e, k1, k2, k3, k4, k5, m,
-                      omega_l, omega_r, r, theta, theta_d, time_derivative, u1, u1r, u2,
+from .symbols import (lambdify, substitute, I_, L, STATE, TAU, d, eta, eta_e, k1, k2, k3, k4,
+                      k5, m, omega_l, omega_r, r, theta, theta_d, time_derivative, u1, u1r, u2,
                       u2r, x0, x0_d, xi1, xi1e, xi2, xi2e, xi2r, xi3, xi3e, xi3r, xi4,
                       xi4e, xi4r, xr_d, y0, y0_d, yr_d, thr, z1, z2, z3, eta_r)
 
@@ -434,7 +434,7 @@ def _xi1_of_t(gains):
     xi1_t, _, _, (x10, x20) = s5.xi1_zero_crossing_condition()
     lam = sorted(float(sp.N(v.subs({k1: gains.k1, k2: gains.k2}))) for v in s5.eigenvalues_70())
     l1, l2, tt = sp.symbols("lambda1 lambda2 t", real=True)
-    f = sp.lambdify((tt, x10, x20), xi1_t.subs({l1: lam[1], l2: lam[0]}), "numpy")
+    f = lambdify((tt, x10, x20), xi1_t.subs({l1: lam[1], l2: lam[0]}), "numpy")
     return f, lam[1], lam[0]
 
 
@@ -658,7 +658,7 @@ def section6():
         prm = refs[shape]
         sub = {s6.A: prm["A"], s6.w: prm["w"], s6.th0: prm["theta_r0"], s6.thd: trk}
         rho_t = rho.subs({xr_d: jet[1], yr_d: jet[4], thr: jet[6]}).subs(sub)
-        f = sp.lambdify(s6.t, rho_t, "numpy")
+        f = lambdify(s6.t, rho_t, "numpy")
         tgrid = np.linspace(0, 200, 4001)
         amp = float(np.max(np.abs(f(tgrid))))
         lines.append(f"{shape}: max |rho| = {amp:.4f} m/s over 0-200 s")
@@ -690,24 +690,22 @@ def _heading_record(eq, what, expr, sec, seed, points=200, use=HEADING_USE):
     expr = sp.Matrix(expr)
     others = sorted((expr.free_symbols | {theta, thr}) - set(), key=str)
     rest = [q for q in others if q not in (theta, thr)]
-    f_ex = sp.lambdify(others, list(expr), "numpy", cse=True)
-    f_F = sp.lambdify([S, C, e, *rest], list(F), "numpy", cse=True)
     signed = {*STATE, *REF}
     rng = np.random.default_rng([4, seed])
 
-    def ev(f, args):                # entries (constants included) as rows, points as columns
-        return np.array([np.broadcast_to(np.asarray(v, float), (points,)) for v in f(*args)])
+    def ev(exprs, at):              # entries (constants included) as rows, points as columns
+        return checks.evaluate(list(exprs), at, points).real
     # all points at once: one column per point
     vals = {q: (rng.uniform(-2, 2, points) if q in signed else rng.uniform(0.05, 3.0, points))
             for q in others}
     vals[PARAMS[3]] = vals[PARAMS[2]] * vals[PARAMS[4]] ** 2 + rng.uniform(0.1, 3.0, points)
     n, k = rng.integers(-5, 6, (2, points))
-    base = ev(f_ex, [vals[q] for q in others])
+    base = ev(expr, vals)
     shifted = {**vals, theta: vals[theta] + 2 * np.pi * n, thr: vals[thr] + 2 * np.pi * n}
-    a = ev(f_ex, [shifted[q] for q in others])
+    a = ev(expr, shifted)
     th, tr = vals[theta], vals[thr]
-    b = ev(f_F, [np.sin(th + 2 * np.pi * k), np.cos(th + 2 * np.pi * k), th - tr,
-                 *[vals[q] for q in rest]])
+    b = ev(F, {S: np.sin(th + 2 * np.pi * k), C: np.cos(th + 2 * np.pi * k), e: th - tr,
+               **{q: vals[q] for q in rest}})
     scale = np.maximum(1.0, np.max(np.abs(base), axis=0))
     worst = float(max(np.max(np.max(np.abs(a - base), axis=0) / scale),
                       np.max(np.max(np.abs(b - base), axis=0) / scale)))

@@ -96,6 +96,16 @@ def substitute(expr, mapping):
     return (expr if isinstance(expr, sp.MatrixBase) else sp.sympify(expr)).xreplace(mapping)
 
 
+def lambdify(args, expr, modules="numpy", **kwargs):
+    """:func:`sympy.lambdify` without the docstring of the generated function.
+
+    The same callable (same printed code, same values); SymPy's docstring quotes the
+    expression, a ``str()`` of it per call, which was a sixth of the derivation's numeric
+    checks.
+    """
+    return sp.lambdify(args, expr, modules, docstring_limit=0, **kwargs)
+
+
 def time_derivative(expr, rates):
     """Total time derivative of ``expr`` along a vector field.
 

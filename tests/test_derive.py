@@ -267,6 +267,60 @@ def test_a_counterexample_decides_an_inequality_and_only_a_true_one():
     assert rec.verdict == "erratum" and "witness point" in rec.detail
 
 
+def test_the_pythagorean_normal_form_proves_trig_identities_and_only_those():
+    """Zero for identities that need sin^2 + cos^2 = 1 after expanding sums and multiples
+    (what trigsimp was used for), nonzero for expressions that are not zero; canonical:
+    p and p + q (sin^2 + cos^2 - 1) for random trig polynomials p, q have the same form."""
+    x, y, a = sp.symbols("x y a", real=True)
+    nf = checks.pythagorean_normal_form
+    for e in (sp.sin(x) ** 2 + sp.cos(x) ** 2 - 1,
+              sp.sin(2 * x) - 2 * sp.sin(x) * sp.cos(x),
+              sp.sin(x) ** 5 - sp.sin(x) * (1 - sp.cos(x) ** 2) ** 2,
+              sp.cos(x - y) - sp.cos(x) * sp.cos(y) - sp.sin(x) * sp.sin(y),
+              (sp.sin(x) ** 4 - sp.cos(x) ** 4 - sp.sin(x) ** 2 + sp.cos(x) ** 2)
+              / (a + sp.cos(y))):
+        assert nf(e) == 0 and checks.is_zero(e)
+    for e in (sp.sin(x) ** 2 - sp.cos(x) ** 2, sp.sin(x) ** 2 + sp.cos(x) ** 2,
+              sp.sin(x) ** 3 - sp.sin(x), sp.sin(2 * x) - sp.sin(x) * sp.cos(x)):
+        assert nf(e) != 0 and not checks.is_zero(e)
+    rng = np.random.default_rng(3)
+    S, C = sp.sin(x), sp.cos(x)
+    pyth = S ** 2 + C ** 2 - 1
+    for _ in range(20):
+        p, q = (sum(int(rng.integers(-3, 4)) * S ** int(i) * C ** int(j) * y ** int(k)
+                    for i, j, k in rng.integers(0, 5, (6, 3))) for _ in range(2))
+        assert nf(p + q * pyth - p) == 0
+        if sp.expand(p) != 0:
+            assert nf(p) != 0 or abs(float(p.subs({x: 0.7, y: 1.3}))) < 1e-12
+
+
+def test_the_tree_evaluator_gives_lambdify_s_values():
+    """checks.evaluate (node by node in NumPy) against sympy.lambdify on the controller's
+    torques and on every power and function it handles: the same values (1e-12 relative),
+    NaN at the same points (a square root of a negative number), a relation through
+    lambdify."""
+    from derive.symbols import lambdify
+    x, y = sp.symbols("x y", real=True)
+    exprs = list(s4.controller("exact")["tau"]) + [
+        sp.sqrt(x), 1 / sp.sqrt(x), x ** sp.Rational(3, 2), x ** -3, y ** 5, x ** y,
+        sp.exp(y) / (1 + x ** 2), sp.atan2(y, x), sp.Abs(x) * sp.sign(y), sp.tan(x) + sp.tanh(y),
+        sp.log(1 + x ** 2) + sp.atan(y) + sp.asin(y / 3) + sp.acos(x / 3), sp.pi * x + sp.E,
+        x + sp.I * y ** 2, sp.Integer(2)]
+    syms = sorted(set().union(*[e.free_symbols for e in exprs]), key=sp.default_sort_key)
+    rng = np.random.default_rng(11)
+    vals = {s: rng.uniform(-2, 2, 300) for s in syms}
+    got = checks.evaluate(exprs, vals, 300)
+    with np.errstate(all="ignore"):
+        ref = np.array([np.broadcast_to(np.asarray(v, complex), (300,)) for v in
+                        lambdify(syms, exprs, "numpy")(*[vals[s] for s in syms])])
+    assert np.array_equal(np.isfinite(got), np.isfinite(ref))
+    assert (~np.isfinite(ref[len(exprs) - 14])).sum() > 50       # sqrt(x), x < 0: NaN
+    ok = np.isfinite(ref)
+    assert np.max(np.abs(got[ok] - ref[ok]) / (1 + np.abs(ref[ok]))) < 1e-12
+    where = checks.evaluate([sp.And(x > 0, y < 1)], vals, 300)[0].real.astype(bool)
+    assert np.array_equal(where, (vals[x] > 0) & (vals[y] < 1))
+
+
 def test_model_identity_failure_raises():
     x = sp.Symbol("x", real=True)
     with pytest.raises(checks.DerivationFailure):
