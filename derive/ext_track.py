@@ -80,7 +80,7 @@ from . import memo
 from . import sec2_model as s2
 from .symbols import (REF, REF_RATE, STATE, TAU, L, d, m, r, I_, theta, thr, thr_d, thr_dd,
                       x0, xr, xr_d, xr_dd, y0, yr, yr_d, yr_dd, omega_r, omega_l,
-                      time_derivative)
+                      lambdify, time_derivative)
 
 # ----------------------------------------------------------------------------- symbols
 k_x, k_th, k_y, l_y, k_iy, k_v, k_i, l_f, l_w = sp.symbols(
@@ -396,18 +396,18 @@ def simulate_lyapunov(shape="circle", tangent=True, t_end=20.0, seed=0, params=N
     refs = P.load_tables()["references"][shape]
     A, w = refs["A"], refs["w"]
     if tangent:
-        jet = s6.tangent_jet(shape)
+        jet = s6.tangent_jet_raw(shape)
         sub = {s6.A: A, s6.w: w, s6.th0: 0.0, s6.thd: 0.0}
     else:
         jet = s6.reference_jet(shape)
         rate = P.table2_extra("tracking")["theta_r_d"]["value"]
         sub = {s6.A: A, s6.w: w, s6.th0: refs["theta_r0"], s6.thd: rate}
     jet_e = [sp.sympify(e).subs(sub) for e in jet]
-    jet_f = sp.lambdify(s6.t, jet_e, "numpy")
-    jet_s = sp.lambdify(s6.t, jet_e, "math", cse=True)     # scalar t: the right-hand side
+    jet_f = lambdify(s6.t, jet_e, "numpy")
+    jet_s = lambdify(s6.t, jet_e, "math", cse=True)    # scalar t: the right-hand side
     fixed = {**dict(zip(PARAMS, p)), **kt, chi_y: 0}
     # the state carries (v, omega); the expressions take the wheel speeds W^-1 (v, omega)
-    Winv = np.array(sp.lambdify(PARAMS, s2.wheel_to_body().inv(), "numpy")(*p), dtype=float)
+    Winv = np.array(lambdify(PARAMS, s2.wheel_to_body().inv(), "numpy")(*p), dtype=float)
     ex, ey, eth = tracking_errors()
     vc, wc = command()
     dvc, dwc = command_rate()
@@ -420,7 +420,7 @@ def simulate_lyapunov(shape="circle", tangent=True, t_end=20.0, seed=0, params=N
     cvals = [fixed[c] for c in consts]
 
     def lam(e, modules="numpy"):
-        f = sp.lambdify(args + consts, sp.sympify(e), modules, cse=modules == "math")
+        f = lambdify(args + consts, sp.sympify(e), modules, cse=modules == "math")
         return lambda *a: f(*a, *cvals)
 
     def point(s, jet):
@@ -448,12 +448,12 @@ def simulate_lyapunov(shape="circle", tangent=True, t_end=20.0, seed=0, params=N
     tt = np.linspace(0.0, t_end, int(t_end * grid) + 1)
     sol = solve_ivp(rhs, (0.0, t_end), s0, t_eval=tt, rtol=1e-10, atol=1e-12, method="DOP853")
     S = sol.y
-    a = point(S, np.array([jet_f(t) for t in tt]).T)
+    a = point(S, np.array([np.broadcast_to(np.asarray(v, float), tt.shape) for v in jet_f(tt)]))
     e_x, e_y, e_t, gg = F["ex"](*a), F["ey"](*a), F["eth"](*a), F["g"](*a)
     zv, zw = S[3] - F["vc"](*a), S[4] - F["wc"](*a)
-    Vn = sp.lambdify([sp.Symbol("e_x", real=True), sp.Symbol("e_y", real=True),
-                      sp.Symbol("e_theta", real=True), z_v, z_w, chi_v, chi_w],
-                     lyapunov().subs(fixed), "numpy")
+    Vn = lambdify([sp.Symbol("e_x", real=True), sp.Symbol("e_y", real=True),
+                   sp.Symbol("e_theta", real=True), z_v, z_w, chi_v, chi_w],
+                  lyapunov().subs(fixed), "numpy")
     V = Vn(e_x, e_y, e_t, zv, zw, S[5], S[6])
     kth_n = lam(heading_gain(reference_speed()))(*a)
     claim = (-fixed[k_x] * gg * e_x**2 - kth_n / fixed[k_y] * np.sin(e_t)**2

@@ -31,6 +31,13 @@ SHAPES = {
 }
 
 
+def _tangent_heading(shape):
+    """x_r, y_r, their rates and the tangent heading atan2(y_r', x_r') of ``shape``."""
+    xs, ys = SHAPES[shape]
+    dx, dy = sp.diff(xs, t), sp.diff(ys, t)
+    return xs, ys, dx, dy, sp.atan2(dy, dx)
+
+
 @memo.step
 def tangent_jet(shape):
     r"""The jet of ``shape`` with its tangent heading theta_r = atan2(y_r', x_r') (extension:
@@ -43,14 +50,21 @@ def tangent_jet(shape):
     and its derivatives, by differentiation; defined wherever the path's speed is not zero
     (the lemniscate (75): never zero, its speed is at least A w).
     """
-    xs, ys = SHAPES[shape]
-    dx, dy = sp.diff(xs, t), sp.diff(ys, t)
-    th = sp.atan2(dy, dx)
+    xs, ys, dx, dy, th = _tangent_heading(shape)
     thd1 = sp.simplify(sp.diff(th, t))
     thd2 = sp.simplify(sp.diff(thd1, t))
     thd3 = sp.simplify(sp.diff(thd2, t))
     jet = [xs, dx, sp.diff(xs, t, 2), ys, dy, sp.diff(ys, t, 2), th, thd1, thd2, thd3]
     return tuple(sp.simplify(e) if i != 6 else e for i, e in enumerate(jet))
+
+
+def tangent_jet_raw(shape):
+    """The jet of :func:`tangent_jet` by differentiation alone, not simplified: the same
+    functions of t (a test proves it), obtained in milliseconds instead of seconds, for
+    numeric use (the closed-loop simulations of the tracking mode's record T5)."""
+    xs, ys, dx, dy, th = _tangent_heading(shape)
+    return (xs, dx, sp.diff(dx, t), ys, dy, sp.diff(dy, t), th,
+            *(sp.diff(th, t, k) for k in (1, 2, 3)))
 
 
 @memo.step

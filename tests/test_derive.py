@@ -321,6 +321,19 @@ def test_the_tree_evaluator_gives_lambdify_s_values():
     assert np.array_equal(where, (vals[x] > 0) & (vals[y] < 1))
 
 
+def test_the_raw_tangent_jet_is_the_tangent_jet():
+    """The unsimplified jet the closed-loop simulations use equals the simplified one of
+    the generated C (symbolically, entry by entry, and at random times)."""
+    from derive import sec6_simulation as s6
+    for shape in s6.SHAPES:
+        raw, jet = s6.tangent_jet_raw(shape), s6.tangent_jet(shape)
+        assert len(raw) == len(jet) == 10
+        assert checks.all_zero([a - b for a, b in zip(raw, jet)]), shape
+        err, n = checks.numeric_agreement(list(raw), list(jet),
+                                          overrides={s6.t: (0.0, 200.0), s6.w: (0.01, 1.0)})
+        assert n == checks.N_POINTS and err < 1e-9, shape
+
+
 def test_model_identity_failure_raises():
     x = sp.Symbol("x", real=True)
     with pytest.raises(checks.DerivationFailure):
