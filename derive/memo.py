@@ -14,6 +14,8 @@ import functools
 import inspect
 import pickle
 
+import sympy as sp
+
 _TABLE: dict = {}
 _PENDING: dict = {}     # key -> background process that will return it
 
@@ -33,16 +35,16 @@ def step(fn):
     def wrapper(*args, **kwargs):
         k = key(*args, **kwargs)
         try:
-            return _TABLE[k]
+            return _fresh(_TABLE[k])
         except KeyError:
             pass
         if k in _PENDING:               # promised by a background process: wait for it
             _PENDING[k].wait(k)
             if k in _TABLE:
-                return _TABLE[k]
+                return _fresh(_TABLE[k])
         value = fn(*args, **kwargs)
         _TABLE[k] = value
-        return value
+        return _fresh(value)
 
     def cache_clear():
         for k in [k for k in _TABLE if k[0] == name]:
@@ -50,6 +52,18 @@ def step(fn):
     wrapper.cache_clear = cache_clear
     wrapper.key = key
     return wrapper
+
+
+def _fresh(value):
+    """``value`` with each mutable SymPy matrix in it (at the top or in a plain tuple, list
+    or dict) copied, so that a caller that changes an entry does not change the table."""
+    if isinstance(value, sp.MutableDenseMatrix):
+        return value.copy()
+    if type(value) in (tuple, list):
+        return type(value)(_fresh(v) for v in value)
+    if type(value) is dict:
+        return {k: _fresh(v) for k, v in value.items()}
+    return value
 
 
 class _Background:
@@ -68,7 +82,6 @@ class _Background:
 
     def wait(self, key=None):
         """Take the process's results until ``key`` (every one if None) is in the table."""
-        import sympy as sp
         while self._open and (key is None or key not in _TABLE):
             try:
                 payload = self._recv.recv_bytes()

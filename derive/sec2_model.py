@@ -38,6 +38,7 @@ def nullspace_basis():
     return sp.Matrix([[sp.cos(theta), 0], [sp.sin(theta), 0], [0, 1]])
 
 
+@memo.step
 def wheel_to_body():
     """The map (omega_r, omega_l) -> (v, omega) of eq. (7), from rolling without slip.
 
@@ -52,12 +53,14 @@ def wheel_to_body():
                       [sp.diff(sol[w_], omega_r), sp.diff(sol[w_], omega_l)]])
 
 
+@memo.step
 def a_b():
     """The constants a = r/2 and b = r/(2L) of eq. (8), read off eq. (7)."""
     W = wheel_to_body()
     return sp.simplify(W[0, 0]), sp.simplify(W[1, 0])
 
 
+@memo.step
 def kinematic_matrix():
     """S_k(q) = S(q) W of eq. (8), so that qdot = S_k(q) omega."""
     return sp.simplify(nullspace_basis() * wheel_to_body())
@@ -91,12 +94,14 @@ def kinetic_energy(sigma=SIGMA):
     return sp.Rational(1, 2) * m * (xc_d**2 + yc_d**2) + sp.Rational(1, 2) * I_c * theta_d**2
 
 
+@memo.step
 def mass_matrix(sigma=SIGMA):
     """M(q) of eq. (9) as the Hessian of the kinetic energy in qdot."""
     T = kinetic_energy(sigma)
     return sp.simplify(sp.hessian(sp.expand(T), QDOT))
 
 
+@memo.step
 def coriolis_matrix(sigma=SIGMA):
     """C(q, qdot) of eq. (9) from the Christoffel symbols of M(q).
 

@@ -65,3 +65,37 @@ def test_a_background_step_is_computed_in_another_process_and_waited_for():
         assert _fails("in-child") == os.getpid()
         h.wait()
         assert memo.size() == 2
+
+
+@memo.step
+def _matrices():
+    calls.append("m")
+    return sp.Matrix([[1, 2]]), {"g": sp.Matrix([3])}, sp.Symbol("s")
+
+
+def test_a_step_hands_out_copies_of_its_matrices():
+    """Changing an entry of a returned matrix (at the top, in a tuple or in a dict) does not
+    change what the next call returns; the step still runs once."""
+    calls.clear()
+    with memo.isolated():
+        a, b, s = _matrices()
+        a[0, 0] = 99
+        b["g"][0] = 99
+        a2, b2, s2 = _matrices()
+        assert a2 == sp.Matrix([[1, 2]]) and b2["g"] == sp.Matrix([3]) and s2 is s
+        assert calls == ["m"]
+
+
+def test_the_derivation_raises_sympy_s_cache_unless_the_user_set_it():
+    """derive sets SYMPY_CACHE_SIZE before sympy is imported (a user's value is kept)."""
+    import os
+    import subprocess
+    import sys
+    code = "import derive, sympy.core.cache as c; print(c.SYMPY_CACHE_SIZE)"
+    env = {k: v for k, v in os.environ.items() if k != "SYMPY_CACHE_SIZE"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, check=True).stdout.split()
+    assert out == ["40000"]
+    out = subprocess.run([sys.executable, "-c", code], env={**env, "SYMPY_CACHE_SIZE": "500"},
+                         capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["500"]
