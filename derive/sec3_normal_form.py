@@ -43,13 +43,26 @@ def lie_derivatives():
 
 
 def relative_degrees():
-    """Relative degree of each output: the first k with L_g L_f^{k-1} h_i != 0."""
+    """Relative degree of each output: the first k with L_g L_f^{k-1} h_i != 0.
+
+    Row i of the Lie derivatives of h (those of :func:`lie_derivatives` for k <= 2, further
+    ones computed when needed) is that of h_i.
+    """
     f, g = sec2_model.state_space()
+    ld = lie_derivatives()
+    Lf = [outputs(), ld["Lfh"]]             # L_f^j h, j = 0, 1, ...
+    LgLf = [ld["Lgh"], ld["LgLfh"]]         # L_g L_f^j h
+
+    def lg_lf(j):
+        while len(Lf) <= j:
+            Lf.append(lie_derivative(Lf[-1], f))
+        while len(LgLf) <= j:
+            LgLf.append(lie_derivative(Lf[len(LgLf)], g))
+        return LgLf[j]
     degs = []
-    for hi in outputs():
-        k, cur = 1, sp.Matrix([hi])
-        while sp.simplify(lie_derivative(cur, g)) == sp.zeros(1, 2):
-            cur = lie_derivative(cur, f)
+    for i in range(len(Lf[0])):
+        k = 1
+        while sp.simplify(lg_lf(k - 1)[i, :]) == sp.zeros(1, 2):
             k += 1
             if k > 5:
                 raise RuntimeError("relative degree exceeds the state dimension")

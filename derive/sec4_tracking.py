@@ -220,6 +220,7 @@ def reference_normal_coordinates():
             "u1r": thr_dd, "u2r": u2r_}
 
 
+@memo.step
 def reference_feasibility_residual():
     """rho = d(eta_r)/dt - xi2r xi3r = x_r' sin(theta_r) - y_r' cos(theta_r).
 

@@ -40,6 +40,7 @@ def closed_loop_xi_matrix():
     return rhs.jacobian([xi1, xi2])
 
 
+@memo.step
 def eigenvalues_70():
     """Decay rates lambda with eigenvalues -lambda of :func:`closed_loop_xi_matrix`."""
     A = closed_loop_xi_matrix()
@@ -65,6 +66,7 @@ def c1_theorem3():
     return sp.discriminant(A.charpoly(s).as_expr(), s)
 
 
+@memo.step
 def xi1_zero_crossing_condition():
     """When does xi1(t) of (71) cross zero for t > 0?
 
