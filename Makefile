@@ -47,7 +47,9 @@ products: venv
 # uv installs the pinned requirements in a few seconds (pip takes ~40 s here); pip is the
 # fallback when uv cannot be installed or cannot reach the index.  The venv is made without
 # pip (its ensurepip takes 4 s here) and uv put in by the interpreter's own pip
-# (pip --python); without such a pip, ensurepip after all.
+# (pip --python); without such a pip, ensurepip after all.  uv writes no byte code (pip
+# would): the modules every step imports are compiled next, in two processes at once, into
+# build/pycache (5 s that the first Python process of a clone would otherwise spend alone).
 UV_VERSION := 0.13.8
 PIP_FLAGS := -q --disable-pip-version-check
 venv: $(STAMP)
@@ -57,6 +59,8 @@ $(STAMP): requirements.txt
 	     { $(PY) -m ensurepip >/dev/null && $(PY) -m pip install $(PIP_FLAGS) uv==$(UV_VERSION); }; } && \
 	   $(PY) -m uv pip install -q --python $(PY) -r requirements.txt; } || \
 	 { $(PY) -m ensurepip >/dev/null; $(PY) -m pip install $(PIP_FLAGS) -r requirements.txt; }
+	@{ $(PY) -c "import sympy, sympy.utilities.lambdify" & \
+	   $(PY) -c "import numpy, scipy.integrate, casadi, matplotlib.pyplot" & wait; } >/dev/null 2>&1 || true
 	@rm -f $(VENV)/.installed-*; touch $@
 
 # Debian packages for the cross build, the emulator, clang/libFuzzer and cppcheck.
