@@ -325,6 +325,8 @@ def test_the_raw_tangent_jet_is_the_tangent_jet():
     """The unsimplified jet the closed-loop simulations use equals the simplified one of
     the generated C (symbolically, entry by entry, and at random times)."""
     from derive import sec6_simulation as s6
+    from derive.model import load_cached
+    load_cached()                   # the simplified jet from the model's cache when it is there
     for shape in s6.SHAPES:
         raw, jet = s6.tangent_jet_raw(shape), s6.tangent_jet(shape)
         assert len(raw) == len(jet) == 10
